@@ -44,7 +44,7 @@ function(coseg_stage name)
 endfunction()
 
 coseg_stage(mesh Eigen3::Eigen TBB::tbb)
-coseg_stage(descriptors coseg_mesh embree TBB::tbb)
+coseg_stage(descriptors coseg_mesh embree Spectra::Spectra TBB::tbb)
 coseg_stage(patches coseg_mesh coseg_descriptors Spectra::Spectra PkgConfig::MAXFLOW TBB::tbb)
 coseg_stage(refine coseg_mesh PkgConfig::MAXFLOW TBB::tbb)
 coseg_stage(eval coseg_mesh)

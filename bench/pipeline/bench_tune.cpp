@@ -7,8 +7,10 @@
 // usage: bench_tune PSB_DIR CATEGORIES(comma) VARIANT[,VARIANT...] [MAX_SHAPES]
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -23,7 +25,29 @@ namespace {
 struct Variant {
   bool perShape;  // changes descriptors or patches: needs its own preparation
   std::function<void(RunOptions&)> apply;
+  // Optional: edits (a copy of) the prepared descriptors, e.g. zeroes a
+  // column so that both stages ignore it.
+  std::function<void(FaceDescriptors&)> columns = {};
+  // Refine from the ground truth instead of the initial co-segmentation: an
+  // upper bound on what the refinement's features can hold.
+  bool fromTruth = false;
+  // Optional second refinement from the first one's labels, with these options.
+  std::function<void(RunOptions&)> second = {};
+  // Score each patch's majority truth label: the patches' ceiling.
+  bool patchOracle = false;
+  // Several runs (each edits a copy of the variant's options); the one of
+  // least final energy is kept. Prints chosen [best] accuracy.
+  std::vector<std::function<void(RunOptions&)>> restarts = {};
 };
+
+// Zeroes the named columns (a constant column carries nothing in either stage).
+std::function<void(FaceDescriptors&)> zeroColumns(std::vector<std::string> names) {
+  return [names](FaceDescriptors& d) {
+    for (int c = 0; c < d.columns(); ++c)
+      for (const auto& n : names)
+        if (d.names[c] == n) d.values.col(c).setZero();
+  };
+}
 
 std::map<std::string, Variant> variants() {
   std::map<std::string, Variant> v;
@@ -75,17 +99,77 @@ std::map<std::string, Variant> variants() {
     o.refine.gmm.components = 2;
     o.refine.smoothness = 8;
   }};
-  v["refnointrinsic"] = {false, [](RunOptions& o) { o.refine.weights = {0, 0, 0.7, 0.7, 0.7}; }};
+  v["refnointrinsic"] = {false, [](RunOptions& o) { o.refine.weights = {0, 0, 0.7, 0.7, 0, 0}; }};
   v["convex03"] = {false, [](RunOptions& o) { o.refine.convexBendScale = 0.3; }};
   v["initarea"] = {false, [](RunOptions& o) { o.initial.areaWeighted = true; }};
   v["initglobalsigma"] = {false, [](RunOptions& o) { o.initial.scaleNeighbor = 0; }};
   v["initbins32"] = {false, [](RunOptions& o) { o.initial.bins = 32; }};
   v["initbins8"] = {false, [](RunOptions& o) { o.initial.bins = 8; }};
-  v["initeq"] = {false, [](RunOptions& o) { o.initial.weights = {1, 1, 1, 1, 1}; }};
-  v["initsdf"] = {false, [](RunOptions& o) { o.initial.weights = {0.3, 0.3, 0.7, 0.7, 0.7}; }};
+  v["initeq"] = {false, [](RunOptions& o) { o.initial.weights = {1, 1, 1, 1, 0, 0}; }};
+  v["initsdf"] = {false, [](RunOptions& o) { o.initial.weights = {0.3, 0.3, 0.7, 0.7, 0, 0}; }};
   v["patches15"] = {true, [](RunOptions& o) { o.patches.patches = 15; }};
   v["patches50"] = {true, [](RunOptions& o) { o.patches.patches = 50; }};
   v["nofuzzy"] = {true, [](RunOptions& o) { o.patches.refineBoundaries = false; }};
+  v["oracle"] = {false, [](RunOptions&) {}, {}, true};
+  v["scgeo"] = {false, [](RunOptions& o) {
+    o.initial.weights[3] = 0.3;
+    o.refine.weights[3] = 0.7;
+  }, zeroColumns({"sc3", "sc4"})};
+  v["scabs"] = {false, [](RunOptions& o) {
+    o.initial.weights[3] = 0.3;
+    o.refine.weights[3] = 0.7;
+  }, zeroColumns({"sc3"})};
+  v["refscgeo"] = {false, [](RunOptions& o) { o.refine.weights[3] = 0.7; }, zeroColumns({"sc3", "sc4"})};
+  v["refscabs"] = {false, [](RunOptions& o) { o.refine.weights[3] = 0.7; }, zeroColumns({"sc3"})};
+  v["oraclescabs"] = {false, [](RunOptions& o) { o.refine.weights[3] = 0.7; }, zeroColumns({"sc3"}), true};
+  auto all4 = [](RunOptions& o) { o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0, 0}; };
+  for (double w : {8.0, 16.0, 64.0})
+    v["oracleallomega" + std::to_string(int(w))] = {false, [=](RunOptions& o) { all4(o); o.refine.smoothness = w; }, {}, true};
+  v["oracleallgmm3"] = {false, [=](RunOptions& o) { all4(o); o.refine.gmm.components = 3; }, {}, true};
+  v["oracleallit1"] = {false, [=](RunOptions& o) { all4(o); o.iterations = 1; }, {}, true};
+  v["oraclealluniform"] = {false, [=](RunOptions& o) { all4(o); o.refine.prior = ClusterPrior::Uniform; }, {}, true};
+  v["refall"] = {false, all4};
+  v["refallgmm3"] = {false, [=](RunOptions& o) { all4(o); o.refine.gmm.components = 3; }};
+  v["paper"] = {false, [=](RunOptions& o) {
+    all4(o);
+    o.initial.weights = {0.7, 0.7, 0.3, 0.3, 0, 0};
+    o.refine.gmm.components = 3;
+  }};
+  v["then3"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) { all4(o); o.refine.gmm.components = 3; }};
+  v["then3it2"] = {false, [](RunOptions& o) { o.iterations = 2; }, {}, false, [=](RunOptions& o) { all4(o); o.refine.gmm.components = 3; }};
+  v["then1"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) { all4(o); }};
+  v["oracleall"] = {false, [](RunOptions& o) { o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0, 0}; }, {}, true};
+  // Round 7: the heat kernel signature (kind Hks, weight index 4).
+  auto hksInit = [](RunOptions& o) { o.initial.weights = {0.7, 0, 0.3, 0, 0.5, 0}; };
+  auto hksRef = [](RunOptions& o) { o.refine.weights = {0.3, 0, 0.7, 0, 0.7, 0}; };
+  auto allRef = [](RunOptions& o) { o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0}; };
+  v["h1"] = {false, [=](RunOptions& o) { hksInit(o); hksRef(o); }};
+  v["h3"] = {false, [=](RunOptions& o) { hksInit(o); hksRef(o); o.refine.gmm.components = 3; }};
+  v["h3all"] = {false, [=](RunOptions& o) { hksInit(o); allRef(o); o.refine.gmm.components = 3; }};
+  v["oh3all"] = {false, [=](RunOptions& o) { allRef(o); o.refine.gmm.components = 3; }, {}, true};
+  v["oh1"] = {false, [=](RunOptions& o) { hksRef(o); }, {}, true};
+  v["oh3"] = {false, [=](RunOptions& o) { hksRef(o); o.refine.gmm.components = 3; }, {}, true};
+  v["inithksonly"] = {false, [=](RunOptions& o) { o.initial.weights = {0.7, 0, 0, 0, 0.7, 0}; hksRef(o); }};
+  v["patchoracle"] = {false, [](RunOptions&) {}, {}, false, {}};
+  v["patchoracle"].patchOracle = true;
+  for (double f : {0.0, 0.1, 0.3})
+    v["same" + std::to_string(int(f * 10))] = {false, [=](RunOptions& o) { o.initial.sameShapeAffinity = f; }};
+  v["hsame1"] = {false, [=](RunOptions& o) { hksInit(o); hksRef(o); o.initial.sameShapeAffinity = 0.1; }};
+  {
+    Variant m{false, [=](RunOptions& o) { hksRef(o); }};
+    m.restarts = {[](RunOptions& o) { o.initial.weights = {0.7, 0, 0.3, 0, 0.5, 0}; },
+                  [](RunOptions& o) { o.initial.weights = {0.7, 0, 0.3, 0, 0, 0}; },
+                  [](RunOptions& o) { o.initial.weights = {0.7, 0, 0, 0, 0.7, 0}; },
+                  [](RunOptions& o) { o.initial.weights = {0.7, 0.7, 0.3, 0.3, 0.5, 0}; },
+                  [](RunOptions& o) { o.initial.weights = {0.7, 0, 0.3, 0, 0.5, 0}; o.initial.scaleNeighbor = 0; }};
+    v["multi"] = m;
+  }
+  v["hi3"] = {false, [=](RunOptions& o) { hksRef(o); o.initial.weights = {0.7, 0, 0.3, 0, 0.3, 0}; }};
+  v["hi10"] = {false, [=](RunOptions& o) { hksRef(o); o.initial.weights = {0.7, 0, 0.3, 0, 1.0, 0}; }};
+  v["hr0"] = {false, [=](RunOptions& o) { hksInit(o); }};
+  v["hsame0"] = {false, [=](RunOptions& o) { hksInit(o); hksRef(o); o.initial.sameShapeAffinity = 0; }};
+  for (double f : {1.5, 2.0, 3.0})
+    v["over" + std::to_string(int(f * 10))] = {false, [=](RunOptions& o) { o.initial.overCluster = f; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
@@ -108,6 +192,10 @@ int main(int argc, char** argv) {
   const auto names = split(argv[3]);
   const int maxShapes = argc > 4 ? std::atoi(argv[4]) : 0;
   const auto all = variants();
+  // The CLI's descriptor cache (COSEG_TUNE_CACHE overrides; empty disables).
+  std::string cache;
+  if (const char* c = std::getenv("COSEG_TUNE_CACHE")) cache = c;
+  else if (const char* home = std::getenv("HOME")) cache = std::string(home) + "/.cache/coseg/descriptors";
   for (const auto& n : names)
     if (!all.count(n)) {
       std::cerr << "unknown variant " << n << "\n";
@@ -129,6 +217,7 @@ int main(int argc, char** argv) {
     for (const auto& name : names) {
       RunOptions o;
       o.clusters = set.labelCount;
+      o.descriptorCache = cache;
       all.at(name).apply(o);
       std::vector<PreparedShape> own;
       const std::vector<PreparedShape>* prepared = &base;
@@ -138,13 +227,97 @@ int main(int argc, char** argv) {
       } else if (base.empty()) {
         RunOptions d;
         d.clusters = set.labelCount;
+        d.descriptorCache = cache;
         base = prepareShapes(set.meshes, d);
       }
-      const auto r = coSegmentPrepared(set.meshes, *prepared, o, score);
-      const double acc = score(r.labels);
-      sums[name].first += r.initialAccuracy;
+      const Variant& variant = all.at(name);
+      std::vector<PreparedShape> edited;
+      if (variant.columns) {
+        edited = *prepared;
+        for (auto& p : edited) variant.columns(p.descriptors);
+        prepared = &edited;
+      }
+      double initialAccuracy = 0, acc = 0;
+      if (variant.patchOracle) {
+        std::vector<Eigen::VectorXi> labels(n);
+        for (int i = 0; i < n; ++i) {
+          const Mesh& m = set.meshes[i];
+          const auto& pot = (*prepared)[i].patches.patchOfTriangle;
+          std::map<std::pair<int, int>, double> vote;  // (patch, truth) -> area
+          for (int t = 0; t < m.triangleCount(); ++t)
+            vote[{pot[t], set.truth[i][m.inputFace[t]]}] += (*prepared)[i].graph.area[t];
+          std::map<int, std::pair<double, int>> best;
+          for (const auto& [key, a] : vote)
+            if (key.second >= 0 && a > best[key.first].first) best[key.first] = {a, key.second};
+          labels[i].resize(m.triangleCount());
+          for (int t = 0; t < m.triangleCount(); ++t) labels[i][t] = best.count(pot[t]) ? best[pot[t]].second : 0;
+        }
+        initialAccuracy = acc = score(labels);
+      } else if (variant.fromTruth) {
+        // Truth labels, made dense, per triangle (-1 stays unlabeled).
+        std::map<int, int> dense;
+        for (const auto& t : set.truth)
+          for (Eigen::Index f = 0; f < t.size(); ++f)
+            if (t[f] >= 0) dense.emplace(t[f], 0);
+        int next = 0;
+        for (auto& kv : dense) kv.second = next++;
+        std::vector<Eigen::VectorXi> start(n);
+        std::vector<RefineShape> shapes(n);
+        for (int i = 0; i < n; ++i) {
+          const Mesh& m = set.meshes[i];
+          start[i].resize(m.triangleCount());
+          for (int t = 0; t < m.triangleCount(); ++t) {
+            const int l = set.truth[i][m.inputFace[t]];
+            start[i][t] = l >= 0 ? dense.at(l) : -1;
+          }
+          shapes[i] = RefineShape{&(*prepared)[i].graph, &(*prepared)[i].descriptors.values};
+        }
+        RefineOptions ro = o.refine;
+        ro.clusters = next;
+        ro.seed = o.seed;
+        ro.maxIterations = o.iterations;
+        ro.columnKinds = (*prepared)[0].descriptors.kinds;
+        initialAccuracy = score(start);
+        acc = score(refine(shapes, start, ro).labels);
+      } else {
+        CoSegmentation r;
+        if (variant.restarts.empty()) {
+          r = coSegmentPrepared(set.meshes, *prepared, o, score);
+        } else {
+          double bestEnergy = std::numeric_limits<double>::infinity(), bestAcc = 0;
+          std::string energies;
+          for (const auto& edit : variant.restarts) {
+            RunOptions oi = o;
+            edit(oi);
+            CoSegmentation ri = coSegmentPrepared(set.meshes, *prepared, oi, score);
+            const double e = ri.iterations.empty() ? 0.0 : ri.iterations.back().energy;
+            const double a = score(ri.labels);
+            bestAcc = std::max(bestAcc, a);
+            char buf[64];
+            std::snprintf(buf, sizeof buf, " %.0f:%.1f", e, 100 * a);
+            energies += buf;
+            if (e < bestEnergy) bestEnergy = e, r = std::move(ri);
+          }
+          std::fprintf(stderr, "%s multi%s [best %.1f]\n", c.c_str(), energies.c_str(), 100 * bestAcc);
+        }
+        initialAccuracy = r.initialAccuracy;
+        acc = score(r.labels);
+        if (variant.second) {
+          RunOptions o2 = o;
+          variant.second(o2);
+          std::vector<RefineShape> shapes(n);
+          for (int i = 0; i < n; ++i) shapes[i] = RefineShape{&(*prepared)[i].graph, &(*prepared)[i].descriptors.values};
+          RefineOptions ro = o2.refine;
+          ro.clusters = o2.clusters;
+          ro.seed = o2.seed;
+          ro.maxIterations = o2.iterations;
+          ro.columnKinds = (*prepared)[0].descriptors.kinds;
+          acc = score(refine(shapes, r.labels, ro).labels);
+        }
+      }
+      sums[name].first += initialAccuracy;
       sums[name].second += acc;
-      std::printf("   %6.1f -> %6.1f", 100 * r.initialAccuracy, 100 * acc);
+      std::printf("   %6.1f -> %6.1f", 100 * initialAccuracy, 100 * acc);
       std::fflush(stdout);
     }
     std::printf("\n");

@@ -14,6 +14,7 @@
 #include "coseg/agd.hpp"
 #include "coseg/conformal_factor.hpp"
 #include "coseg/dual_graph.hpp"
+#include "coseg/hks.hpp"
 #include "coseg/mesh.hpp"
 #include "coseg/sdf.hpp"
 #include "coseg/shape_context.hpp"
@@ -21,8 +22,8 @@
 namespace coseg {
 
 /// The descriptor families; the stage weights of the paper are given per family.
-enum class DescriptorKind { Agd = 0, ConformalFactor = 1, Sdf = 2, ShapeContext = 3, Extra = 4 };
-constexpr int kDescriptorKinds = 5;
+enum class DescriptorKind { Agd = 0, ConformalFactor = 1, Sdf = 2, ShapeContext = 3, Hks = 4, Extra = 5 };
+constexpr int kDescriptorKinds = 6;
 
 /// Per-face descriptors of one mesh.
 struct FaceDescriptors {
@@ -42,6 +43,8 @@ struct DescriptorOptions {
   ConformalFactorOptions cf;
   SdfOptions sdf;
   ShapeContextOptions sc;
+  /// Heat kernel signature (beyond the paper; hks.hpp); scales = 0 leaves it out.
+  HeatKernelSignatureOptions hks;
 };
 
 /// All descriptors of one mesh: columns "agd", "cf", "sdf", "sc0" ..

@@ -56,15 +56,16 @@ struct InitialOptions {
   /// 0: chosen by the largest gap lambda_{k} - lambda_{k-1} among k = 2..10
   /// (a heuristic that over-splits with local scaling: pass k where known).
   int clusters = 0;
-  /// Weights by DescriptorKind: AGD, CF, SDF, SC, Extra. The paper (section
-  /// 6) uses (0.7, 0.7, 0.3, 0.3); the defaults keep its AGD and SDF weights
-  /// and drop the conformal factor and the shape contexts, in both stages
-  /// (RefineOptions::weights): on the 15 PSB categories (20 shapes each) the
-  /// mean accuracy rises from 63.9% to 69.2%. CF and SC tell the inside of a
-  /// thin wall from its outside (the two clusters of the Cup category came
-  /// out as inner vs outer surface), which no semantic part follows.
-  /// docs/tuning.md, round 5.
-  std::array<double, 5> weights = {0.7, 0.0, 0.3, 0.0, 0.3};
+  /// Weights by DescriptorKind: AGD, CF, SDF, SC, HKS, Extra. The paper
+  /// (section 6) uses (0.7, 0.7, 0.3, 0.3) for its four; the defaults keep
+  /// its AGD and SDF weights, drop the conformal factor and the shape
+  /// contexts in both stages (RefineOptions::weights), and add the heat
+  /// kernel signature (beyond the paper) at 0.5. CF and SC tell the inside
+  /// of a thin wall from its outside (the two clusters of the Cup category
+  /// came out as inner vs outer surface), which no semantic part follows:
+  /// without them the PSB mean accuracy rose from 63.9% to 69.2% (round 5);
+  /// the HKS then lifts it to 73.3% (round 7 of docs/tuning.md).
+  std::array<double, kDescriptorKinds> weights = {0.7, 0.0, 0.3, 0.0, 0.5, 0.3};
   /// Histogram bins per descriptor column.
   int bins = 16;
   /// Robust range of each column: [q, 1 - q] area-weighted quantiles.
@@ -79,6 +80,14 @@ struct InitialOptions {
   int scaleNeighbor = 7;
   /// Weight patches by area in the normalized cut (see above).
   bool areaWeighted = false;
+  /// Factor on the affinity of two patches of the same shape (in [0, 1]);
+  /// 1 = Eq. 3 as it is.
+  double sameShapeAffinity = 1.0;
+  /// Over-clustering: the spectral step makes round(overCluster * k)
+  /// clusters (>= k), then merges, greedily, the pair whose merge gives the
+  /// least k-way normalized cut (sum over clusters of cut / volume) until k
+  /// remain. 1 = plain normalized cuts into k.
+  double overCluster = 1.0;
   uint64_t seed = 1;
 };
 

@@ -62,12 +62,13 @@ struct RefineOptions {
   int clusters = 0;
   /// The kind of each feature column (d entries); empty = every column Extra.
   std::vector<DescriptorKind> columnKinds;
-  /// Weight of each kind, in DescriptorKind order (AGD, CF, SDF, SC, Extra);
-  /// paper, section 6: (0.3, 0.3, 0.7, 0.7) in this stage. CF and SC are
-  /// dropped by default, as in the initial stage (InitialOptions::weights,
-  /// docs/tuning.md round 5): 69.2% against 63.9% mean accuracy on PSB.
+  /// Weight of each kind, in DescriptorKind order (AGD, CF, SDF, SC, HKS,
+  /// Extra); paper, section 6: (0.3, 0.3, 0.7, 0.7) in this stage. CF and SC
+  /// are dropped by default and the HKS added at 0.7, as in the initial stage
+  /// (InitialOptions::weights, docs/tuning.md rounds 5 and 7): 73.3% mean
+  /// accuracy on PSB against 69.2% without the HKS and 63.9% with CF and SC.
   /// A column of weight 0 is constant and carries nothing.
-  std::array<double, kDescriptorKinds> weights = {0.3, 0.0, 0.7, 0.0, 0.7};
+  std::array<double, kDescriptorKinds> weights = {0.3, 0.0, 0.7, 0.0, 0.7, 0.7};
   /// GMM per cluster (Eq. 4). Its seed is replaced by one derived from
   /// `seed`, the iteration and the cluster. The paper uses K = 3
   /// components; one full-covariance Gaussian per cluster measured better on

@@ -26,6 +26,7 @@ const char* kindName(DescriptorKind kind) {
     case DescriptorKind::ConformalFactor: return "cf";
     case DescriptorKind::Sdf: return "sdf";
     case DescriptorKind::ShapeContext: return "sc";
+    case DescriptorKind::Hks: return "hks";
     case DescriptorKind::Extra: return "extra";
   }
   return "extra";

@@ -26,14 +26,22 @@ FaceDescriptors computeDescriptors(const Mesh& mesh, const DualGraph& dual, cons
                        mesh.source + "' has " + std::to_string(nt) + " faces");
 
   Eigen::VectorXd agd, cf, sdf;
-  Eigen::MatrixXd sc;
+  Eigen::MatrixXd sc, hks;
   // The SDF (ray casting) runs as its own task beside the intrinsic chain;
   // inside the chain, HeatGeodesics factorizes its two matrices side by side,
   // then the conformal factor reuses its Laplacian, and the AGD and the shape
   // contexts share its samples. Each task stores its own exception; the first
   // in column order is rethrown.
-  std::exception_ptr geodesicError, sdfError;
+  std::exception_ptr geodesicError, sdfError, hksError;
   tbb::task_group tasks;
+  if (options.hks.scales != 0)
+    tasks.run([&] {
+      try {
+        hks = heatKernelSignature(mesh, dual, options.hks);
+      } catch (...) {
+        hksError = std::current_exception();
+      }
+    });
   tasks.run([&] {
     try {
       sdf = shapeDiameter(mesh, dual, options.sdf);
@@ -66,19 +74,26 @@ FaceDescriptors computeDescriptors(const Mesh& mesh, const DualGraph& dual, cons
   tasks.wait();
   if (geodesicError) std::rethrow_exception(geodesicError);
   if (sdfError) std::rethrow_exception(sdfError);
+  if (hksError) std::rethrow_exception(hksError);
 
   FaceDescriptors out;
   const int scColumns = static_cast<int>(sc.cols());
-  out.values.resize(nt, 3 + scColumns);
+  const int hksColumns = static_cast<int>(hks.cols());
+  out.values.resize(nt, 3 + scColumns + hksColumns);
   out.values.col(0) = agd;
   out.values.col(1) = cf;
   out.values.col(2) = sdf;
-  out.values.rightCols(scColumns) = sc;
+  out.values.middleCols(3, scColumns) = sc;
+  out.values.rightCols(hksColumns) = hks;
   out.names = {"agd", "cf", "sdf"};
   out.kinds = {DescriptorKind::Agd, DescriptorKind::ConformalFactor, DescriptorKind::Sdf};
   for (int j = 0; j < scColumns; ++j) {
     out.names.push_back("sc" + std::to_string(j));
     out.kinds.push_back(DescriptorKind::ShapeContext);
+  }
+  for (int j = 0; j < hksColumns; ++j) {
+    out.names.push_back("hks" + std::to_string(j));
+    out.kinds.push_back(DescriptorKind::Hks);
   }
   return out;
 }

@@ -7,6 +7,8 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -32,6 +34,10 @@ void validate(const std::vector<InitialShape>& shapes, const InitialOptions& o) 
   if (o.kmeansRestarts < 1 || o.denseLimit < 1 || o.neighbors < 1 || o.scaleNeighbor < 0)
     throw InvalidInput(
         "initialCoSegmentation: kmeansRestarts, denseLimit and neighbors must be >= 1, scaleNeighbor >= 0");
+  if (!(o.sameShapeAffinity >= 0 && o.sameShapeAffinity <= 1))
+    throw InvalidInput("initialCoSegmentation: options.sameShapeAffinity must be in [0, 1]");
+  if (!(o.overCluster >= 1) || !std::isfinite(o.overCluster))
+    throw InvalidInput("initialCoSegmentation: options.overCluster must be finite and >= 1");
   const InitialShape& first = shapes[0];
   for (std::size_t s = 0; s < shapes.size(); ++s) {
     const InitialShape& sh = shapes[s];
@@ -76,6 +82,50 @@ double weightedQuantile(const std::vector<std::pair<double, double>>& sorted, do
     if (acc >= q * total) return v;
   }
   return sorted.back().first;
+}
+
+// Greedy merging of m clusters down to k: each step merges the pair after
+// which the k-way normalized cut sum_a (vol(a) - assoc(a, a)) / vol(a) is
+// least. Ties go to the lowest pair; the result is renumbered 0..k-1 in
+// order of first appearance.
+Eigen::VectorXi mergeByNormalizedCut(const Eigen::VectorXi& cluster, int m, int k,
+                                     const std::function<void(const std::function<void(int, int, double)>&)>& pairs) {
+  Eigen::MatrixXd assoc = Eigen::MatrixXd::Zero(m, m);
+  pairs([&](int i, int j, double w) { assoc(cluster[i], cluster[j]) += w; });
+  std::vector<int> root(m);
+  std::iota(root.begin(), root.end(), 0);
+  std::vector<bool> alive(m, true);
+  auto term = [&](double self, double volume) { return volume > 0 ? (volume - self) / volume : 0.0; };
+  for (int live = m; live > k; --live) {
+    Eigen::VectorXd vol = assoc.rowwise().sum();
+    int bestA = -1, bestB = -1;
+    double bestDelta = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < m; ++a) {
+      if (!alive[a]) continue;
+      for (int b = a + 1; b < m; ++b) {
+        if (!alive[b]) continue;
+        const double merged = term(assoc(a, a) + assoc(b, b) + 2 * assoc(a, b), vol[a] + vol[b]);
+        const double delta = merged - term(assoc(a, a), vol[a]) - term(assoc(b, b), vol[b]);
+        if (delta < bestDelta) bestDelta = delta, bestA = a, bestB = b;
+      }
+    }
+    assoc.row(bestA) += assoc.row(bestB);
+    assoc.col(bestA) += assoc.col(bestB);
+    assoc.row(bestB).setZero();
+    assoc.col(bestB).setZero();
+    alive[bestB] = false;
+    for (int c = 0; c < m; ++c)
+      if (root[c] == bestB) root[c] = bestA;
+  }
+  std::vector<int> number(m, -1);
+  int next = 0;
+  Eigen::VectorXi out(cluster.size());
+  for (Eigen::Index i = 0; i < cluster.size(); ++i) {
+    const int r = root[cluster[i]];
+    if (number[r] < 0) number[r] = next++;
+    out[i] = number[r];
+  }
+  return out;
 }
 
 }  // namespace
@@ -147,6 +197,9 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   std::vector<int> firstPatch(S + 1, 0);
   for (int s = 0; s < S; ++s) firstPatch[s + 1] = firstPatch[s] + shapes[s].patches->patchCount;
   const int n = firstPatch[S];
+  std::vector<int> shapeOf(n);
+  for (int s = 0; s < S; ++s)
+    for (int p = firstPatch[s]; p < firstPatch[s + 1]; ++p) shapeOf[p] = s;
   const int K = o.clusters;
   if (K > n)
     throw InvalidInput("initialCoSegmentation: " + std::to_string(K) + " clusters asked for " + std::to_string(n) +
@@ -209,8 +262,11 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   const int scaleK = std::min(o.scaleNeighbor, n - 1);
   SpectralEigenOptions eigenOptions;
   eigenOptions.denseSolveLimit = 1000;
-  const int wanted = K > 0 ? K : std::min(n, 11);
+  const int over = K > 0 ? std::min(n, std::max(K, static_cast<int>(std::lround(o.overCluster * K)))) : 0;
+  const int wanted = K > 0 ? over : std::min(n, 11);
   SpectralEigenpairs eig;
+  // With over-clustering: visits every (i, j, W_ij) of the affinity, for the merges.
+  std::function<void(const std::function<void(int, int, double)>&)> affinityPairs;
 
   if (n <= o.denseLimit) {
     Eigen::MatrixXd Dm = Eigen::MatrixXd::Zero(n, n);
@@ -245,11 +301,16 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
       for (int j = 0; j < n; ++j) {
         double a = i == j ? 0.0 : std::exp(-Dm(i, j) / (2 * sigma[i] * sigma[j]));
         if (o.areaWeighted) a *= patchWeight[i] * patchWeight[j];
+        if (shapeOf[i] == shapeOf[j]) a *= o.sameShapeAffinity;
         W(i, j) = a;
       }
     });
     Dm.resize(0, 0);
     eig = normalizedLaplacianEigenpairs(W, wanted, eigenOptions);
+    if (over > K) affinityPairs = [W = std::move(W)](const std::function<void(int, int, double)>& f) {
+        for (Eigen::Index i = 0; i < W.rows(); ++i)
+          for (Eigen::Index j = 0; j < W.cols(); ++j) f(static_cast<int>(i), static_cast<int>(j), W(i, j));
+      };
   } else {
     const int m = std::min(o.neighbors, n - 1);
     const int sk = std::min(std::max(scaleK, 1), m);
@@ -277,6 +338,7 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     for (const auto& [i, j] : pairs) {
       double a = std::exp(-fastDistance(i, j) / (2 * sigma[i] * sigma[j]));
       if (o.areaWeighted) a *= patchWeight[i] * patchWeight[j];
+      if (shapeOf[i] == shapeOf[j]) a *= o.sameShapeAffinity;
       trip.emplace_back(i, j, a);
       trip.emplace_back(j, i, a);
     }
@@ -284,6 +346,11 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     W.setFromTriplets(trip.begin(), trip.end());
     eigenOptions.shiftInvert = false;  // a k-nearest-neighbour graph fills in under Cholesky
     eig = normalizedLaplacianEigenpairs(W, wanted, eigenOptions);
+    if (over > K) affinityPairs = [W = std::move(W)](const std::function<void(int, int, double)>& f) {
+        for (int j = 0; j < W.outerSize(); ++j)
+          for (Eigen::SparseMatrix<double>::InnerIterator it(W, j); it; ++it)
+            f(static_cast<int>(it.row()), static_cast<int>(it.col()), it.value());
+      };
   }
 
   int k = K;
@@ -299,7 +366,13 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   KMeansOptions km;
   km.restarts = o.kmeansRestarts;
   km.seed = o.seed;
-  const Eigen::VectorXi cluster = clusterSpectralEmbedding(eig.vectors.leftCols(k), k, km);
+  Eigen::VectorXi cluster;
+  if (K > 0 && over > K) {
+    cluster = clusterSpectralEmbedding(eig.vectors.leftCols(over), over, km);
+    cluster = mergeByNormalizedCut(cluster, over, K, affinityPairs);
+  } else {
+    cluster = clusterSpectralEmbedding(eig.vectors.leftCols(k), k, km);
+  }
 
   InitialResult out;
   out.clusters = k;

@@ -96,7 +96,7 @@ std::string descriptorOptionsText(const DescriptorOptions& o) {
   // new option must be added here (and the version bumped when a descriptor's
   // algorithm changes).
   std::ostringstream s;
-  s << std::setprecision(17) << "v1";
+  s << std::setprecision(17) << "v2";
   s << " sdf.cone=" << o.sdf.coneAngleDegrees << " sdf.rays=" << o.sdf.rayCount << " sdf.outlier=" << o.sdf.outlierDeviations
     << " sdf.invAngle=" << o.sdf.inverseAngleWeights << " sdf.tnear=" << o.sdf.relativeTnear
     << " sdf.smooth=" << o.sdf.smoothingIterations << " sdf.smoothSigma=" << o.sdf.smoothingRangeSigma
@@ -107,6 +107,8 @@ std::string descriptorOptionsText(const DescriptorOptions& o) {
   s << " sc.samples=" << o.sc.sampling.count << " sc.minPerComponent=" << o.sc.sampling.minPerComponent
     << " sc.heat=" << o.sc.heat.timeFactor << " sc.bands=" << o.sc.bands << " sc.firstBand=" << o.sc.firstBandEdge
     << " sc.near=" << o.sc.nearCutoff;
+  s << " hks.pairs=" << o.hks.eigenpairs << " hks.scales=" << o.hks.scales << " hks.times=" << static_cast<int>(o.hks.times)
+    << " hks.tmin=" << o.hks.tMin << " hks.tmax=" << o.hks.tMax;
   return s.str();
 }
 

@@ -13,22 +13,27 @@ TEST(ComputeDescriptors, ColumnsInOrderWithKinds) {
   const Mesh shape = shapes::bumpy(3);
   const DualGraph dual = buildDualGraph(shape);
   const FaceDescriptors d = computeDescriptors(shape, dual);
-  const std::vector<std::string> names = {"agd", "cf", "sdf", "sc0", "sc1", "sc2", "sc3", "sc4"};
+  const std::vector<std::string> names = {"agd", "cf",  "sdf", "sc0",  "sc1",  "sc2", "sc3",
+                                          "sc4", "hks0", "hks1", "hks2", "hks3", "hks4"};
   EXPECT_EQ(d.names, names);
-  ASSERT_EQ(d.columns(), 8);
+  ASSERT_EQ(d.columns(), 13);
   ASSERT_EQ(d.values.rows(), shape.triangleCount());
   EXPECT_TRUE(d.values.allFinite());
   const std::vector<DescriptorKind> kinds = {DescriptorKind::Agd,          DescriptorKind::ConformalFactor,
                                              DescriptorKind::Sdf,          DescriptorKind::ShapeContext,
                                              DescriptorKind::ShapeContext, DescriptorKind::ShapeContext,
-                                             DescriptorKind::ShapeContext, DescriptorKind::ShapeContext};
+                                             DescriptorKind::ShapeContext, DescriptorKind::ShapeContext,
+                                             DescriptorKind::Hks,          DescriptorKind::Hks,
+                                             DescriptorKind::Hks,          DescriptorKind::Hks,
+                                             DescriptorKind::Hks};
   EXPECT_EQ(d.kinds, kinds);
   // Each column is what its own function gives.
   const DescriptorOptions o;
   EXPECT_EQ(d.values.col(0), averageGeodesicDistance(shape, dual, o.agd));
   EXPECT_EQ(d.values.col(1), conformalFactor(shape, dual, o.cf));
   EXPECT_EQ(d.values.col(2), shapeDiameter(shape, dual, o.sdf));
-  EXPECT_EQ(d.values.rightCols(5), shapeContexts(shape, dual, o.sc));
+  EXPECT_EQ(d.values.middleCols(3, 5), shapeContexts(shape, dual, o.sc));
+  EXPECT_EQ(d.values.rightCols(5), heatKernelSignature(shape, dual, o.hks));
 }
 
 TEST(ComputeDescriptors, BitIdenticalAtAnyThreadCount) {
@@ -52,9 +57,20 @@ TEST(ComputeDescriptors, ShapeContextBandsSetTheColumnCount) {
   DescriptorOptions o;
   o.sc.bands = 5;
   o.sc.sampling.count = 16;  // differs from the AGD's: drawn separately
+  o.hks.scales = 0;  // left out
   const FaceDescriptors d = computeDescriptors(shape, buildDualGraph(shape), o);
   EXPECT_EQ(d.columns(), 3 + 6);
   EXPECT_EQ(d.names.back(), "sc5");
+}
+
+TEST(ComputeDescriptors, HksScalesSetItsColumnCount) {
+  const Mesh shape = shapes::icosphere(2);
+  DescriptorOptions o;
+  o.hks.scales = 3;
+  const FaceDescriptors d = computeDescriptors(shape, buildDualGraph(shape), o);
+  EXPECT_EQ(d.columns(), 3 + 5 + 3);
+  EXPECT_EQ(d.names.back(), "hks2");
+  EXPECT_EQ(d.kinds.back(), DescriptorKind::Hks);
 }
 
 TEST(ComputeDescriptors, RejectsMismatchedDualGraph) {

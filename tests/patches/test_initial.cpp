@@ -163,6 +163,35 @@ TEST(InitialCoSegmentation, GlobalSigmaAndAreaWeightingAlsoRecover) {
   }
 }
 
+// Over-clustering into 2k or 3k clusters, then greedy normalized-cut merges,
+// gives back exactly k clusters that still follow the planted parts; with no
+// same-shape affinities the parts are recovered as well.
+TEST(InitialCoSegmentation, OverClusteringMergesBackToThePlantedParts) {
+  Family f = plantedFamily(12, 7);
+  for (double over : {2.0, 3.0}) {
+    coseg::InitialOptions o;
+    o.clusters = 4;
+    o.overCluster = over;
+    const coseg::InitialResult r = coseg::initialCoSegmentation(f.view(), o);
+    EXPECT_EQ(r.clusters, 4);
+    std::vector<int> used(4, 0);
+    for (const auto& pc : r.patchCluster)
+      for (int p = 0; p < pc.size(); ++p) {
+        ASSERT_GE(pc[p], 0);
+        ASSERT_LT(pc[p], 4);
+        ++used[pc[p]];
+      }
+    for (int c = 0; c < 4; ++c) EXPECT_GT(used[c], 0) << "cluster " << c << ", over " << over;
+    const double acc = bestAccuracy(f, r, 4);
+    RecordProperty("accuracy_over" + std::to_string(static_cast<int>(over)), std::to_string(acc));
+    EXPECT_GE(acc, 0.95) << "over " << over;
+  }
+  coseg::InitialOptions o;
+  o.clusters = 4;
+  o.sameShapeAffinity = 0;
+  EXPECT_GE(bestAccuracy(f, coseg::initialCoSegmentation(f.view(), o), 4), 0.95);
+}
+
 // clusters = 0: the eigengap choice is a heuristic (on this family it picks
 // 8, over-splitting the 4 parts), so only its contract is checked: k in
 // [2, 10] and every cluster used.
@@ -207,6 +236,13 @@ TEST(InitialCoSegmentation, RejectsBadInput) {
   Family h = f;
   h.patches[0].patchOfTriangle[0] = h.patches[0].patchCount;
   EXPECT_THROW(coseg::initialCoSegmentation(h.view(), {}), coseg::InvalidInput);
+  coseg::InitialOptions bad;
+  bad.clusters = 2;
+  bad.overCluster = 0.5;
+  EXPECT_THROW(coseg::initialCoSegmentation(v, bad), coseg::InvalidInput);
+  bad.overCluster = 1;
+  bad.sameShapeAffinity = 1.5;
+  EXPECT_THROW(coseg::initialCoSegmentation(v, bad), coseg::InvalidInput);
 }
 
 }  // namespace
