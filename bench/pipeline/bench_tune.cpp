@@ -170,6 +170,10 @@ std::map<std::string, Variant> variants() {
   v["hsame0"] = {false, [=](RunOptions& o) { hksInit(o); hksRef(o); o.initial.sameShapeAffinity = 0; }};
   for (double f : {1.5, 2.0, 3.0})
     v["over" + std::to_string(int(f * 10))] = {false, [=](RunOptions& o) { o.initial.overCluster = f; }};
+  // The defaults, then more iterations of the richest model (all five kinds, K = 3).
+  auto allHks3 = [](RunOptions& o) { o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0}; o.refine.gmm.components = 3; };
+  v["thenall3"] = {false, [](RunOptions&) {}, {}, false, allHks3};
+  v["thenall3it1"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) { allHks3(o); o.iterations = 1; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
