@@ -174,6 +174,8 @@ std::map<std::string, Variant> variants() {
   auto allHks3 = [](RunOptions& o) { o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0}; o.refine.gmm.components = 3; };
   v["thenall3"] = {false, [](RunOptions&) {}, {}, false, allHks3};
   v["thenall3it1"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) { allHks3(o); o.iterations = 1; }};
+  v["hksno0"] = {false, [](RunOptions&) {}, zeroColumns({"hks0"})};
+  v["hksno01"] = {false, [](RunOptions&) {}, zeroColumns({"hks0", "hks1"})};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
