@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Cost of the intrinsic descriptors (heat geodesics, AGD, conformal factor,
-// shape contexts) and of the whole descriptor set, on icospheres and
-// capsules of about 5k, 20k and 80k triangles.
+// shape contexts, heat kernel signature) and of the whole descriptor set, on
+// icospheres and capsules of about 5k, 20k and 80k triangles. The icospheres
+// are the hard case for the HKS's Lanczos (eigenvalues of multiplicity
+// 2 l + 1, checked and completed by the inertia count).
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -11,6 +13,7 @@
 #include "coseg/conformal_factor.hpp"
 #include "coseg/descriptors.hpp"
 #include "coseg/geodesic.hpp"
+#include "coseg/hks.hpp"
 #include "coseg/shape_context.hpp"
 
 using namespace coseg;
@@ -101,6 +104,20 @@ void BM_ShapeContextFromSamples(benchmark::State& state) {  // the part not shar
   setCounters(state, in);
 }
 BENCHMARK(BM_ShapeContextFromSamples)->Apply(Args);
+
+void BM_LaplacianSpectrum47(benchmark::State& state) {  // the HKS's eigenpairs
+  const Input& in = input(state);
+  for (auto _ : state) benchmark::DoNotOptimize(laplacianSpectrum(in.mesh, 47));
+  setCounters(state, in);
+}
+BENCHMARK(BM_LaplacianSpectrum47)->Apply(Args);
+
+void BM_HeatKernelSignature(benchmark::State& state) {  // 48 eigenpairs, then 5 times
+  const Input& in = input(state);
+  for (auto _ : state) benchmark::DoNotOptimize(heatKernelSignature(in.mesh, in.dual));
+  setCounters(state, in);
+}
+BENCHMARK(BM_HeatKernelSignature)->Apply(Args);
 
 void BM_IntrinsicSet(benchmark::State& state) {  // AGD + CF + SC as computeDescriptors runs them, minus the SDF
   const Input& in = input(state);
