@@ -7,7 +7,6 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -88,10 +87,21 @@ double weightedQuantile(const std::vector<std::pair<double, double>>& sorted, do
 // which the k-way normalized cut sum_a (vol(a) - assoc(a, a)) / vol(a) is
 // least. Ties go to the lowest pair; the result is renumbered 0..k-1 in
 // order of first appearance.
-Eigen::VectorXi mergeByNormalizedCut(const Eigen::VectorXi& cluster, int m, int k,
-                                     const std::function<void(const std::function<void(int, int, double)>&)>& pairs) {
+// assoc(a, b) = sum of W_ij over patches i in cluster a, j in cluster b.
+Eigen::MatrixXd clusterAssociation(const Eigen::VectorXi& cluster, int m, const Eigen::MatrixXd& W) {
   Eigen::MatrixXd assoc = Eigen::MatrixXd::Zero(m, m);
-  pairs([&](int i, int j, double w) { assoc(cluster[i], cluster[j]) += w; });
+  for (Eigen::Index i = 0; i < W.rows(); ++i)
+    for (Eigen::Index j = 0; j < W.cols(); ++j) assoc(cluster[i], cluster[j]) += W(i, j);
+  return assoc;
+}
+Eigen::MatrixXd clusterAssociation(const Eigen::VectorXi& cluster, int m, const Eigen::SparseMatrix<double>& W) {
+  Eigen::MatrixXd assoc = Eigen::MatrixXd::Zero(m, m);
+  for (int j = 0; j < W.outerSize(); ++j)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(W, j); it; ++it) assoc(cluster[it.row()], cluster[j]) += it.value();
+  return assoc;
+}
+
+Eigen::VectorXi mergeByNormalizedCut(const Eigen::VectorXi& cluster, int m, int k, Eigen::MatrixXd assoc) {
   std::vector<int> root(m);
   std::iota(root.begin(), root.end(), 0);
   std::vector<bool> alive(m, true);
@@ -265,8 +275,9 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   const int over = K > 0 ? std::min(n, std::max(K, static_cast<int>(std::lround(o.overCluster * K)))) : 0;
   const int wanted = K > 0 ? over : std::min(n, 11);
   SpectralEigenpairs eig;
-  // With over-clustering: visits every (i, j, W_ij) of the affinity, for the merges.
-  std::function<void(const std::function<void(int, int, double)>&)> affinityPairs;
+  // With over-clustering, the affinity is kept for the merges (one of the two).
+  Eigen::MatrixXd denseAffinity;
+  Eigen::SparseMatrix<double> sparseAffinity;
 
   if (n <= o.denseLimit) {
     Eigen::MatrixXd Dm = Eigen::MatrixXd::Zero(n, n);
@@ -307,10 +318,7 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     });
     Dm.resize(0, 0);
     eig = normalizedLaplacianEigenpairs(W, wanted, eigenOptions);
-    if (over > K) affinityPairs = [W = std::move(W)](const std::function<void(int, int, double)>& f) {
-        for (Eigen::Index i = 0; i < W.rows(); ++i)
-          for (Eigen::Index j = 0; j < W.cols(); ++j) f(static_cast<int>(i), static_cast<int>(j), W(i, j));
-      };
+    if (over > K) denseAffinity = std::move(W);
   } else {
     const int m = std::min(o.neighbors, n - 1);
     const int sk = std::min(std::max(scaleK, 1), m);
@@ -346,11 +354,7 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     W.setFromTriplets(trip.begin(), trip.end());
     eigenOptions.shiftInvert = false;  // a k-nearest-neighbour graph fills in under Cholesky
     eig = normalizedLaplacianEigenpairs(W, wanted, eigenOptions);
-    if (over > K) affinityPairs = [W = std::move(W)](const std::function<void(int, int, double)>& f) {
-        for (int j = 0; j < W.outerSize(); ++j)
-          for (Eigen::SparseMatrix<double>::InnerIterator it(W, j); it; ++it)
-            f(static_cast<int>(it.row()), static_cast<int>(it.col()), it.value());
-      };
+    if (over > K) sparseAffinity = std::move(W);
   }
 
   int k = K;
@@ -369,7 +373,9 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   Eigen::VectorXi cluster;
   if (K > 0 && over > K) {
     cluster = clusterSpectralEmbedding(eig.vectors.leftCols(over), over, km);
-    cluster = mergeByNormalizedCut(cluster, over, K, affinityPairs);
+    cluster = mergeByNormalizedCut(cluster, over, K,
+                                   n <= o.denseLimit ? clusterAssociation(cluster, over, denseAffinity)
+                                                     : clusterAssociation(cluster, over, sparseAffinity));
   } else {
     cluster = clusterSpectralEmbedding(eig.vectors.leftCols(k), k, km);
   }
