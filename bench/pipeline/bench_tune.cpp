@@ -268,7 +268,6 @@ int main(int argc, char** argv) {
         int next = 0;
         for (auto& kv : dense) kv.second = next++;
         std::vector<Eigen::VectorXi> start(n);
-        std::vector<RefineShape> shapes(n);
         for (int i = 0; i < n; ++i) {
           const Mesh& m = set.meshes[i];
           start[i].resize(m.triangleCount());
@@ -276,15 +275,11 @@ int main(int argc, char** argv) {
             const int l = set.truth[i][m.inputFace[t]];
             start[i][t] = l >= 0 ? dense.at(l) : -1;
           }
-          shapes[i] = RefineShape{&(*prepared)[i].graph, &(*prepared)[i].descriptors.values};
         }
-        RefineOptions ro = o.refine;
-        ro.clusters = next;
-        ro.seed = o.seed;
-        ro.maxIterations = o.iterations;
-        ro.columnKinds = (*prepared)[0].descriptors.kinds;
+        RunOptions ot = o;
+        ot.clusters = next;
         initialAccuracy = score(start);
-        acc = score(refine(shapes, start, ro).labels);
+        acc = score(refinePrepared(*prepared, start, ot).labels);
       } else {
         CoSegmentation r;
         if (variant.restarts.empty()) {
@@ -311,14 +306,7 @@ int main(int argc, char** argv) {
         if (variant.second) {
           RunOptions o2 = o;
           variant.second(o2);
-          std::vector<RefineShape> shapes(n);
-          for (int i = 0; i < n; ++i) shapes[i] = RefineShape{&(*prepared)[i].graph, &(*prepared)[i].descriptors.values};
-          RefineOptions ro = o2.refine;
-          ro.clusters = o2.clusters;
-          ro.seed = o2.seed;
-          ro.maxIterations = o2.iterations;
-          ro.columnKinds = (*prepared)[0].descriptors.kinds;
-          acc = score(refine(shapes, r.labels, ro).labels);
+          acc = score(refinePrepared(*prepared, r.labels, o2).labels);
         }
       }
       sums[name].first += initialAccuracy;

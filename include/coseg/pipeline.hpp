@@ -82,6 +82,13 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
                                          const std::vector<std::string>& meshFiles = {},
                                          StageSeconds* seconds = nullptr);
 
+/// The iterative refinement alone (paper, section 5) of prepared shapes from
+/// the per-triangle labels `start` (-1 = unlabeled), with options.refine and
+/// options' clusters, seed and iterations (>= 1); what coSegmentPrepared runs
+/// after the initial co-segmentation.
+RefineResult refinePrepared(const std::vector<PreparedShape>& shapes, const std::vector<Eigen::VectorXi>& start,
+                            const RunOptions& options, const SetScorer& scorer = {});
+
 /// The set-wide stages (initial co-segmentation and refinement) on shapes
 /// already prepared with `prepareShapes`; lets several settings of those
 /// stages share one preparation.

@@ -204,6 +204,20 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
   return shapes;
 }
 
+RefineResult refinePrepared(const std::vector<PreparedShape>& prepared, const std::vector<Eigen::VectorXi>& start,
+                            const RunOptions& options, const SetScorer& scorer) {
+  if (prepared.empty()) throw InvalidInput("refinePrepared: no shapes");
+  std::vector<RefineShape> shapes(prepared.size());
+  for (size_t i = 0; i < prepared.size(); ++i)
+    shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
+  RefineOptions ro = options.refine;
+  ro.clusters = options.clusters;
+  ro.seed = options.seed;
+  ro.maxIterations = options.iterations;
+  ro.columnKinds = prepared[0].descriptors.kinds;
+  return refine(shapes, start, ro, scorer);
+}
+
 CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                                  const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress) {
   validate(meshes, options);
@@ -238,15 +252,8 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
   // Iterative multi-label optimization (paper, section 5).
   a = std::chrono::steady_clock::now();
   if (options.iterations > 0) {
-    std::vector<RefineShape> shapes(n);
-    for (int i = 0; i < n; ++i) shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
-    RefineOptions ro = options.refine;
-    ro.clusters = options.clusters;
-    ro.seed = options.seed;
-    ro.maxIterations = options.iterations;
-    ro.columnKinds = prepared[0].descriptors.kinds;
     if (progress) progress("refine", 0, 1);
-    RefineResult refined = refine(shapes, out.initialLabels, ro, scorer);
+    RefineResult refined = refinePrepared(prepared, out.initialLabels, options, scorer);
     if (progress) progress("refine", 1, 1);
     out.labels = std::move(refined.labels);
     out.iterations = std::move(refined.iterations);
