@@ -49,7 +49,9 @@ class RoundTrip : public ::testing::TestWithParam<std::pair<MeshFormat, const ch
 TEST_P(RoundTrip, KeepsGeometryAndFaceOrder) {
   const auto [format, ext] = GetParam();
   const Mesh cube = unitCube();
-  const fs::path dir = coseg::testing::tempDir(std::string("roundtrip") + ext);
+  // One folder per format: ASCII and binary PLY (and STL) share an extension
+  // and run concurrently under ctest -j.
+  const fs::path dir = coseg::testing::tempDir("roundtrip-" + std::to_string(static_cast<int>(format)) + ext);
   const fs::path file = dir / (std::string("cube") + ext);
   saveMesh(cube, file.string(), format);
   const Mesh back = loadMesh(file.string());
