@@ -78,6 +78,14 @@ UnitAreaOperators unitAreaOperators(const detail::CotanOperators& ops) {
   return u;
 }
 
+// L - sigma M (M diagonal; every vertex has a diagonal entry in L, as it is
+// in a triangle).
+SparseMatrixD shiftedStiffness(const UnitAreaOperators& u, double sigma) {
+  SparseMatrixD A = u.stiffness;
+  A.diagonal() -= sigma * u.mass;
+  return A;
+}
+
 // x <- x minus its M-orthogonal projection on the constants of each
 // component (their eigenpairs are known exactly and added separately).
 void removeConstants(const UnitAreaOperators& u, double* x) {
@@ -101,9 +109,7 @@ class DeflatedShiftSolve {
   // Called by every solver built on this operator: factorizes once per shift.
   void set_shift(double sigma) {
     if (factored_ && sigma == sigma_) return;
-    SparseMatrixD A = u_.stiffness;
-    A.diagonal() -= sigma * u_.mass;  // every vertex has a diagonal entry (it is in a triangle)
-    ldlt_.compute(A);
+    ldlt_.compute(shiftedStiffness(u_, sigma));
     ok_ = ldlt_.info() == Eigen::Success;
     factored_ = true;
     sigma_ = sigma;
@@ -203,9 +209,7 @@ NonConstantPairs runLanczos(DeflatedShiftSolve& op, const UnitAreaOperators& u, 
 // inertia: the negative pivots of an LDL^T of L - tau M), or -1 if the
 // factorization meets a zero pivot.
 Index eigenvaluesBelow(const UnitAreaOperators& u, double tau) {
-  SparseMatrixD A = u.stiffness;
-  A.diagonal() -= tau * u.mass;
-  Eigen::SimplicialLDLT<SparseMatrixD> ldlt(A);
+  Eigen::SimplicialLDLT<SparseMatrixD> ldlt(shiftedStiffness(u, tau));
   if (ldlt.info() != Eigen::Success) return -1;
   return (ldlt.vectorD().array() < 0).count();
 }
