@@ -176,6 +176,46 @@ std::map<std::string, Variant> variants() {
   v["thenall3it1"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) { allHks3(o); o.iterations = 1; }};
   v["hksno0"] = {false, [](RunOptions&) {}, zeroColumns({"hks0"})};
   v["hksno01"] = {false, [](RunOptions&) {}, zeroColumns({"hks0", "hks1"})};
+  // Round 8: same-shape patch adjacency in the initial affinity.
+  for (double a : {0.25, 0.5, 1.0, 2.0, 4.0, 8.0})
+    v["adj" + std::to_string(int(a * 100))] = {false, [=](RunOptions& o) { o.initial.adjacency = a; }};
+  // Round 8: split-and-merge moves in the refinement.
+  for (int m : {2, 4, 8})
+    v["sm" + std::to_string(m)] = {false, [=](RunOptions& o) { o.refine.splitMergeCandidates = m; }};
+  v["sm4r4"] = {false, [](RunOptions& o) { o.refine.splitMergeCandidates = 4; o.refine.splitMergeRounds = 4; }};
+  v["sm4all3"] = {false, [](RunOptions& o) {
+    o.refine.splitMergeCandidates = 4;
+    o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0};
+    o.refine.gmm.components = 3;
+  }};
+  v["pershape"] = {false, [](RunOptions& o) { o.refine.standardizePerShape = true; }};
+  v["pershapesm4"] = {false, [](RunOptions& o) { o.refine.standardizePerShape = true; o.refine.splitMergeCandidates = 4; }};
+  v["adj200sm4"] = {false, [](RunOptions& o) { o.initial.adjacency = 2; o.refine.splitMergeCandidates = 4; }};
+  v["equal"] = {false, [](RunOptions& o) { o.refine.equalShapeWeights = true; }};
+  v["equalpershape"] = {false, [](RunOptions& o) { o.refine.equalShapeWeights = true; o.refine.standardizePerShape = true; }};
+  v["adjps"] = {false, [](RunOptions& o) { o.initial.adjacency = 2; o.refine.standardizePerShape = true; }};
+  v["adjpseq"] = {false, [](RunOptions& o) {
+    o.initial.adjacency = 2;
+    o.refine.standardizePerShape = true;
+    o.refine.equalShapeWeights = true;
+  }};
+  v["adjpssm"] = {false, [](RunOptions& o) {
+    o.initial.adjacency = 2;
+    o.refine.standardizePerShape = true;
+    o.refine.splitMergeCandidates = 4;
+  }};
+  v["psnoagd"] = {false, [](RunOptions& o) { o.refine.standardizePerShape = true; o.refine.weights[0] = 0; }};
+  v["pssdf2"] = {false, [](RunOptions& o) { o.refine.standardizePerShape = true; o.refine.weights[2] = 1.4; }};
+  v["pshks35"] = {false, [](RunOptions& o) { o.refine.standardizePerShape = true; o.refine.weights[4] = 0.35; }};
+  v["bend2"] = {false, [](RunOptions& o) { o.refine.bendExponent = 2; }};
+  v["bend2omega64"] = {false, [](RunOptions& o) { o.refine.bendExponent = 2; o.refine.smoothness = 64; }};
+  v["psbend2"] = {false, [](RunOptions& o) { o.refine.bendExponent = 2; o.refine.standardizePerShape = true; }};
+  auto psNoAgd = [](RunOptions& o) { o.refine.standardizePerShape = true; o.refine.weights[0] = 0; };
+  v["psnoagdadj"] = {false, [=](RunOptions& o) { psNoAgd(o); o.initial.adjacency = 2; }};
+  v["psnoagdhks35"] = {false, [=](RunOptions& o) { psNoAgd(o); o.refine.weights[4] = 0.35; }};
+  v["psnoagdsdf1"] = {false, [=](RunOptions& o) { psNoAgd(o); o.refine.weights[2] = 1.0; }};
+  v["psagd1"] = {false, [=](RunOptions& o) { psNoAgd(o); o.refine.weights[0] = 0.1; }};
+  v["noagd"] = {false, [=](RunOptions& o) { o.refine.weights[0] = 0; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
@@ -224,6 +264,7 @@ int main(int argc, char** argv) {
       RunOptions o;
       o.clusters = set.labelCount;
       o.descriptorCache = cache;
+      if (const char* seed = std::getenv("COSEG_TUNE_SEED")) o.seed = std::strtoull(seed, nullptr, 10);
       all.at(name).apply(o);
       std::vector<PreparedShape> own;
       const std::vector<PreparedShape>* prepared = &base;
@@ -279,7 +320,11 @@ int main(int argc, char** argv) {
         RunOptions ot = o;
         ot.clusters = next;
         initialAccuracy = score(start);
-        acc = score(refinePrepared(*prepared, start, ot).labels);
+        const RefineResult rr = refinePrepared(*prepared, start, ot);
+        acc = score(rr.labels);
+        if (!rr.iterations.empty())
+          std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), rr.iterations.back().energy,
+                       100 * acc);
       } else {
         CoSegmentation r;
         if (variant.restarts.empty()) {
@@ -303,6 +348,9 @@ int main(int argc, char** argv) {
         }
         initialAccuracy = r.initialAccuracy;
         acc = score(r.labels);
+        if (!r.iterations.empty())
+          std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), r.iterations.back().energy,
+                       100 * acc);
         if (variant.second) {
           RunOptions o2 = o;
           variant.second(o2);

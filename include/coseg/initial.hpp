@@ -49,6 +49,9 @@ struct InitialShape {
   const FaceDescriptors* descriptors = nullptr;
   /// The shape's over-segmentation.
   const OverSegmentation* patches = nullptr;
+  /// The shape's dual graph, for InitialOptions::adjacency (a shape without
+  /// one gets no adjacency terms).
+  const DualGraph* graph = nullptr;
 };
 
 struct InitialOptions {
@@ -88,6 +91,16 @@ struct InitialOptions {
   /// least k-way normalized cut (sum over clusters of cut / volume) until k
   /// remain. 1 = plain normalized cuts into k.
   double overCluster = 1.0;
+  /// Weight of the adjacency of two patches of the same shape, added to
+  /// their affinity: adjacency * b_pq^2, b_pq the length-weighted mean over
+  /// their shared boundary of 1 / (1 + D(e)) (patches.hpp's edge affinity
+  /// over the edge length): near 1 across smooth surface, near 0 along a
+  /// concave crease. It ties the patches of one part together where they
+  /// meet smoothly. 0 = Eq. 3 alone (the default). Measured on PSB
+  /// (docs/tuning.md round 8, with the round-8 refinement): at 2 the initial
+  /// accuracy rises from 60.3% to 64.6%, but the final one falls from 76.3%
+  /// to 75.8% (mean of seeds 1-3; Ant 76.5% -> 66.4% at every seed).
+  double adjacency = 0.0;
   uint64_t seed = 1;
 };
 

@@ -11,10 +11,14 @@
 /// until little area changes label or `maxIterations` is reached.
 ///
 /// Choices where the paper is silent:
-/// - Features: each column is standardized over the whole set (area-weighted
-///   mean and standard deviation), then multiplied by its kind's weight
+/// - Features: each column is standardized on each shape (its area-weighted
+///   mean and standard deviation on that shape; `standardizePerShape`, or
+///   over the whole set without it), then multiplied by its kind's weight
 ///   divided by sqrt(#columns of that kind), so that a kind's total variance
 ///   is weight^2 whether it has one column (SDF) or many (shape-context bins).
+///   Per shape, a cluster cannot follow one shape's offset or spread: on PSB
+///   the clusters otherwise drift towards groups of whole shapes (docs/tuning.md
+///   round 8).
 ///   Note that a full-covariance GMM is affine invariant: scaling columns
 ///   changes log p(f|c) by the same constant for every cluster, so the weights
 ///   act only through the k-means++ seeding and the covariance ridge.
@@ -67,8 +71,11 @@ struct RefineOptions {
   /// are dropped by default and the HKS added at 0.7, as in the initial stage
   /// (InitialOptions::weights, docs/tuning.md rounds 5 and 7): 73.3% mean
   /// accuracy on PSB against 69.2% without the HKS and 63.9% with CF and SC.
-  /// A column of weight 0 is constant and carries nothing.
-  std::array<double, kDescriptorKinds> weights = {0.3, 0.0, 0.7, 0.0, 0.7, 0.7};
+  /// The AGD is dropped here too (round 8): its level sets cut limbs across
+  /// (plier handles, airplane wings and noses), and without it, with per-shape
+  /// standardization, the mean rose to 76.1% (two seeds). The AGD stays in
+  /// the initial stage. A column of weight 0 is constant and carries nothing.
+  std::array<double, kDescriptorKinds> weights = {0.0, 0.0, 0.7, 0.0, 0.7, 0.7};
   /// GMM per cluster (Eq. 4). Its seed is replaced by one derived from
   /// `seed`, the iteration and the cluster. The paper uses K = 3
   /// components; one full-covariance Gaussian per cluster measured better on
@@ -107,6 +114,10 @@ struct RefineOptions {
   double minBend = 1e-3;
   /// Factor on the bend of convex edges before Eq. 7 (1 = the paper's Eq. 7).
   double convexBendScale = 1.0;
+  /// Exponent p on Eq. 7's cost, normalized to keep a flat edge's cost:
+  /// c' = c_flat (c / c_flat)^p with c_flat = -ln(minBend / pi). p > 1 makes
+  /// creases cheaper to cut relative to smooth surface; 1 = Eq. 7.
+  double bendExponent = 1.0;
   /// Iterations at most (paper: 5).
   int maxIterations = 5;
   /// Stop when the area that changed label in an iteration is below this
@@ -117,6 +128,33 @@ struct RefineOptions {
   /// Stop once the scorer reports at least this (the paper stops at 0.9,
   /// which needs ground truth); the default never stops on it.
   double accuracyTarget = 2.0;
+  /// Split-and-merge moves (beyond the paper; Ueda et al. 2000's SMEM on
+  /// the labeling), off by default. After the iterations have settled, up to
+  /// `splitMergeCandidates` moves are tried, each merging the two clusters
+  /// whose posteriors overlap most (area-weighted P_a . P_b / |P_a| |P_b|)
+  /// and splitting, by a two-Gaussian fit, the cluster whose log-likelihood
+  /// that fit raises most (a cluster that lost all its faces is refilled by
+  /// such a split first). Each is refined for `splitMergeIterations`
+  /// iterations; the one of least energy is kept if its energy is below the
+  /// current one, with no fewer active clusters and no fewer (cluster,
+  /// shape) pairs where the cluster holds >= 2% of the shape's area. Up to
+  /// `splitMergeRounds` rounds; their iterations are appended to the records.
+  /// Why the guard: the energy (-ln of posteriors) is lowest when clusters
+  /// are groups of whole shapes; unguarded, the moves found such labelings
+  /// (PSB Chair: energy 245k -> 34k, accuracy 84% -> 50%). Guarded, they
+  /// rarely fire on PSB (docs/tuning.md round 8), hence off.
+  int splitMergeCandidates = 0;
+  /// Standardize every feature column on each shape (its own area-weighted
+  /// mean and standard deviation) instead of over the whole set, so that
+  /// no cluster can follow a shape's offset (see above; round 8).
+  bool standardizePerShape = true;
+  /// Weigh every shape the same in the cluster models, the priors and the
+  /// feature standardization (face areas scaled by mean shape area / shape
+  /// area), instead of by its absolute area: PSB shapes of one category
+  /// differ up to 4x in area.
+  bool equalShapeWeights = false;
+  int splitMergeRounds = 2;
+  int splitMergeIterations = 3;
   AlphaExpansionOptions expansion;
   uint64_t seed = 1;
 };
@@ -162,7 +200,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
 std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOptions& options);
 
 /// The features as the GMMs see them: per shape, #T x d, each column
-/// standardized over the whole set (area-weighted) and weighted by kind.
+/// standardized on that shape or over the whole set (standardizePerShape;
+/// area-weighted) and weighted by kind.
 /// \throw InvalidInput as refine.
 std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options);
 

@@ -10,6 +10,7 @@
 #include <limits>
 #include <numeric>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -37,6 +38,8 @@ void validate(const std::vector<InitialShape>& shapes, const InitialOptions& o) 
     throw InvalidInput("initialCoSegmentation: options.sameShapeAffinity must be in [0, 1]");
   if (!(o.overCluster >= 1) || !std::isfinite(o.overCluster))
     throw InvalidInput("initialCoSegmentation: options.overCluster must be finite and >= 1");
+  if (!(o.adjacency >= 0) || !std::isfinite(o.adjacency))
+    throw InvalidInput("initialCoSegmentation: options.adjacency must be finite and >= 0");
   const InitialShape& first = shapes[0];
   for (std::size_t s = 0; s < shapes.size(); ++s) {
     const InitialShape& sh = shapes[s];
@@ -52,6 +55,9 @@ void validate(const std::vector<InitialShape>& shapes, const InitialOptions& o) 
         static_cast<int>(sh.descriptors->kinds.size()) != sh.descriptors->columns())
       throw InvalidInput(shapeName(s) + ": descriptor columns differ from shape 0's (or kinds missing)");
     if (sh.patches->patchCount < 1) throw InvalidInput(shapeName(s) + " has no patches");
+    if (sh.graph && sh.graph->nodeCount() != nt)
+      throw InvalidInput(shapeName(s) + ": its dual graph has " + std::to_string(sh.graph->nodeCount()) +
+                         " nodes for " + std::to_string(nt) + " triangles");
     std::vector<char> used(sh.patches->patchCount, 0);
     for (Eigen::Index t = 0; t < nt; ++t) {
       const int p = sh.patches->patchOfTriangle[t];
@@ -71,6 +77,36 @@ void validate(const std::vector<InitialShape>& shapes, const InitialOptions& o) 
     for (int p = 0; p < sh.patches->patchCount; ++p)
       if (!used[p]) throw InvalidInput(shapeName(s) + ": patch " + std::to_string(p) + " has no triangles");
   }
+}
+
+// Adjacent patch pairs (p < q, shape-local ids) with b_pq: the
+// length-weighted mean over their shared boundary of the edge affinity over
+// the edge length, 1 / (1 + D(e)) (patches.hpp).
+struct PatchContact {
+  int p, q;
+  double smooth;
+};
+
+std::vector<PatchContact> patchContacts(const InitialShape& sh) {
+  const DualGraph& g = *sh.graph;
+  const Eigen::VectorXd w = dualEdgeAffinity(g);
+  const Eigen::VectorXi& pot = sh.patches->patchOfTriangle;
+  std::vector<std::pair<std::pair<int, int>, std::pair<double, double>>> acc;  // ((p, q), (sum w, sum length))
+  for (std::size_t e = 0; e < g.edges.size(); ++e) {
+    const int p = pot[g.edges[e].a], q = pot[g.edges[e].b];
+    if (p == q || !(g.edges[e].length > 0)) continue;
+    acc.push_back({{std::min(p, q), std::max(p, q)}, {w[static_cast<Eigen::Index>(e)], g.edges[e].length}});
+  }
+  std::sort(acc.begin(), acc.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::vector<PatchContact> out;
+  for (std::size_t i = 0; i < acc.size();) {
+    std::size_t j = i;
+    double sw = 0, sl = 0;
+    for (; j < acc.size() && acc[j].first == acc[i].first; ++j) sw += acc[j].second.first, sl += acc[j].second.second;
+    out.push_back({acc[i].first.first, acc[i].first.second, sw / sl});
+    i = j;
+  }
+  return out;
 }
 
 // Area-weighted quantile of (value, weight) pairs sorted by value.
@@ -269,6 +305,18 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     return d;
   };
 
+  // Same-shape adjacency terms, in global patch ids: (i, j, adjacency * b^2).
+  std::vector<std::tuple<int, int, double>> contacts;
+  if (o.adjacency > 0) {
+    std::vector<std::vector<PatchContact>> per(S);
+    tbb::parallel_for(0, S, [&](int s) {
+      if (shapes[s].graph) per[s] = patchContacts(shapes[s]);
+    });
+    for (int s = 0; s < S; ++s)
+      for (const auto& c : per[s])
+        contacts.emplace_back(firstPatch[s] + c.p, firstPatch[s] + c.q, o.adjacency * c.smooth * c.smooth);
+  }
+
   const int scaleK = std::min(o.scaleNeighbor, n - 1);
   SpectralEigenOptions eigenOptions;
   eigenOptions.denseSolveLimit = 1000;
@@ -317,6 +365,10 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
       }
     });
     Dm.resize(0, 0);
+    for (const auto& [i, j, a] : contacts) {
+      W(i, j) += a;
+      W(j, i) += a;
+    }
     eig = normalizedLaplacianEigenpairs(W, wanted, eigenOptions);
     if (over > K) denseAffinity = std::move(W);
   } else {
@@ -347,6 +399,10 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
       double a = std::exp(-fastDistance(i, j) / (2 * sigma[i] * sigma[j]));
       if (o.areaWeighted) a *= patchWeight[i] * patchWeight[j];
       if (shapeOf[i] == shapeOf[j]) a *= o.sameShapeAffinity;
+      trip.emplace_back(i, j, a);
+      trip.emplace_back(j, i, a);
+    }
+    for (const auto& [i, j, a] : contacts) {  // summed with any kNN entry of the same pair
       trip.emplace_back(i, j, a);
       trip.emplace_back(j, i, a);
     }

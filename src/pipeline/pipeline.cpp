@@ -240,7 +240,7 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
   if (progress) progress("initial", 0, 1);
   std::vector<InitialShape> initialShapes(n);
   for (int i = 0; i < n; ++i)
-    initialShapes[i] = InitialShape{&prepared[i].graph.area, &prepared[i].descriptors, &prepared[i].patches};
+    initialShapes[i] = InitialShape{&prepared[i].graph.area, &prepared[i].descriptors, &prepared[i].patches, &prepared[i].graph};
   InitialOptions io = options.initial;
   io.clusters = options.clusters;
   io.seed = options.seed;

@@ -33,6 +33,10 @@ void validateOptions(const RefineOptions& o) {
     throw InvalidInput("RefineOptions.maxIterations is " + std::to_string(o.maxIterations) + ", must be >= 0");
   if (!(o.changedAreaThreshold >= 0)) throw InvalidInput("RefineOptions.changedAreaThreshold must be >= 0");
   if (!(o.epsilon > 0) || !std::isfinite(o.epsilon)) throw InvalidInput("RefineOptions.epsilon must be finite and > 0");
+  if (!(o.bendExponent > 0) || !std::isfinite(o.bendExponent))
+    throw InvalidInput("RefineOptions.bendExponent must be finite and > 0");
+  if (o.splitMergeCandidates < 0 || o.splitMergeRounds < 0 || o.splitMergeIterations < 1)
+    throw InvalidInput("RefineOptions: splitMergeCandidates and splitMergeRounds must be >= 0, splitMergeIterations >= 1");
 }
 
 void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions& o) {
@@ -63,9 +67,49 @@ void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions&
                        " entries, the features have " + std::to_string(columns) + " columns");
 }
 
+// The state after a run of iterations: labels, records, and the last
+// iteration's models (for the active clusters, in increasing id order).
+struct Pass {
+  std::vector<Eigen::VectorXi> labels;
+  std::vector<IterationRecord> records;
+  std::vector<std::optional<GaussianMixture>> models;
+  std::vector<int> active;
+  Eigen::VectorXd logPrior;
+};
+
+// Merge cluster `from` into `into` (none if into < 0: `from` is a cluster
+// that lost its faces), then give the faces of `split` for which `component`
+// is 1 the label `from`.
+struct SplitMergeMove {
+  int into, from, split;
+  std::vector<Eigen::VectorXi> component;  // per shape, per face: 0 or 1 (faces of `split` only)
+};
+
+struct ClusterRows {
+  Eigen::MatrixXd X;
+  Eigen::VectorXd w;
+};
+
 /// The set's total area (uniform weights if it has none).
 Eigen::VectorXd faceWeights(const DualGraph& g, bool uniform) {
   return uniform ? Eigen::VectorXd::Ones(g.nodeCount()) : Eigen::VectorXd(g.area.cwiseMax(0.0));
+}
+
+/// Per shape, per face: the area, or with `equal` the area times
+/// (mean shape area / this shape's area), so that every shape weighs the same.
+std::vector<Eigen::VectorXd> shapeFaceWeights(const std::vector<RefineShape>& shapes, bool equal) {
+  std::vector<Eigen::VectorXd> out;
+  double total = 0;
+  for (const RefineShape& s : shapes) {
+    out.push_back(s.graph->area.cwiseMax(0.0));
+    total += out.back().sum();
+  }
+  if (equal && total > 0) {
+    const double mean = total / static_cast<double>(shapes.size());
+    for (auto& a : out)
+      if (a.sum() > 0) a *= mean / a.sum();
+  }
+  return out;
 }
 
 }  // namespace
@@ -77,23 +121,28 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
   double totalArea = 0;
   for (const RefineShape& s : shapes) totalArea += s.graph->area.cwiseMax(0.0).sum();
   const bool uniform = !(totalArea > 0);
+  const std::vector<Eigen::VectorXd> area = shapeFaceWeights(shapes, options.equalShapeWeights);
 
   // Area-weighted mean and standard deviation over every face of the set
-  // (two passes, summed in shape order).
-  Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(d);
-  double weightSum = 0;
-  for (const RefineShape& s : shapes) {
-    const Eigen::VectorXd w = faceWeights(*s.graph, uniform);
-    mean += w.transpose() * *s.features;
-    weightSum += w.sum();
-  }
-  mean /= weightSum;
-  Eigen::RowVectorXd variance = Eigen::RowVectorXd::Zero(d);
-  for (const RefineShape& s : shapes) {
-    const Eigen::VectorXd w = faceWeights(*s.graph, uniform);
-    variance += w.transpose() * (s.features->rowwise() - mean).array().square().matrix();
-  }
-  variance /= weightSum;
+  // (two passes, summed in shape order), or of each shape alone.
+  auto moments = [&](size_t first, size_t last) {
+    Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(d);
+    double weightSum = 0;
+    for (size_t i = first; i < last; ++i) {
+      const Eigen::VectorXd w = uniform ? faceWeights(*shapes[i].graph, true) : area[i];
+      mean += w.transpose() * *shapes[i].features;
+      weightSum += w.sum();
+    }
+    mean /= weightSum;
+    Eigen::RowVectorXd variance = Eigen::RowVectorXd::Zero(d);
+    for (size_t i = first; i < last; ++i) {
+      const Eigen::VectorXd w = uniform ? faceWeights(*shapes[i].graph, true) : area[i];
+      variance += w.transpose() * (shapes[i].features->rowwise() - mean).array().square().matrix();
+    }
+    variance /= weightSum;
+    return std::make_pair(mean, variance);
+  };
+  const auto [mean, variance] = moments(0, shapes.size());
 
   // Kind weight w spread over the kind's m columns as w / sqrt(m).
   std::array<int, kDescriptorKinds> columnsOfKind{};
@@ -111,8 +160,21 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
   }
   std::vector<Eigen::MatrixXd> out;
   out.reserve(shapes.size());
-  for (const RefineShape& s : shapes)
-    out.push_back(((s.features->rowwise() - mean).array().rowwise() * scale.array()).matrix());
+  for (size_t i = 0; i < shapes.size(); ++i) {
+    if (!options.standardizePerShape) {
+      out.push_back(((shapes[i].features->rowwise() - mean).array().rowwise() * scale.array()).matrix());
+      continue;
+    }
+    // Each shape to its own mean and standard deviation (columns constant on
+    // the shape only centred), then the set-wide kind weights.
+    const auto [m, v] = moments(i, i + 1);
+    Eigen::RowVectorXd own(d);
+    for (Eigen::Index c = 0; c < d; ++c) {
+      const double sd = std::sqrt(v[c]);
+      own[c] = scale[c] == 0 ? 0.0 : (sd > 1e-12 * std::max(1.0, std::abs(m[c])) ? scale[c] * std::sqrt(variance[c]) / sd : 0.0);
+    }
+    out.push_back(((shapes[i].features->rowwise() - m).array().rowwise() * own.array()).matrix());
+  }
   return out;
 }
 
@@ -134,7 +196,12 @@ std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOp
     double theta = e.convex ? e.bend * options.convexBendScale : e.bend;
     theta = std::min(kPi, std::max(theta, options.minBend));
     // Eq. 7: -ln(theta / pi) * e_uv, omega of Eq. 5 folded in.
-    const double weight = omega * -std::log(theta / kPi) * (e.length / meanLength);
+    double cost = -std::log(theta / kPi);
+    if (options.bendExponent != 1.0) {  // same cost on flat edges, less along creases
+      const double flat = -std::log(options.minBend / kPi);
+      cost = flat * std::pow(cost / flat, options.bendExponent);
+    }
+    const double weight = omega * cost * (e.length / meanLength);
     edges.push_back({e.a, e.b, weight});
   }
   return edges;
@@ -167,111 +234,276 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   const std::vector<Eigen::MatrixXd> features = refineFeatures(shapes, options);
   const Eigen::Index d = features[0].cols();
   const size_t shapeCount = shapes.size();
+  // Face weights: areas, each shape scaled to the mean shape area with
+  // equalShapeWeights.
+  const std::vector<Eigen::VectorXd> area = shapeFaceWeights(shapes, options.equalShapeWeights);
   std::vector<std::vector<WeightedEdge>> edges(shapeCount);
   double totalArea = 0;
   for (size_t s = 0; s < shapeCount; ++s) {
     edges[s] = smoothnessEdges(*shapes[s].graph, options);
-    totalArea += shapes[s].graph->area.cwiseMax(0.0).sum();
+    totalArea += area[s].sum();
   }
 
-  RefineResult result;
-  result.labels = initialLabels;
-  std::vector<bool> dropped(clusters, false);
-  for (int iteration = 0; iteration < options.maxIterations; ++iteration) {
-    // 1. One GMM per cluster on its faces (of positive area) across the set,
-    //    area weighted (Eq. 4). Rows are gathered in shape then face order.
-    std::vector<double> clusterArea(clusters, 0.0);
-    std::vector<Eigen::Index> clusterRows(clusters, 0);
+  // The faces (of positive area) labeled c, in shape then face order.
+  auto gatherCluster = [&](const std::vector<Eigen::VectorXi>& labels, int c, Eigen::Index count) {
+    ClusterRows rows{Eigen::MatrixXd(count, d), Eigen::VectorXd(count)};
+    Eigen::Index row = 0;
     for (size_t s = 0; s < shapeCount; ++s)
-      for (Eigen::Index t = 0; t < result.labels[s].size(); ++t) {
-        const int c = result.labels[s][t];
-        const double a = shapes[s].graph->area[t];
-        if (c >= 0 && a > 0) clusterArea[c] += a, ++clusterRows[c];
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+        const double a = area[s][t];
+        if (labels[s][t] == c && a > 0) {
+          rows.X.row(row) = features[s].row(t);
+          rows.w[row] = a;
+          ++row;
+        }
       }
-    std::vector<int> active;  // cluster ids with a model, in increasing order
-    for (int c = 0; c < clusters; ++c) {
-      if (clusterRows[c] == 0) dropped[c] = true;  // an empty cluster stays dropped
-      if (!dropped[c]) active.push_back(c);
-    }
-    if (active.empty()) throw SolverError("refine: no cluster has a face of positive area");
-    const int k = static_cast<int>(active.size());
-    std::vector<std::optional<GaussianMixture>> models(k);
+    return rows;
+  };
+
+  // Split-and-merge candidates from a pass's last models, best first: pairs by
+  // the overlap of their posteriors (Ueda et al. 2000: P_a . P_b / |P_a| |P_b|
+  // over the faces, area weighted), each with the other cluster whose
+  // two-Gaussian fit gains the most log-likelihood over its one-Gaussian fit.
+  auto rankMoves = [&](const Pass& pass, int round) {
+    const int k = static_cast<int>(pass.active.size());
+    std::vector<SplitMergeMove> moves;
+    if (k < 1) return moves;
+    std::vector<Eigen::MatrixXd> gram(shapeCount, Eigen::MatrixXd::Zero(k, k));
+    tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
+      Eigen::MatrixXd P(features[s].rows(), k);
+      for (int j = 0; j < k; ++j) P.col(j) = pass.models[j]->logDensity(features[s]).array() + pass.logPrior[j];
+      for (Eigen::Index t = 0; t < P.rows(); ++t) {
+        const double mx = P.row(t).maxCoeff();
+        P.row(t) = (P.row(t).array() - mx).exp();
+        P.row(t) /= P.row(t).sum();
+      }
+      const Eigen::VectorXd a = area[s];
+      gram[s] = P.transpose() * a.asDiagonal() * P;
+    });
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k, k);
+    for (const auto& g : gram) G += g;
+    std::vector<double> gain(k, -std::numeric_limits<double>::infinity());
+    std::vector<std::optional<GaussianMixture>> two(k);
     tbb::parallel_for(0, k, [&](int j) {
-      const int c = active[j];
-      Eigen::MatrixXd X(clusterRows[c], d);
-      Eigen::VectorXd w(clusterRows[c]);
-      Eigen::Index row = 0;
+      Eigen::Index count = 0;
       for (size_t s = 0; s < shapeCount; ++s)
-        for (Eigen::Index t = 0; t < result.labels[s].size(); ++t) {
-          const double a = shapes[s].graph->area[t];
-          if (result.labels[s][t] == c && a > 0) {
-            X.row(row) = features[s].row(t);
-            w[row] = a;
-            ++row;
+        for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
+          if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) ++count;
+      if (count < 4) return;
+      const ClusterRows rows = gatherCluster(pass.labels, pass.active[j], count);
+      GmmOptions g = options.gmm;
+      g.seed = detail::deriveSeed(detail::deriveSeed(options.seed, 0x5B117ull + static_cast<std::uint64_t>(round)),
+                                  static_cast<std::uint64_t>(pass.active[j]));
+      g.components = 1;
+      const GaussianMixture one = GaussianMixture::fit(rows.X, rows.w, g);
+      g.components = 2;
+      two[j] = GaussianMixture::fit(rows.X, rows.w, g);
+      if (two[j]->components() == 2) gain[j] = two[j]->logLikelihood() - one.logLikelihood();
+    });
+    auto splitOf = [&](SplitMergeMove& move, int split) {
+      move.split = pass.active[split];
+      move.component.resize(shapeCount);
+      for (size_t s = 0; s < shapeCount; ++s) {
+        const Eigen::MatrixXd r = two[split]->componentLogDensity(features[s]);
+        move.component[s] = Eigen::VectorXi::Zero(r.rows());
+        for (Eigen::Index t = 0; t < r.rows(); ++t) move.component[s][t] = r(t, 1) > r(t, 0) ? 1 : 0;
+      }
+    };
+    // A cluster that lost all its faces: first, splits into its free id.
+    int freeId = -1;
+    for (int c = 0; c < clusters && freeId < 0; ++c)
+      if (std::find(pass.active.begin(), pass.active.end(), c) == pass.active.end()) freeId = c;
+    if (freeId >= 0) {
+      std::vector<int> order;
+      for (int j = 0; j < k; ++j)
+        if (std::isfinite(gain[j])) order.push_back(j);
+      std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return gain[x] > gain[y]; });
+      for (int j : order) {
+        if (static_cast<int>(moves.size()) >= options.splitMergeCandidates) return moves;
+        SplitMergeMove move;
+        move.into = -1;
+        move.from = freeId;
+        splitOf(move, j);
+        moves.push_back(std::move(move));
+      }
+    }
+    std::vector<std::pair<double, std::pair<int, int>>> pairs;
+    for (int a = 0; a < k; ++a)
+      for (int b = a + 1; b < k; ++b)
+        if (G(a, a) > 0 && G(b, b) > 0) pairs.push_back({-G(a, b) / std::sqrt(G(a, a) * G(b, b)), {a, b}});
+    std::sort(pairs.begin(), pairs.end());
+    for (const auto& [overlap, ab] : pairs) {
+      int split = -1;
+      for (int j = 0; j < k; ++j)
+        if (j != ab.first && j != ab.second && std::isfinite(gain[j]) && (split < 0 || gain[j] > gain[split])) split = j;
+      if (split < 0) continue;
+      SplitMergeMove move;
+      // The bigger of the pair keeps its id.
+      const bool firstBigger = G(ab.first, ab.first) >= G(ab.second, ab.second);
+      move.into = pass.active[firstBigger ? ab.first : ab.second];
+      move.from = pass.active[firstBigger ? ab.second : ab.first];
+      splitOf(move, split);
+      moves.push_back(std::move(move));
+      if (static_cast<int>(moves.size()) >= options.splitMergeCandidates) break;
+    }
+    return moves;
+  };
+  auto applyMove = [&](const std::vector<Eigen::VectorXi>& labels, const SplitMergeMove& m) {
+    std::vector<Eigen::VectorXi> out = labels;
+    for (size_t s = 0; s < shapeCount; ++s)
+      for (Eigen::Index t = 0; t < out[s].size(); ++t) {
+        if (m.into >= 0 && out[s][t] == m.from) out[s][t] = m.into;
+        else if (out[s][t] == m.split && m.component[s][t] == 1) out[s][t] = m.from;
+      }
+    return out;
+  };
+
+  // One pass of the paper's iteration from `start`: fit, label, refit, ...
+  // `salt` 0 gives the seeds of the plain method; split-and-merge trials use others.
+  auto runPass = [&](std::vector<Eigen::VectorXi> start, int iterations, std::uint64_t salt) {
+    Pass pass;
+    pass.labels = std::move(start);
+    const std::uint64_t base = salt == 0 ? options.seed : detail::deriveSeed(options.seed, 0x5EED0000ull + salt);
+    std::vector<bool> dropped(clusters, false);
+    for (int iteration = 0; iteration < iterations; ++iteration) {
+      // 1. One GMM per cluster on its faces (of positive area) across the set,
+      //    area weighted (Eq. 4). Rows are gathered in shape then face order.
+      std::vector<double> clusterArea(clusters, 0.0);
+      std::vector<Eigen::Index> clusterRows(clusters, 0);
+      for (size_t s = 0; s < shapeCount; ++s)
+        for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t) {
+          const int c = pass.labels[s][t];
+          const double a = area[s][t];
+          if (c >= 0 && a > 0) clusterArea[c] += a, ++clusterRows[c];
+        }
+      std::vector<int> active;  // cluster ids with a model, in increasing order
+      for (int c = 0; c < clusters; ++c) {
+        if (clusterRows[c] == 0) dropped[c] = true;  // an empty cluster stays dropped
+        if (!dropped[c]) active.push_back(c);
+      }
+      if (active.empty()) throw SolverError("refine: no cluster has a face of positive area");
+      const int k = static_cast<int>(active.size());
+      std::vector<std::optional<GaussianMixture>> models(k);
+      tbb::parallel_for(0, k, [&](int j) {
+        const int c = active[j];
+        const ClusterRows rows = gatherCluster(pass.labels, c, clusterRows[c]);
+        GmmOptions gmm = options.gmm;
+        gmm.seed = detail::deriveSeed(detail::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
+                                      static_cast<std::uint64_t>(c));
+        models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
+      });
+      Eigen::VectorXd logPrior(k);
+      double activeArea = 0;
+      for (int j = 0; j < k; ++j) activeArea += clusterArea[active[j]];
+      for (int j = 0; j < k; ++j)
+        logPrior[j] = options.prior == ClusterPrior::Area ? std::log(clusterArea[active[j]] / activeArea) : 0.0;
+      std::vector<int> indexOf(clusters, -1);
+      for (int j = 0; j < k; ++j) indexOf[active[j]] = j;
+
+      // 2-3. Each shape alone: p(c | v), the data term (Eq. 6), alpha-expansion.
+      std::vector<Eigen::VectorXi> next(shapeCount);
+      std::vector<double> energy(shapeCount, 0.0), changed(shapeCount, 0.0);
+      tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
+        const Eigen::Index n = features[s].rows();
+        Eigen::MatrixXd logPosterior(n, k);
+        for (int j = 0; j < k; ++j) logPosterior.col(j) = models[j]->logDensity(features[s]).array() + logPrior[j];
+        LabelingProblem problem;
+        problem.nodes = static_cast<int>(n);
+        problem.labels = k;
+        problem.dataCost.resize(n, k);
+        Eigen::VectorXi from(n);
+        for (Eigen::Index t = 0; t < n; ++t) {
+          const double mx = logPosterior.row(t).maxCoeff();
+          const double lse = mx + std::log((logPosterior.row(t).array() - mx).exp().sum());
+          for (int j = 0; j < k; ++j)
+            problem.dataCost(t, j) = -std::log(std::exp(logPosterior(t, j) - lse) + options.epsilon);
+          const int current = pass.labels[s][t];
+          if (current >= 0 && indexOf[current] >= 0) {
+            from[t] = indexOf[current];
+          } else {  // unlabeled, or in a dropped cluster: start from the most probable
+            Eigen::Index best;
+            logPosterior.row(t).maxCoeff(&best);
+            from[t] = static_cast<int>(best);
           }
         }
-      GmmOptions gmm = options.gmm;
-      gmm.seed = detail::deriveSeed(detail::deriveSeed(options.seed, static_cast<std::uint64_t>(iteration)),
-                                    static_cast<std::uint64_t>(c));
-      models[j] = GaussianMixture::fit(X, w, gmm);
-    });
-    Eigen::VectorXd logPrior(k);
-    double activeArea = 0;
-    for (int j = 0; j < k; ++j) activeArea += clusterArea[active[j]];
-    for (int j = 0; j < k; ++j)
-      logPrior[j] = options.prior == ClusterPrior::Area ? std::log(clusterArea[active[j]] / activeArea) : 0.0;
-    std::vector<int> indexOf(clusters, -1);
-    for (int j = 0; j < k; ++j) indexOf[active[j]] = j;
-
-    // 2-3. Each shape alone: p(c | v), the data term (Eq. 6), alpha-expansion.
-    std::vector<Eigen::VectorXi> next(shapeCount);
-    std::vector<double> energy(shapeCount, 0.0), changed(shapeCount, 0.0);
-    tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
-      const Eigen::Index n = features[s].rows();
-      Eigen::MatrixXd logPosterior(n, k);
-      for (int j = 0; j < k; ++j) logPosterior.col(j) = models[j]->logDensity(features[s]).array() + logPrior[j];
-      LabelingProblem problem;
-      problem.nodes = static_cast<int>(n);
-      problem.labels = k;
-      problem.dataCost.resize(n, k);
-      Eigen::VectorXi start(n);
-      for (Eigen::Index t = 0; t < n; ++t) {
-        const double mx = logPosterior.row(t).maxCoeff();
-        const double lse = mx + std::log((logPosterior.row(t).array() - mx).exp().sum());
-        for (int j = 0; j < k; ++j)
-          problem.dataCost(t, j) = -std::log(std::exp(logPosterior(t, j) - lse) + options.epsilon);
-        const int current = result.labels[s][t];
-        if (current >= 0 && indexOf[current] >= 0) {
-          start[t] = indexOf[current];
-        } else {  // unlabeled, or in a dropped cluster: start from the most probable
-          Eigen::Index best;
-          logPosterior.row(t).maxCoeff(&best);
-          start[t] = static_cast<int>(best);
+        problem.edges = edges[s];
+        const AlphaExpansionResult cut = alphaExpansion(problem, from, options.expansion);
+        next[s].resize(n);
+        double changedArea = 0;
+        for (Eigen::Index t = 0; t < n; ++t) {
+          next[s][t] = active[cut.labels[t]];
+          if (next[s][t] != pass.labels[s][t]) changedArea += std::max(0.0, area[s][t]);
         }
-      }
-      problem.edges = edges[s];
-      const AlphaExpansionResult cut = alphaExpansion(problem, start, options.expansion);
-      next[s].resize(n);
-      double changedArea = 0;
-      for (Eigen::Index t = 0; t < n; ++t) {
-        next[s][t] = active[cut.labels[t]];
-        if (next[s][t] != result.labels[s][t]) changedArea += std::max(0.0, shapes[s].graph->area[t]);
-      }
-      energy[s] = cut.energy;
-      changed[s] = changedArea;
-    });
+        energy[s] = cut.energy;
+        changed[s] = changedArea;
+      });
 
-    IterationRecord record;
-    double changedArea = 0;
-    for (size_t s = 0; s < shapeCount; ++s) record.energy += energy[s], changedArea += changed[s];
-    record.changedArea = totalArea > 0 ? changedArea / totalArea : 0.0;
-    record.activeClusters = k;
-    result.labels = std::move(next);
-    record.accuracy = scorer ? scorer(result.labels) : std::numeric_limits<double>::quiet_NaN();
-    result.iterations.push_back(record);
-    if (record.changedArea < options.changedAreaThreshold) break;
-    if (scorer && record.accuracy >= options.accuracyTarget) break;
+      IterationRecord record;
+      double changedArea = 0;
+      for (size_t s = 0; s < shapeCount; ++s) record.energy += energy[s], changedArea += changed[s];
+      record.changedArea = totalArea > 0 ? changedArea / totalArea : 0.0;
+      record.activeClusters = k;
+      pass.labels = std::move(next);
+      record.accuracy = scorer ? scorer(pass.labels) : std::numeric_limits<double>::quiet_NaN();
+      pass.records.push_back(record);
+      pass.models = std::move(models);
+      pass.active = std::move(active);
+      pass.logPrior = std::move(logPrior);
+      if (record.changedArea < options.changedAreaThreshold) break;
+      if (scorer && record.accuracy >= options.accuracyTarget) break;
+    }
+    return pass;
+  };
+
+  // (cluster, shape) pairs where the cluster holds at least 2% of the shape's
+  // area: a move must not lower it, or clusters turn into groups of shapes.
+  auto presence = [&](const std::vector<Eigen::VectorXi>& labels) {
+    int count = 0;
+    std::vector<double> a(clusters);
+    for (size_t s = 0; s < shapeCount; ++s) {
+      std::fill(a.begin(), a.end(), 0.0);
+      double total = 0;
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+        const double at = std::max(0.0, area[s][t]);
+        total += at;
+        if (labels[s][t] >= 0) a[labels[s][t]] += at;
+      }
+      for (int c = 0; c < clusters; ++c) count += a[c] >= 0.02 * total && a[c] > 0;
+    }
+    return count;
+  };
+
+  Pass current = runPass(initialLabels, options.maxIterations, 0);
+  RefineResult result;
+  result.iterations = current.records;
+  // Split-and-merge moves (refine.hpp): a move merges the two clusters whose
+  // posteriors overlap most and splits the cluster a second Gaussian helps
+  // most; it is kept if, refined again, it lowers the energy without losing a
+  // cluster or (cluster, shape) presence.
+  for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
+    if (current.records.empty() || (scorer && current.records.back().accuracy >= options.accuracyTarget)) break;
+    const std::vector<SplitMergeMove> moves = rankMoves(current, round);
+    const double energyNow = current.records.back().energy;
+    const int activeNow = current.records.back().activeClusters;
+    const int presenceNow = presence(current.labels);
+    std::optional<Pass> winner;
+    double bestEnergy = energyNow - 1e-6 * std::abs(energyNow);
+    for (int m = 0; m < std::min<int>(options.splitMergeCandidates, static_cast<int>(moves.size())); ++m) {
+      Pass trial = runPass(applyMove(current.labels, moves[m]), options.splitMergeIterations,
+                           1 + static_cast<std::uint64_t>(round) * static_cast<std::uint64_t>(options.splitMergeCandidates) +
+                               static_cast<std::uint64_t>(m));
+      if (trial.records.empty()) continue;
+      const IterationRecord& last = trial.records.back();
+      if (last.activeClusters >= activeNow && last.energy < bestEnergy && presence(trial.labels) >= presenceNow) {
+        bestEnergy = last.energy;
+        winner = std::move(trial);
+      }
+    }
+    if (!winner) break;
+    current = std::move(*winner);
+    result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
   }
+  result.labels = std::move(current.labels);
   return result;
 }
 

@@ -62,7 +62,7 @@ struct Family {
   }
 };
 
-Family plantedFamily(int shapes, uint64_t seed) {
+Family plantedFamily(int shapes, uint64_t seed, double patchSpread = 0.5) {
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> patchCount(3, 8), faceCount(20, 60);
   std::uniform_real_distribution<double> areaOf(0.5, 2.0), shift(-0.06, 0.06);
@@ -78,7 +78,7 @@ Family plantedFamily(int shapes, uint64_t seed) {
       const int np = patchCount(rng);
       for (int p = 0; p < np; ++p, ++patch) {
         const int nf = faceCount(rng);
-        const double patchShift = 0.5 * noise(rng);
+        const double patchShift = patchSpread * noise(rng);
         for (int t = 0; t < nf; ++t) {
           a.push_back(areaOf(rng));
           pot.push_back(patch);
@@ -190,6 +190,64 @@ TEST(InitialCoSegmentation, OverClusteringMergesBackToThePlantedParts) {
   o.clusters = 4;
   o.sameShapeAffinity = 0;
   EXPECT_GE(bestAccuracy(f, coseg::initialCoSegmentation(f.view(), o), 4), 0.95);
+}
+
+// A chain dual graph over each shape's triangles in their order (grouped by
+// part, then patch): consecutive triangles share an edge of length 1, nearly
+// flat inside a part, a concave right angle where the part changes.
+std::vector<coseg::DualGraph> chainGraphs(const Family& f) {
+  std::vector<coseg::DualGraph> out;
+  for (std::size_t s = 0; s < f.area.size(); ++s) {
+    coseg::DualGraph g;
+    const int n = static_cast<int>(f.area[s].size());
+    g.area = f.area[s];
+    g.centroid = Eigen::MatrixXd::Zero(n, 3);
+    for (int t = 0; t < n; ++t) g.centroid(t, 0) = t;
+    for (int t = 0; t + 1 < n; ++t) {
+      coseg::DualEdge e;
+      e.a = t;
+      e.b = t + 1;
+      e.length = 1;
+      e.bend = f.part[s][t] == f.part[s][t + 1] ? 0.02 : 1.5707963;
+      g.edges.push_back(e);
+    }
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+
+// Same-shape adjacency (InitialOptions::adjacency): where patch histograms
+// alone blur the parts (a large spread of each patch's descriptors), tying the
+// patches that meet across smooth surface recovers them; the patches of one
+// part meet smoothly, different parts at creases.
+TEST(InitialCoSegmentation, AdjacencyAcrossSmoothBoundariesTiesThePatchesOfAPart) {
+  Family f = plantedFamily(12, 5, 6.0);
+  const std::vector<coseg::DualGraph> graphs = chainGraphs(f);
+  std::vector<coseg::InitialShape> view = f.view();
+  for (std::size_t s = 0; s < view.size(); ++s) view[s].graph = &graphs[s];
+  coseg::InitialOptions o;
+  o.clusters = 4;
+  o.adjacency = 0;
+  const double without = bestAccuracy(f, coseg::initialCoSegmentation(view, o), 4);
+  o.adjacency = 2;
+  const double with = bestAccuracy(f, coseg::initialCoSegmentation(view, o), 4);
+  RecordProperty("accuracy_without", std::to_string(without));
+  RecordProperty("accuracy_with", std::to_string(with));
+  EXPECT_LT(without, 0.9);
+  EXPECT_GE(with, 0.95);
+  // Shapes without a graph get no adjacency terms: the same as adjacency 0.
+  const coseg::InitialResult noGraphs = coseg::initialCoSegmentation(f.view(), o);
+  o.adjacency = 0;
+  const coseg::InitialResult zero = coseg::initialCoSegmentation(view, o);
+  for (std::size_t s = 0; s < view.size(); ++s) EXPECT_EQ(noGraphs.labels[s], zero.labels[s]);
+  // A graph that does not match the shape, or a negative weight: clear errors.
+  o.adjacency = 2;
+  std::vector<coseg::InitialShape> wrong = view;
+  wrong[1].graph = &graphs[0];
+  ASSERT_NE(graphs[0].nodeCount(), graphs[1].nodeCount());
+  EXPECT_THROW(coseg::initialCoSegmentation(wrong, o), coseg::InvalidInput);
+  o.adjacency = -1;
+  EXPECT_THROW(coseg::initialCoSegmentation(view, o), coseg::InvalidInput);
 }
 
 // clusters = 0: the eigengap choice is a heuristic (on this family it picks

@@ -49,11 +49,11 @@ TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
   const double initial = setAccuracy(meshes, truth, r.initialLabels);
   std::cout << syntheticKindName(GetParam()) << ": initial " << initial << ", final " << acc << "\n";
   // The target of the method is 95% on every kind; these floors record what
-  // the defaults reach today (seed 11, 2026-12-16: goblet 0.66, table 0.91,
-  // animal 0.83), so that a change that loses quality fails here. The
-  // goblet's cup splits along its AGD bands instead of at the stem (see the
-  // issue notes).
-  const double floor = GetParam() == SyntheticKind::Table ? 0.86 : GetParam() == SyntheticKind::Goblet ? 0.61 : 0.78;
+  // the defaults reach today (seed 11, 2026-12-16, session 3: goblet 0.67,
+  // table 0.98, animal 0.85; before it 0.66, 0.91, 0.83), so that a change
+  // that loses quality fails here. The goblet's cup splits along its AGD
+  // bands instead of at the stem (see the issue notes).
+  const double floor = GetParam() == SyntheticKind::Table ? 0.93 : GetParam() == SyntheticKind::Goblet ? 0.61 : 0.80;
   EXPECT_GE(acc, floor);
 }
 
@@ -109,7 +109,7 @@ TEST(Pipeline, RealCupSubset) {
   const auto r = coSegment(set.meshes, o);
   const double acc = setAccuracy(set.meshes, set.truth, r.labels);
   std::cout << "Cup x6: accuracy " << acc << "\n";
-  // Measured 0.815 with the defaults of 2026-12-16 (0.955 with those of
-  // 2026-12-14, which had no HKS; on all 20 Cup shapes 92.0% against 91.4%).
-  EXPECT_GE(acc, 0.77);
+  // Measured 0.940 with the defaults of 2026-12-16, session 3 (0.815 with
+  // those of the session before, 0.955 with those of 2026-12-14).
+  EXPECT_GE(acc, 0.89);
 }

@@ -5,7 +5,10 @@
 // standardized features) and determinism at any thread count.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include <tbb/global_control.h>
@@ -232,6 +235,75 @@ TEST(Refine, EmptyClusterIsDroppedAndUnlabeledFacesGetALabel) {
   EXPECT_GE(accuracy(r.labels, set.truth), 0.95);
 }
 
+// Accuracy under the best one-to-one map of 3 labels to the 3 regions.
+double bestOf3(const std::vector<Eigen::VectorXi>& labels, const std::vector<Eigen::VectorXi>& truth) {
+  std::array<int, 3> perm = {0, 1, 2};
+  double best = 0;
+  do {
+    std::vector<Eigen::VectorXi> mapped = labels;
+    for (auto& l : mapped)
+      for (Eigen::Index t = 0; t < l.size(); ++t) l[t] = perm[l[t]];
+    best = std::max(best, accuracy(mapped, truth));
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  return best;
+}
+
+TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
+  // Three parts on creased grids: part 0 (left; its lower and upper halves
+  // differ a little in feature 0), part 1 (right) and part 2 (a disc in part
+  // 1, far from it in feature 2). Start: the two halves of part 0 as clusters
+  // 0 and 1, parts 1 and 2 merged into cluster 2. The plain iteration keeps
+  // that structure; one split-and-merge move (merge 0 and 1, split 2) is the
+  // way out, and it lowers the energy.
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> normal;
+  PlantedSet set;
+  for (int side : {40, 36, 38}) {
+    set.graphs.push_back(gridDualGraph(side));
+    DualGraph& g = set.graphs.back();
+    const int n = g.nodeCount();
+    Eigen::VectorXi truth(n), initial(n);
+    Eigen::MatrixXd f(n, 3);
+    for (int t = 0; t < n; ++t) {
+      const double x = g.centroid(t, 0), y = g.centroid(t, 1);
+      const bool upper = y >= 0.5 * side;
+      int part = x < 0.45 * side ? 0 : 1;
+      if (std::hypot(x - 0.72 * side, y - 0.5 * side) < 0.2 * side) part = 2;
+      truth[t] = part;
+      initial[t] = part == 0 ? (upper ? 1 : 0) : 2;
+      f(t, 0) = (part == 0 && upper ? 1.5 : 0.0) + normal(rng);
+      f(t, 1) = (part == 0 ? 0.0 : 4.0) + normal(rng);
+      f(t, 2) = (part == 2 ? 4.0 : 0.0) + normal(rng);
+    }
+    for (auto& e : g.edges) {
+      const bool halves = truth[e.a] == 0 && truth[e.b] == 0 && initial[e.a] != initial[e.b];
+      e.bend = truth[e.a] != truth[e.b] || halves ? M_PI / 2 : 0.05;
+    }
+    set.features.push_back(f);
+    set.truth.push_back(truth);
+    set.initial.push_back(initial);
+  }
+  RefineOptions plain;
+  const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, plain);
+  EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
+  for (const auto& it : stuck.iterations) EXPECT_EQ(it.activeClusters, 3);
+  RefineOptions moves = plain;
+  moves.splitMergeCandidates = 3;
+  const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
+  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, moves, scorer);
+  EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
+  ASSERT_GT(fixed.iterations.size(), stuck.iterations.size());
+  EXPECT_LT(fixed.iterations.back().energy, stuck.iterations.back().energy);
+  for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
+  // Deterministic at any thread count.
+  coseg::RefineResult serial;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    serial = coseg::refine(set.shapes(), set.initial, moves, scorer);
+  }
+  for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == fixed.labels[s]);
+}
+
 TEST(Refine, DefaultOptionsRecoverRegionsThatMeetAtCreases) {
   const PlantedSet set = plantedSet({40, 32, 36}, 3, 8, 2.0, true);
   const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, RefineOptions{});
@@ -284,6 +356,7 @@ TEST(Refine, FeaturesAreStandardizedAndWeightedByKind) {
   }
   std::vector<RefineShape> shapes = {{&graphs[0], &features[0]}, {&graphs[1], &features[1]}};
   RefineOptions o;
+  o.standardizePerShape = false;  // over the whole set (per shape: the test below)
   o.columnKinds = {coseg::DescriptorKind::Agd, coseg::DescriptorKind::ShapeContext,
                    coseg::DescriptorKind::ShapeContext};
   o.weights = {0.3, 0.3, 0.7, 0.7, 0.7};  // the paper's weights for this stage
@@ -300,6 +373,42 @@ TEST(Refine, FeaturesAreStandardizedAndWeightedByKind) {
     EXPECT_NEAR(m, 0.0, 1e-12);
     EXPECT_NEAR(std::sqrt(v / w), expectedSd[c], 1e-12);
   }
+}
+
+TEST(Refine, PerShapeStandardizationRemovesEachShapesOffsetAndScale) {
+  // Shape 1 is shape 0 with its features shifted and stretched: standardized
+  // per shape, the two give the same features, each column with mean 0 and
+  // standard deviation equal to its kind's weight on each shape.
+  std::vector<DualGraph> graphs(2);
+  std::vector<Eigen::MatrixXd> features(2);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> normal;
+  const int n = 120;
+  for (int s = 0; s < 2; ++s) graphs[s].area = Eigen::VectorXd::LinSpaced(n, 0.2, 1.5);
+  features[0].resize(n, 2);
+  for (int t = 0; t < n; ++t) features[0].row(t) << normal(rng), 2 + normal(rng);
+  features[1] = features[0];
+  features[1].col(0) = 3 * features[1].col(0).array() + 10;
+  features[1].col(1) = 0.5 * features[1].col(1).array() - 4;
+  std::vector<RefineShape> shapes = {{&graphs[0], &features[0]}, {&graphs[1], &features[1]}};
+  RefineOptions o;
+  o.columnKinds = {coseg::DescriptorKind::Agd, coseg::DescriptorKind::Sdf};
+  o.weights = {0.3, 0.0, 0.7, 0.0, 0.0, 0.0};
+  o.standardizePerShape = false;
+  const auto setWide = coseg::refineFeatures(shapes, o);
+  EXPECT_GT((setWide[0] - setWide[1]).cwiseAbs().maxCoeff(), 0.1);  // the offset is kept set-wide
+  o.standardizePerShape = true;
+  const auto out = coseg::refineFeatures(shapes, o);
+  EXPECT_LT((out[0] - out[1]).cwiseAbs().maxCoeff(), 1e-9);
+  const double weight[2] = {0.3, 0.7};
+  for (int s = 0; s < 2; ++s)
+    for (int c = 0; c < 2; ++c) {
+      const Eigen::VectorXd& a = graphs[s].area;
+      const double m = a.dot(out[s].col(c)) / a.sum();
+      const double sd = std::sqrt(a.dot((out[s].col(c).array() - m).square().matrix()) / a.sum());
+      EXPECT_NEAR(m, 0.0, 1e-12);
+      EXPECT_NEAR(sd, weight[c], 1e-12);
+    }
 }
 
 TEST(Refine, BadInputIsRejected) {
@@ -322,6 +431,14 @@ TEST(Refine, BadInputIsRejected) {
   EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
   shapes[1].features = nullptr;
   EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
+  shapes = set.shapes();
+  for (auto edit : std::vector<std::function<void(RefineOptions&)>>{
+           [](RefineOptions& o) { o.bendExponent = 0; }, [](RefineOptions& o) { o.splitMergeCandidates = -1; },
+           [](RefineOptions& o) { o.splitMergeRounds = -1; }, [](RefineOptions& o) { o.splitMergeIterations = 0; }}) {
+    RefineOptions bad = flatGridOptions();
+    edit(bad);
+    EXPECT_THROW(coseg::refine(shapes, set.initial, bad), coseg::InvalidInput);
+  }
 }
 
 }  // namespace
