@@ -72,6 +72,7 @@ nlohmann::json optionsJson(const RunOptions& o, int threads) {
           {"threads", threads},
           {"patches", o.patches.patches},
           {"smoothness", o.refine.smoothness},
+          {"split_merge", o.refine.splitMergeCandidates},
           {"gmm_components", o.refine.gmm.components}};
 }
 
@@ -82,6 +83,10 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
       ->check(CLI::Range(0, 100));
   cmd->add_option("--patches", o.patches.patches, "primitive patches per shape")->capture_default_str()->check(CLI::Range(2, 1000));
   cmd->add_option("--smoothness", o.refine.smoothness, "weight omega of the smoothness term (Eq. 5)")->capture_default_str();
+  cmd->add_option("--split-merge", o.refine.splitMergeCandidates,
+                  "split-and-merge moves tried per round once the iterations settle (0: the paper's iteration alone)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }

@@ -216,6 +216,21 @@ std::map<std::string, Variant> variants() {
   v["psnoagdsdf1"] = {false, [=](RunOptions& o) { psNoAgd(o); o.refine.weights[2] = 1.0; }};
   v["psagd1"] = {false, [=](RunOptions& o) { psNoAgd(o); o.refine.weights[0] = 0.1; }};
   v["noagd"] = {false, [=](RunOptions& o) { o.refine.weights[0] = 0; }};
+  // Round 9: on top of the round-8 defaults.
+  v["initps"] = {false, [](RunOptions& o) { o.initial.standardizePerShape = true; }};
+  v["initnoagd"] = {false, [](RunOptions& o) { o.initial.weights[0] = 0; }};
+  v["psall"] = {false, [](RunOptions& o) { o.refine.weights = {0, 0.7, 0.7, 0.7, 0.7, 0.7}; }};
+  v["psallgmm3"] = {false, [](RunOptions& o) {
+    o.refine.weights = {0, 0.7, 0.7, 0.7, 0.7, 0.7};
+    o.refine.gmm.components = 3;
+  }};
+  v["noagdsm4"] = {false, [](RunOptions& o) { o.initial.weights[0] = 0; o.refine.splitMergeCandidates = 4; }};
+  v["noagdps"] = {false, [](RunOptions& o) { o.initial.weights[0] = 0; o.initial.standardizePerShape = true; }};
+  v["noagdpssm4"] = {false, [](RunOptions& o) {
+    o.initial.weights[0] = 0;
+    o.initial.standardizePerShape = true;
+    o.refine.splitMergeCandidates = 4;
+  }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }

@@ -68,7 +68,10 @@ struct InitialOptions {
   /// came out as inner vs outer surface), which no semantic part follows:
   /// without them the PSB mean accuracy rose from 63.9% to 69.2% (round 5);
   /// the HKS then lifts it to 73.3% (round 7 of docs/tuning.md).
-  std::array<double, kDescriptorKinds> weights = {0.7, 0.0, 0.3, 0.0, 0.5, 0.3};
+  /// Round 9 dropped the AGD here as well (PSB mean 75.6% -> 77.9%; Human
+  /// 66% -> 79%): with the HKS, whose large scales carry the same
+  /// centre-to-extremity information, the AGD's bands only split limbs.
+  std::array<double, kDescriptorKinds> weights = {0.0, 0.0, 0.3, 0.0, 0.5, 0.3};
   /// Histogram bins per descriptor column.
   int bins = 16;
   /// Robust range of each column: [q, 1 - q] area-weighted quantiles.
@@ -101,6 +104,10 @@ struct InitialOptions {
   /// accuracy rises from 60.3% to 64.6%, but the final one falls from 76.3%
   /// to 75.8% (mean of seeds 1-3; Ant 76.5% -> 66.4% at every seed).
   double adjacency = 0.0;
+  /// Standardize every descriptor column on each shape (area-weighted mean
+  /// 0, deviation 1) before the set-wide ranges and histograms, as the
+  /// refinement does (RefineOptions::standardizePerShape).
+  bool standardizePerShape = false;
   uint64_t seed = 1;
 };
 

@@ -129,7 +129,7 @@ struct RefineOptions {
   /// which needs ground truth); the default never stops on it.
   double accuracyTarget = 2.0;
   /// Split-and-merge moves (beyond the paper; Ueda et al. 2000's SMEM on
-  /// the labeling), off by default. After the iterations have settled, up to
+  /// the labeling). After the iterations have settled, up to
   /// `splitMergeCandidates` moves are tried, each merging the two clusters
   /// whose posteriors overlap most (area-weighted P_a . P_b / |P_a| |P_b|)
   /// and splitting, by a two-Gaussian fit, the cluster whose log-likelihood
@@ -138,12 +138,15 @@ struct RefineOptions {
   /// iterations; the one of least energy is kept if its energy is below the
   /// current one, with no fewer active clusters and no fewer (cluster,
   /// shape) pairs where the cluster holds >= 2% of the shape's area. Up to
-  /// `splitMergeRounds` rounds; their iterations are appended to the records.
+  /// `splitMergeRounds` rounds; their iterations are appended to the records
+  /// (so a run may record more than maxIterations iterations).
   /// Why the guard: the energy (-ln of posteriors) is lowest when clusters
   /// are groups of whole shapes; unguarded, the moves found such labelings
-  /// (PSB Chair: energy 245k -> 34k, accuracy 84% -> 50%). Guarded, they
-  /// rarely fire on PSB (docs/tuning.md round 8), hence off.
-  int splitMergeCandidates = 0;
+  /// (PSB Chair: energy 245k -> 34k, accuracy 84% -> 50%). Guarded, with
+  /// the round-8/9 features, they fire on few categories and gain there
+  /// (docs/tuning.md round 9: Plier 63.6% -> 70.1%, Armadillo 60.2% ->
+  /// 64.6%; none lost). 0 candidates = the paper's method alone.
+  int splitMergeCandidates = 4;
   /// Standardize every feature column on each shape (its own area-weighted
   /// mean and standard deviation) instead of over the whole set, so that
   /// no cluster can follow a shape's offset (see above; round 8).

@@ -208,6 +208,28 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     columnWeight[c] = o.weights[k] / perKind[k];
   }
 
+  // Per shape and column: the value the histograms see (standardized on the
+  // shape with standardizePerShape).
+  std::vector<Eigen::VectorXd> shift(S, Eigen::VectorXd::Zero(D)), stretch(S, Eigen::VectorXd::Ones(D));
+  if (o.standardizePerShape) {
+    tbb::parallel_for(0, S, [&](int s) {
+      const Eigen::VectorXd& a = *shapes[s].area;
+      const Eigen::MatrixXd& v = shapes[s].descriptors->values;
+      const double total = a.sum();
+      for (int c = 0; c < D; ++c) {
+        const double m = total > 0 ? a.dot(v.col(c)) / total : v.col(c).mean();
+        const double var =
+            total > 0 ? a.dot((v.col(c).array() - m).square().matrix()) / total : (v.col(c).array() - m).square().mean();
+        const double sd = std::sqrt(var);
+        shift[s][c] = m;
+        stretch[s][c] = sd > 1e-12 * std::max(1.0, std::abs(m)) ? 1.0 / sd : 0.0;
+      }
+    });
+  }
+  auto value = [&](int s, Eigen::Index t, int c) {
+    return (shapes[s].descriptors->values(t, c) - shift[s][c]) * stretch[s][c];
+  };
+
   // Robust range of every column over the set (on at most ~200k faces,
   // taken at a fixed stride, to keep the sorts cheap on big sets).
   long long totalFaces = 0;
@@ -218,9 +240,9 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   tbb::parallel_for(0, D, [&](int c) {
     std::vector<std::pair<double, double>> pool;
     long long index = 0;
-    for (const auto& sh : shapes)
-      for (Eigen::Index t = 0; t < sh.area->size(); ++t, ++index)
-        if (index % stride == 0) pool.emplace_back(sh.descriptors->values(t, c), (*sh.area)[t]);
+    for (int s = 0; s < S; ++s)
+      for (Eigen::Index t = 0; t < shapes[s].area->size(); ++t, ++index)
+        if (index % stride == 0) pool.emplace_back(value(s, t, c), (*shapes[s].area)[t]);
     double total = 0;
     for (const auto& p : pool) total += p.second;
     if (!(total > 0)) {  // all degenerate: count faces instead
@@ -268,7 +290,7 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
       const double w = mass[p] > 0 ? (*sh.area)[t] : 1.0;  // a zero-area patch: count its faces
       for (int j = 0; j < C; ++j) {
         const int c = active[j];
-        const double x = (sh.descriptors->values(t, c) - lo[c]) / (hi[c] - lo[c]);
+        const double x = (value(s, t, c) - lo[c]) / (hi[c] - lo[c]);
         const int bin = std::clamp(static_cast<int>(std::floor(x * B)), 0, B - 1);
         hist(p, static_cast<Eigen::Index>(j) * B + bin) += w;
       }

@@ -227,6 +227,7 @@ TEST(InitialCoSegmentation, AdjacencyAcrossSmoothBoundariesTiesThePatchesOfAPart
   for (std::size_t s = 0; s < view.size(); ++s) view[s].graph = &graphs[s];
   coseg::InitialOptions o;
   o.clusters = 4;
+  o.weights = {0.7, 0, 0.3, 0, 0, 0};  // AGD and SDF only, whatever the defaults
   o.adjacency = 0;
   const double without = bestAccuracy(f, coseg::initialCoSegmentation(view, o), 4);
   o.adjacency = 2;
@@ -248,6 +249,27 @@ TEST(InitialCoSegmentation, AdjacencyAcrossSmoothBoundariesTiesThePatchesOfAPart
   EXPECT_THROW(coseg::initialCoSegmentation(wrong, o), coseg::InvalidInput);
   o.adjacency = -1;
   EXPECT_THROW(coseg::initialCoSegmentation(view, o), coseg::InvalidInput);
+}
+
+// Per-shape standardization: when every shape's descriptors are moved and
+// stretched by a shape-specific affine map, set-wide histograms group
+// patches by shape; standardized on each shape, the patches see the same
+// values as before the maps and the clustering is the one of the unmoved family.
+TEST(InitialCoSegmentation, PerShapeStandardizationUndoesShapeOffsets) {
+  const Family f = plantedFamily(10, 6);
+  Family moved = f;
+  for (std::size_t s = 0; s < moved.descriptors.size(); ++s)
+    moved.descriptors[s].values = (moved.descriptors[s].values.array() * (1.0 + 0.5 * s) + 0.8 * s).matrix();
+  coseg::InitialOptions o;
+  o.clusters = 4;
+  const double plain = bestAccuracy(moved, coseg::initialCoSegmentation(moved.view(), o), 4);
+  o.standardizePerShape = true;
+  const coseg::InitialResult a = coseg::initialCoSegmentation(f.view(), o);
+  const coseg::InitialResult b = coseg::initialCoSegmentation(moved.view(), o);
+  RecordProperty("accuracy_moved_set_wide", std::to_string(plain));
+  EXPECT_LT(plain, 0.8);
+  EXPECT_GE(bestAccuracy(f, a, 4), 0.95);
+  for (std::size_t s = 0; s < f.area.size(); ++s) EXPECT_EQ(a.labels[s], b.labels[s]) << "shape " << s;
 }
 
 // clusters = 0: the eigengap choice is a heuristic (on this family it picks

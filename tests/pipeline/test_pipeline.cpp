@@ -49,12 +49,16 @@ TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
   const double initial = setAccuracy(meshes, truth, r.initialLabels);
   std::cout << syntheticKindName(GetParam()) << ": initial " << initial << ", final " << acc << "\n";
   // The target of the method is 95% on every kind; these floors record what
-  // the defaults reach today (seed 11, 2026-12-16, session 3: goblet 0.67,
-  // table 0.98, animal 0.85; before it 0.66, 0.91, 0.83), so that a change
+  // the defaults reach today (seed 11, 2026-12-16, session 3: goblet 0.66,
+  // table 0.98, animal 0.86; before it 0.66, 0.91, 0.83), so that a change
   // that loses quality fails here. The goblet's cup splits along its AGD
   // bands instead of at the stem (see the issue notes).
-  const double floor = GetParam() == SyntheticKind::Table ? 0.93 : GetParam() == SyntheticKind::Goblet ? 0.61 : 0.80;
+  const double floor = GetParam() == SyntheticKind::Table ? 0.93 : GetParam() == SyntheticKind::Goblet ? 0.61 : 0.82;
   EXPECT_GE(acc, floor);
+  // The initial co-segmentation alone (issue 4), measured the same day:
+  // goblet 0.71, table 0.98, animal 0.71.
+  const double initialFloor = GetParam() == SyntheticKind::Table ? 0.93 : 0.65;
+  EXPECT_GE(initial, initialFloor);
 }
 
 INSTANTIATE_TEST_SUITE_P(Kinds, SyntheticFamily,
@@ -109,7 +113,7 @@ TEST(Pipeline, RealCupSubset) {
   const auto r = coSegment(set.meshes, o);
   const double acc = setAccuracy(set.meshes, set.truth, r.labels);
   std::cout << "Cup x6: accuracy " << acc << "\n";
-  // Measured 0.940 with the defaults of 2026-12-16, session 3 (0.815 with
+  // Measured 0.989 with the defaults of 2026-12-16, session 3 (0.815 with
   // those of the session before, 0.955 with those of 2026-12-14).
-  EXPECT_GE(acc, 0.89);
+  EXPECT_GE(acc, 0.93);
 }

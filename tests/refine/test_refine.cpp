@@ -284,6 +284,7 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
     set.initial.push_back(initial);
   }
   RefineOptions plain;
+  plain.splitMergeCandidates = 0;  // the paper's iteration alone
   const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, plain);
   EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
   for (const auto& it : stuck.iterations) EXPECT_EQ(it.activeClusters, 3);
