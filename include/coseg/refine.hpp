@@ -30,8 +30,9 @@
 ///   creases look flatter, so cuts prefer concave ones, as in Kalogerakis et
 ///   al. 2010). e_uv is the edge length divided by the shape's mean dual-edge
 ///   length, so omega does not depend on the mesh's scale.
-/// - A cluster that has no face (of positive area) left is dropped: its label
-///   is not used again.
+/// - A cluster that has no face (of positive area) left is dropped: the
+///   iteration does not use its label again (a split-and-merge move may
+///   refill it; see splitMergeCandidates).
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
