@@ -102,6 +102,25 @@ TEST_F(Cli, RunWritesEveryOutputAndEvalScoresIt) {
   EXPECT_NE(last.find("\"rand_index_error\""), std::string::npos);
 }
 
+TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
+  // --split-merge 0 is the paper's iteration alone: at most --iterations
+  // records; the option is written to coseg.json; a negative count is refused.
+  Result r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --iterations 2 --split-merge 0 -o " +
+                          (dir / "out").string(),
+                      dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string json = slurp(dir / "out" / "coseg.json");
+  EXPECT_NE(json.find("\"split_merge\": 0"), std::string::npos) << json.substr(0, 400);
+  int records = 0;
+  for (std::size_t at = json.find("\"changed_area\""); at != std::string::npos; at = json.find("\"changed_area\"", at + 1))
+    ++records;
+  EXPECT_GE(records, 1);
+  EXPECT_LE(records, 2);
+  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --split-merge -1 -o " + (dir / "bad").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 TEST_F(Cli, SameLabelsAtOneAndTwoThreads) {
   Result r = runCoseg("-q --threads 1 run " + (dir / "family").string() + " -k 3 -o " + (dir / "t1").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
