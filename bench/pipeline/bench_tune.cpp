@@ -231,6 +231,10 @@ std::map<std::string, Variant> variants() {
     o.initial.standardizePerShape = true;
     o.refine.splitMergeCandidates = 4;
   }};
+  // Cheaper or longer searches around the round-9 defaults.
+  v["smc2"] = {false, [](RunOptions& o) { o.refine.splitMergeCandidates = 2; }};
+  v["smi2"] = {false, [](RunOptions& o) { o.refine.splitMergeIterations = 2; }};
+  v["smr4"] = {false, [](RunOptions& o) { o.refine.splitMergeRounds = 4; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }

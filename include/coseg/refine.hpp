@@ -146,8 +146,9 @@ struct RefineOptions {
   /// (PSB Chair: energy 245k -> 34k, accuracy 84% -> 50%). Guarded, with
   /// the round-8/9 features, they fire on few categories and gain there
   /// (docs/tuning.md round 9: Plier 63.6% -> 70.1%, Armadillo 60.2% ->
-  /// 64.6%; none lost). 0 candidates = the paper's method alone.
-  int splitMergeCandidates = 4;
+  /// 64.6%; none lost). 2 candidates gave the same as 4 at half the cost.
+  /// 0 candidates = the paper's method alone.
+  int splitMergeCandidates = 2;
   /// Standardize every feature column on each shape (its own area-weighted
   /// mean and standard deviation) instead of over the whole set, so that
   /// no cluster can follow a shape's offset (see above; round 8).
