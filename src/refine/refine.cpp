@@ -277,8 +277,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
         P.row(t) = (P.row(t).array() - mx).exp();
         P.row(t) /= P.row(t).sum();
       }
-      const Eigen::VectorXd a = area[s];
-      gram[s] = P.transpose() * a.asDiagonal() * P;
+      gram[s] = P.transpose() * area[s].asDiagonal() * P;
     });
     Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k, k);
     for (const auto& g : gram) G += g;
@@ -300,14 +299,19 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       two[j] = GaussianMixture::fit(rows.X, rows.w, g);
       if (two[j]->components() == 2) gain[j] = two[j]->logLikelihood() - one.logLikelihood();
     });
+    // Per split cluster, once: which of its two Gaussians each face is nearer
+    // (several moves often split the same cluster).
+    std::vector<std::vector<Eigen::VectorXi>> componentOf(k);
     auto splitOf = [&](SplitMergeMove& move, int split) {
       move.split = pass.active[split];
-      move.component.resize(shapeCount);
-      for (size_t s = 0; s < shapeCount; ++s) {
-        const Eigen::MatrixXd r = two[split]->componentLogDensity(features[s]);
-        move.component[s] = Eigen::VectorXi::Zero(r.rows());
-        for (Eigen::Index t = 0; t < r.rows(); ++t) move.component[s][t] = r(t, 1) > r(t, 0) ? 1 : 0;
+      if (componentOf[split].empty()) {
+        componentOf[split].resize(shapeCount);
+        tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
+          const Eigen::MatrixXd r = two[split]->componentLogDensity(features[s]);
+          componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
+        });
       }
+      move.component = componentOf[split];
     };
     // A cluster that lost all its faces: first, splits into its free id.
     int freeId = -1;
