@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "coseg/dataset.hpp"
+#include "coseg/dual_graph.hpp"
 #include "coseg/eval.hpp"
 #include "coseg/pipeline.hpp"
 
@@ -235,6 +236,73 @@ std::map<std::string, Variant> variants() {
   v["smc2"] = {false, [](RunOptions& o) { o.refine.splitMergeCandidates = 2; }};
   v["smi2"] = {false, [](RunOptions& o) { o.refine.splitMergeIterations = 2; }};
   v["smr4"] = {false, [](RunOptions& o) { o.refine.splitMergeRounds = 4; }};
+  // Session 4: the current refinement held from the truth.
+  v["opsall3"] = {false, [](RunOptions& o) {
+    o.refine.weights = {0, 0.7, 0.7, 0.7, 0.7, 0.7};
+    o.refine.gmm.components = 3;
+  }, {}, true};
+  v["opsall1"] = {false, [](RunOptions& o) { o.refine.weights = {0, 0.7, 0.7, 0.7, 0.7, 0.7}; }, {}, true};
+  // Session 4: the defaults, then a second refinement on all five kinds.
+  auto all5 = [](RunOptions& o) { o.refine.weights = {0, 0.7, 0.7, 0.7, 0.7, 0.7}; };
+  v["then5"] = {false, [](RunOptions&) {}, {}, false, all5};
+  v["then5k3"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) { all5(o); o.refine.gmm.components = 3; }};
+  v["then5sm4"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) {
+    all5(o);
+    o.refine.splitMergeCandidates = 4;
+    o.refine.splitMergeRounds = 3;
+  }};
+  v["then5nosm"] = {false, [](RunOptions&) {}, {}, false, [=](RunOptions& o) { all5(o); o.refine.splitMergeCandidates = 0; }};
+  v["thensc"] = {false, [](RunOptions&) {}, {}, false, [](RunOptions& o) { o.refine.weights = {0, 0, 0.7, 0.7, 0.7, 0.7}; }};
+  // Session 4: the shape contexts (and the conformal factor) back in the initial stage.
+  v["initsc"] = {false, [](RunOptions& o) { o.initial.weights[3] = 0.3; }};
+  v["initscps"] = {false, [](RunOptions& o) { o.initial.weights[3] = 0.3; o.initial.standardizePerShape = true; }};
+  v["initcfsc"] = {false, [](RunOptions& o) { o.initial.weights[1] = 0.3; o.initial.weights[3] = 0.3; }};
+  v["initsc7"] = {false, [](RunOptions& o) { o.initial.weights[3] = 0.7; }};
+  v["over30all5"] = {false, [](RunOptions& o) { o.initial.overCluster = 3; o.refine.weights = {0, 0.7, 0.7, 0.7, 0.7, 0.7}; }};
+  // Session 4: split proposals within shapes.
+  v["smws"] = {false, [](RunOptions& o) { o.refine.splitWithinShapes = SplitKind::Within; }};
+  v["smws4"] = {false, [](RunOptions& o) { o.refine.splitWithinShapes = SplitKind::Within; o.refine.splitMergeCandidates = 4; }};
+  v["smws4r4"] = {false, [](RunOptions& o) {
+    o.refine.splitWithinShapes = SplitKind::Within;
+    o.refine.splitMergeCandidates = 4;
+    o.refine.splitMergeRounds = 4;
+  }};
+  for (int share : {30, 50, 70})
+    v["smwsh" + std::to_string(share)] = {false, [=](RunOptions& o) {
+      o.refine.splitWithinShapes = SplitKind::Within;
+      o.refine.splitMergeMinShare = share / 100.0;
+    }};
+  v["smsh50"] = {false, [](RunOptions& o) { o.refine.splitMergeMinShare = 0.5; }};
+  v["smwsh50c4"] = {false, [](RunOptions& o) {
+    o.refine.splitWithinShapes = SplitKind::Within;
+    o.refine.splitMergeMinShare = 0.5;
+    o.refine.splitMergeCandidates = 4;
+  }};
+  v["cap50"] = {false, [](RunOptions& o) { o.refine.splitWithinShapes = SplitKind::Within; o.refine.splitMergeMinShare = 0.5; }};
+  v["cap50g5"] = {false, [](RunOptions& o) {
+    o.refine.splitWithinShapes = SplitKind::Within;
+    o.refine.splitMergeMinShare = 0.5;
+    o.refine.splitMergeMinGain = 0.05;
+  }};
+  v["both"] = {false, [](RunOptions& o) { o.refine.splitWithinShapes = SplitKind::Both; }};
+  v["bothcap50g5"] = {false, [](RunOptions& o) {
+    o.refine.splitWithinShapes = SplitKind::Both;
+    o.refine.splitMergeMinShare = 0.5;
+    o.refine.splitMergeMinGain = 0.05;
+  }};
+  v["bothcap50"] = {false, [](RunOptions& o) {
+    o.refine.splitWithinShapes = SplitKind::Both;
+    o.refine.splitMergeMinShare = 0.5;
+  }};
+  // Round 10, on top of the round-10 defaults.
+  v["c4"] = {false, [](RunOptions& o) { o.refine.splitMergeCandidates = 4; }};
+  v["r4"] = {false, [](RunOptions& o) { o.refine.splitMergeRounds = 4; }};
+  v["g2"] = {false, [](RunOptions& o) { o.refine.splitMergeMinGain = 0.02; }};
+  v["g10"] = {false, [](RunOptions& o) { o.refine.splitMergeMinGain = 0.10; }};
+  v["cap30g5"] = {false, [](RunOptions& o) { o.refine.splitMergeMinShare = 0.3; }};
+  v["initscpsr10"] = {false, [](RunOptions& o) { o.initial.weights[3] = 0.3; o.initial.standardizePerShape = true; }};
+  v["over30r10"] = {false, [](RunOptions& o) { o.initial.overCluster = 3; }};
+  v["adj200r10"] = {false, [](RunOptions& o) { o.initial.adjacency = 2; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
@@ -275,6 +343,39 @@ int main(int argc, char** argv) {
     const int n = static_cast<int>(set.meshes.size());
     auto score = [&](const std::vector<Eigen::VectorXi>& labels) {
       return scoreTriangleLabels(set.meshes, set.truth, labels).accuracy;
+    };
+    // COSEG_TUNE_CONFUSION: per variant, the final labels' area share (% of
+    // the set) of each (cluster, truth part), and in how many shapes each
+    // cluster holds >= 2% of the area.
+    const bool confusion = std::getenv("COSEG_TUNE_CONFUSION") != nullptr;
+    auto printConfusion = [&](const std::string& name, const std::vector<Eigen::VectorXi>& labels) {
+      if (!confusion) return;
+      const int parts = static_cast<int>(set.partNames.size());
+      int k = 0;
+      for (const auto& l : labels) k = std::max(k, l.size() ? l.maxCoeff() + 1 : 0);
+      Eigen::MatrixXd m = Eigen::MatrixXd::Zero(k, std::max(parts, 1));
+      Eigen::VectorXi present = Eigen::VectorXi::Zero(k);
+      double total = 0;
+      for (int i = 0; i < n; ++i) {
+        const Mesh& mesh = set.meshes[i];
+        const Eigen::VectorXd area = buildDualGraph(mesh).area;
+        Eigen::VectorXd own = Eigen::VectorXd::Zero(k);
+        for (int t = 0; t < mesh.triangleCount(); ++t) {
+          const int g = set.truth[i][mesh.inputFace[t]];
+          if (g >= 0 && g < m.cols()) m(labels[i][t], g) += area[t];
+          own[labels[i][t]] += area[t];
+          total += area[t];
+        }
+        for (int j = 0; j < k; ++j) present[j] += own[j] >= 0.02 * own.sum();
+      }
+      std::fprintf(stderr, "%s %s confusion (rows clusters, %% of set area; shapes present)\n%12s", c.c_str(), name.c_str(), "");
+      for (int g = 0; g < parts; ++g) std::fprintf(stderr, " %9.9s", set.partNames[g].c_str());
+      std::fprintf(stderr, "\n");
+      for (int j = 0; j < k; ++j) {
+        std::fprintf(stderr, "  cluster %2d", j);
+        for (int g = 0; g < parts; ++g) std::fprintf(stderr, " %9.1f", 100 * m(j, g) / total);
+        std::fprintf(stderr, "   [%d]\n", present[j]);
+      }
     };
     std::vector<PreparedShape> base;
     std::printf("%-10s", c.c_str());
@@ -341,6 +442,7 @@ int main(int argc, char** argv) {
         initialAccuracy = score(start);
         const RefineResult rr = refinePrepared(*prepared, start, ot);
         acc = score(rr.labels);
+        printConfusion(name, rr.labels);
         if (!rr.iterations.empty())
           std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), rr.iterations.back().energy,
                        100 * acc);
@@ -367,13 +469,17 @@ int main(int argc, char** argv) {
         }
         initialAccuracy = r.initialAccuracy;
         acc = score(r.labels);
+        printConfusion(name + " initial", r.initialLabels);
+        printConfusion(name, r.labels);
         if (!r.iterations.empty())
           std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), r.iterations.back().energy,
                        100 * acc);
         if (variant.second) {
           RunOptions o2 = o;
           variant.second(o2);
-          acc = score(refinePrepared(*prepared, r.labels, o2).labels);
+          const RefineResult r2 = refinePrepared(*prepared, r.labels, o2);
+          acc = score(r2.labels);
+          printConfusion(name + " second", r2.labels);
         }
       }
       sums[name].first += initialAccuracy;

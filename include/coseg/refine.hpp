@@ -62,6 +62,9 @@ enum class ClusterPrior {
   Uniform,
 };
 
+/// The split proposals of the split-and-merge moves (RefineOptions::splitWithinShapes).
+enum class SplitKind { Across, Within, Both };
+
 struct RefineOptions {
   /// Number of cluster labels; 0 = 1 + the largest initial label.
   int clusters = 0;
@@ -136,9 +139,9 @@ struct RefineOptions {
   /// and splitting, by a two-Gaussian fit, the cluster whose log-likelihood
   /// that fit raises most (a cluster that lost all its faces is refilled by
   /// such a split first). Each is refined for `splitMergeIterations`
-  /// iterations; the one of least energy is kept if its energy is below the
-  /// current one, with no fewer active clusters and no fewer (cluster,
-  /// shape) pairs where the cluster holds >= 2% of the shape's area. Up to
+  /// iterations; the one of least energy is kept if its energy is at least
+  /// `splitMergeMinGain` below the current one, with no fewer active
+  /// clusters, and if the presence guard (`splitMergeMinShare`) holds. Up to
   /// `splitMergeRounds` rounds; their iterations are appended to the records
   /// (so a run may record more than maxIterations iterations).
   /// Why the guard: the energy (-ln of posteriors) is lowest when clusters
@@ -147,6 +150,7 @@ struct RefineOptions {
   /// the round-8/9 features, they fire on few categories and gain there
   /// (docs/tuning.md round 9: Plier 63.6% -> 70.1%, Armadillo 60.2% ->
   /// 64.6%; none lost). 2 candidates gave the same as 4 at half the cost.
+  /// Round 10 fits the splits within shapes and loosens the guard.
   /// 0 candidates = the paper's method alone.
   int splitMergeCandidates = 2;
   /// Standardize every feature column on each shape (its own area-weighted
@@ -158,6 +162,26 @@ struct RefineOptions {
   /// area), instead of by its absolute area: PSB shapes of one category
   /// differ up to 4x in area.
   bool equalShapeWeights = false;
+  /// Which split proposals the moves try (SplitKind): Across fits the split
+  /// cluster's two Gaussians on its features as they are; Within fits them,
+  /// and assigns its faces, after each shape's own mean of the cluster is
+  /// subtracted, so that a split cannot follow the differences between
+  /// shapes (which the presence guard would refuse); Both tries
+  /// `splitMergeCandidates` moves of each kind.
+  /// Within by default: on PSB it lets Ant's merged abdomen and head come
+  /// apart (74.4% -> 86.9%; docs/tuning.md round 10).
+  SplitKind splitWithinShapes = SplitKind::Within;
+  /// The presence guard of a move. > 0: the sum over clusters of
+  /// min(shapes where the cluster holds >= 2% of the area, ceil(share x
+  /// shapes)) must not fall: a cluster present in that many shapes may lose
+  /// some, one present in fewer may not. 0: the number of such (cluster,
+  /// shape) pairs must not fall.
+  /// Default 0.5, with splitMergeMinGain 0.05 (round 10: PSB mean 78.7% ->
+  /// 79.2%; the pairs guard refused Ant's right move, a looser one let
+  /// harmful moves through on Human and Teddy).
+  double splitMergeMinShare = 0.5;
+  /// A move is kept only if it lowers the energy by at least this fraction.
+  double splitMergeMinGain = 0.05;
   int splitMergeRounds = 2;
   int splitMergeIterations = 3;
   AlphaExpansionOptions expansion;

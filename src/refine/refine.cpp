@@ -37,6 +37,10 @@ void validateOptions(const RefineOptions& o) {
     throw InvalidInput("RefineOptions.bendExponent must be finite and > 0");
   if (o.splitMergeCandidates < 0 || o.splitMergeRounds < 0 || o.splitMergeIterations < 1)
     throw InvalidInput("RefineOptions: splitMergeCandidates and splitMergeRounds must be >= 0, splitMergeIterations >= 1");
+  if (!(o.splitMergeMinShare >= 0 && o.splitMergeMinShare <= 1))
+    throw InvalidInput("RefineOptions.splitMergeMinShare must be in [0, 1]");
+  if (!(o.splitMergeMinGain >= 0 && o.splitMergeMinGain < 1))
+    throw InvalidInput("RefineOptions.splitMergeMinGain must be in [0, 1)");
 }
 
 void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions& o) {
@@ -260,11 +264,27 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     return rows;
   };
 
+  // Per shape (row), the area-weighted mean feature of cluster c's faces there
+  // (zero where the shape has none).
+  auto clusterShapeMeans = [&](const std::vector<Eigen::VectorXi>& labels, int c) {
+    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(shapeCount), d);
+    for (size_t s = 0; s < shapeCount; ++s) {
+      double w = 0;
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+        if (labels[s][t] == c && area[s][t] > 0) {
+          mean.row(static_cast<Eigen::Index>(s)) += area[s][t] * features[s].row(t);
+          w += area[s][t];
+        }
+      if (w > 0) mean.row(static_cast<Eigen::Index>(s)) /= w;
+    }
+    return mean;
+  };
+
   // Split-and-merge candidates from a pass's last models, best first: pairs by
   // the overlap of their posteriors (Ueda et al. 2000: P_a . P_b / |P_a| |P_b|
   // over the faces, area weighted), each with the other cluster whose
   // two-Gaussian fit gains the most log-likelihood over its one-Gaussian fit.
-  auto rankMoves = [&](const Pass& pass, int round) {
+  auto rankMoves = [&](const Pass& pass, int round, bool within) {
     const int k = static_cast<int>(pass.active.size());
     std::vector<SplitMergeMove> moves;
     if (k < 1) return moves;
@@ -283,13 +303,23 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     for (const auto& g : gram) G += g;
     std::vector<double> gain(k, -std::numeric_limits<double>::infinity());
     std::vector<std::optional<GaussianMixture>> two(k);
+    std::vector<Eigen::MatrixXd> offset(k);  // per cluster, shape x d (splitWithinShapes)
     tbb::parallel_for(0, k, [&](int j) {
       Eigen::Index count = 0;
       for (size_t s = 0; s < shapeCount; ++s)
         for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
           if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) ++count;
       if (count < 4) return;
-      const ClusterRows rows = gatherCluster(pass.labels, pass.active[j], count);
+      ClusterRows rows = gatherCluster(pass.labels, pass.active[j], count);
+      if (within) {
+        // Each shape's own mean of the cluster removed: the split follows
+        // what varies inside the shapes, not what tells them apart.
+        offset[j] = clusterShapeMeans(pass.labels, pass.active[j]);
+        Eigen::Index row = 0;
+        for (size_t s = 0; s < shapeCount; ++s)
+          for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
+            if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) rows.X.row(row++) -= offset[j].row(s);
+      }
       GmmOptions g = options.gmm;
       g.seed = detail::deriveSeed(detail::deriveSeed(options.seed, 0x5B117ull + static_cast<std::uint64_t>(round)),
                                   static_cast<std::uint64_t>(pass.active[j]));
@@ -307,7 +337,9 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       if (componentOf[split].empty()) {
         componentOf[split].resize(shapeCount);
         tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
-          const Eigen::MatrixXd r = two[split]->componentLogDensity(features[s]);
+          const Eigen::MatrixXd r =
+              offset[split].size() ? two[split]->componentLogDensity(features[s].rowwise() - offset[split].row(s))
+                                   : two[split]->componentLogDensity(features[s]);
           componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
         });
       }
@@ -477,6 +509,28 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     return count;
   };
 
+  // Shapes where cluster c holds at least 2% of the area.
+  auto presenceOf = [&](const std::vector<Eigen::VectorXi>& labels, int c) {
+    int count = 0;
+    for (size_t s = 0; s < shapeCount; ++s) {
+      double a = 0, total = 0;
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+        const double at = std::max(0.0, area[s][t]);
+        total += at;
+        if (labels[s][t] == c) a += at;
+      }
+      count += a >= 0.02 * total && a > 0;
+    }
+    return count;
+  };
+
+  auto hasFaces = [&](const std::vector<Eigen::VectorXi>& labels, int c) {
+    for (size_t s = 0; s < shapeCount; ++s)
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+        if (labels[s][t] == c && area[s][t] > 0) return true;
+    return false;
+  };
+
   Pass current = runPass(initialLabels, options.maxIterations, 0);
   RefineResult result;
   result.iterations = current.records;
@@ -486,19 +540,41 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // cluster or (cluster, shape) presence.
   for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
     if (current.records.empty() || (scorer && current.records.back().accuracy >= options.accuracyTarget)) break;
-    const std::vector<SplitMergeMove> moves = rankMoves(current, round);
+    std::vector<SplitMergeMove> moves;
+    for (const bool within : {false, true}) {
+      const bool wanted = within ? options.splitWithinShapes != SplitKind::Across : options.splitWithinShapes != SplitKind::Within;
+      if (!wanted) continue;
+      std::vector<SplitMergeMove> more = rankMoves(current, round, within);
+      if (static_cast<int>(more.size()) > options.splitMergeCandidates) more.resize(options.splitMergeCandidates);
+      for (auto& m : more) moves.push_back(std::move(m));
+    }
     const double energyNow = current.records.back().energy;
     const int activeNow = current.records.back().activeClusters;
     const int presenceNow = presence(current.labels);
     std::optional<Pass> winner;
     double bestEnergy = energyNow - 1e-6 * std::abs(energyNow);
-    for (int m = 0; m < std::min<int>(options.splitMergeCandidates, static_cast<int>(moves.size())); ++m) {
+    for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
       Pass trial = runPass(applyMove(current.labels, moves[m]), options.splitMergeIterations,
-                           1 + static_cast<std::uint64_t>(round) * static_cast<std::uint64_t>(options.splitMergeCandidates) +
+                           1 + static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates) +
                                static_cast<std::uint64_t>(m));
       if (trial.records.empty()) continue;
       const IterationRecord& last = trial.records.back();
-      if (last.activeClusters >= activeNow && last.energy < bestEnergy && presence(trial.labels) >= presenceNow) {
+      bool present = true;
+      if (options.splitMergeMinShare > 0) {
+        // Presence capped per cluster at minShare of the shapes: a cluster
+        // already present that widely may lose shapes, others may not.
+        const int cap = static_cast<int>(std::ceil(options.splitMergeMinShare * static_cast<double>(shapeCount) - 1e-9));
+        int before = 0, after = 0;
+        for (int c = 0; c < clusters; ++c) {
+          before += std::min(cap, presenceOf(current.labels, c));
+          after += std::min(cap, presenceOf(trial.labels, c));
+        }
+        present = after >= before;
+      } else {
+        present = presence(trial.labels) >= presenceNow;
+      }
+      const double required = energyNow - options.splitMergeMinGain * std::abs(energyNow);
+      if (last.activeClusters >= activeNow && last.energy < bestEnergy && last.energy < required && present) {
         bestEnergy = last.energy;
         winner = std::move(trial);
       }

@@ -305,6 +305,56 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == fixed.labels[s]);
 }
 
+TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
+  // As above, but every shape adds its own offset (0, 6, 12) to feature 3
+  // on parts 1 and 2, and the features are standardized over the set: a
+  // two-Gaussian split of the merged cluster then separates shapes, which
+  // the presence guard refuses. With each shape's own mean of the cluster
+  // removed first, the split finds the disc.
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal;
+  PlantedSet set;
+  int shape = 0;
+  for (int side : {40, 36, 38}) {
+    set.graphs.push_back(gridDualGraph(side));
+    DualGraph& g = set.graphs.back();
+    const int n = g.nodeCount();
+    Eigen::VectorXi truth(n), initial(n);
+    Eigen::MatrixXd f(n, 4);
+    for (int t = 0; t < n; ++t) {
+      const double x = g.centroid(t, 0), y = g.centroid(t, 1);
+      const bool upper = y >= 0.5 * side;
+      int part = x < 0.45 * side ? 0 : 1;
+      if (std::hypot(x - 0.72 * side, y - 0.5 * side) < 0.2 * side) part = 2;
+      truth[t] = part;
+      initial[t] = part == 0 ? (upper ? 1 : 0) : 2;
+      f(t, 0) = (part == 0 && upper ? 1.5 : 0.0) + normal(rng);
+      f(t, 1) = (part == 0 ? 0.0 : 4.0) + normal(rng);
+      f(t, 2) = (part == 2 ? 4.0 : 0.0) + normal(rng);
+      f(t, 3) = (part == 0 ? 0.0 : 6.0 * shape) + normal(rng);
+    }
+    for (auto& e : g.edges) {
+      const bool halves = truth[e.a] == 0 && truth[e.b] == 0 && initial[e.a] != initial[e.b];
+      e.bend = truth[e.a] != truth[e.b] || halves ? M_PI / 2 : 0.05;
+    }
+    set.features.push_back(f);
+    set.truth.push_back(truth);
+    set.initial.push_back(initial);
+    ++shape;
+  }
+  RefineOptions across;
+  across.standardizePerShape = false;
+  across.splitWithinShapes = coseg::SplitKind::Across;
+  across.splitMergeCandidates = 3;
+  const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
+  EXPECT_LT(bestOf3(coseg::refine(set.shapes(), set.initial, across, scorer).labels, set.truth), 0.85);
+  RefineOptions within = across;
+  within.splitWithinShapes = coseg::SplitKind::Within;
+  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, within, scorer);
+  EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
+  for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
+}
+
 TEST(Refine, DefaultOptionsRecoverRegionsThatMeetAtCreases) {
   const PlantedSet set = plantedSet({40, 32, 36}, 3, 8, 2.0, true);
   const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, RefineOptions{});
@@ -435,7 +485,9 @@ TEST(Refine, BadInputIsRejected) {
   shapes = set.shapes();
   for (auto edit : std::vector<std::function<void(RefineOptions&)>>{
            [](RefineOptions& o) { o.bendExponent = 0; }, [](RefineOptions& o) { o.splitMergeCandidates = -1; },
-           [](RefineOptions& o) { o.splitMergeRounds = -1; }, [](RefineOptions& o) { o.splitMergeIterations = 0; }}) {
+           [](RefineOptions& o) { o.splitMergeRounds = -1; }, [](RefineOptions& o) { o.splitMergeIterations = 0; },
+           [](RefineOptions& o) { o.splitMergeMinShare = 1.5; }, [](RefineOptions& o) { o.splitMergeMinShare = -0.1; },
+           [](RefineOptions& o) { o.splitMergeMinGain = 1; }, [](RefineOptions& o) { o.splitMergeMinGain = std::nan(""); }}) {
     RefineOptions bad = flatGridOptions();
     edit(bad);
     EXPECT_THROW(coseg::refine(shapes, set.initial, bad), coseg::InvalidInput);
