@@ -303,6 +303,11 @@ std::map<std::string, Variant> variants() {
   v["initscpsr10"] = {false, [](RunOptions& o) { o.initial.weights[3] = 0.3; o.initial.standardizePerShape = true; }};
   v["over30r10"] = {false, [](RunOptions& o) { o.initial.overCluster = 3; }};
   v["adj200r10"] = {false, [](RunOptions& o) { o.initial.adjacency = 2; }};
+  v["r9"] = {false, [](RunOptions& o) {  // the round-9 moves: splits across shapes, pairs guard, any gain
+    o.refine.splitWithinShapes = SplitKind::Across;
+    o.refine.splitMergeMinShare = 0;
+    o.refine.splitMergeMinGain = 0;
+  }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }

@@ -248,22 +248,22 @@ double bestOf3(const std::vector<Eigen::VectorXi>& labels, const std::vector<Eig
   return best;
 }
 
-TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
-  // Three parts on creased grids: part 0 (left; its lower and upper halves
-  // differ a little in feature 0), part 1 (right) and part 2 (a disc in part
-  // 1, far from it in feature 2). Start: the two halves of part 0 as clusters
-  // 0 and 1, parts 1 and 2 merged into cluster 2. The plain iteration keeps
-  // that structure; one split-and-merge move (merge 0 and 1, split 2) is the
-  // way out, and it lowers the energy.
-  std::mt19937_64 rng(4);
+// Three parts on creased grids (sides 40, 36, 38): part 0 (left; its lower
+// and upper halves differ a little in feature 0), part 1 (right) and part 2
+// (a disc in part 1, far from it in feature 2). Start: the two halves of
+// part 0 as clusters 0 and 1, parts 1 and 2 merged into cluster 2. With
+// `shapeOffsets`, a feature 3 where shape s adds 6 s on parts 1 and 2.
+PlantedSet mergedAndSplitSet(unsigned seed, bool shapeOffsets) {
+  std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal;
   PlantedSet set;
+  int shape = 0;
   for (int side : {40, 36, 38}) {
     set.graphs.push_back(gridDualGraph(side));
     DualGraph& g = set.graphs.back();
     const int n = g.nodeCount();
     Eigen::VectorXi truth(n), initial(n);
-    Eigen::MatrixXd f(n, 3);
+    Eigen::MatrixXd f(n, shapeOffsets ? 4 : 3);
     for (int t = 0; t < n; ++t) {
       const double x = g.centroid(t, 0), y = g.centroid(t, 1);
       const bool upper = y >= 0.5 * side;
@@ -274,6 +274,7 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
       f(t, 0) = (part == 0 && upper ? 1.5 : 0.0) + normal(rng);
       f(t, 1) = (part == 0 ? 0.0 : 4.0) + normal(rng);
       f(t, 2) = (part == 2 ? 4.0 : 0.0) + normal(rng);
+      if (shapeOffsets) f(t, 3) = (part == 0 ? 0.0 : 6.0 * shape) + normal(rng);
     }
     for (auto& e : g.edges) {
       const bool halves = truth[e.a] == 0 && truth[e.b] == 0 && initial[e.a] != initial[e.b];
@@ -282,7 +283,16 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
     set.features.push_back(f);
     set.truth.push_back(truth);
     set.initial.push_back(initial);
+    ++shape;
   }
+  return set;
+}
+
+TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
+  // The plain iteration keeps the start's structure (mergedAndSplitSet); one
+  // split-and-merge move (merge 0 and 1, split 2) is the way out, and it
+  // lowers the energy.
+  const PlantedSet set = mergedAndSplitSet(4, false);
   RefineOptions plain;
   plain.splitMergeCandidates = 0;  // the paper's iteration alone
   const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, plain);
@@ -311,37 +321,7 @@ TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   // two-Gaussian split of the merged cluster then separates shapes, which
   // the presence guard refuses. With each shape's own mean of the cluster
   // removed first, the split finds the disc.
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> normal;
-  PlantedSet set;
-  int shape = 0;
-  for (int side : {40, 36, 38}) {
-    set.graphs.push_back(gridDualGraph(side));
-    DualGraph& g = set.graphs.back();
-    const int n = g.nodeCount();
-    Eigen::VectorXi truth(n), initial(n);
-    Eigen::MatrixXd f(n, 4);
-    for (int t = 0; t < n; ++t) {
-      const double x = g.centroid(t, 0), y = g.centroid(t, 1);
-      const bool upper = y >= 0.5 * side;
-      int part = x < 0.45 * side ? 0 : 1;
-      if (std::hypot(x - 0.72 * side, y - 0.5 * side) < 0.2 * side) part = 2;
-      truth[t] = part;
-      initial[t] = part == 0 ? (upper ? 1 : 0) : 2;
-      f(t, 0) = (part == 0 && upper ? 1.5 : 0.0) + normal(rng);
-      f(t, 1) = (part == 0 ? 0.0 : 4.0) + normal(rng);
-      f(t, 2) = (part == 2 ? 4.0 : 0.0) + normal(rng);
-      f(t, 3) = (part == 0 ? 0.0 : 6.0 * shape) + normal(rng);
-    }
-    for (auto& e : g.edges) {
-      const bool halves = truth[e.a] == 0 && truth[e.b] == 0 && initial[e.a] != initial[e.b];
-      e.bend = truth[e.a] != truth[e.b] || halves ? M_PI / 2 : 0.05;
-    }
-    set.features.push_back(f);
-    set.truth.push_back(truth);
-    set.initial.push_back(initial);
-    ++shape;
-  }
+  const PlantedSet set = mergedAndSplitSet(5, true);
   RefineOptions across;
   across.standardizePerShape = false;
   across.splitWithinShapes = coseg::SplitKind::Across;
