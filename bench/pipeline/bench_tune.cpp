@@ -18,6 +18,7 @@
 #include "coseg/dual_graph.hpp"
 #include "coseg/eval.hpp"
 #include "coseg/pipeline.hpp"
+#include "coseg/spectral.hpp"
 
 using namespace coseg;
 
@@ -39,6 +40,10 @@ struct Variant {
   // Several runs (each edits a copy of the variant's options); the one of
   // least final energy is kept. Prints chosen [best] accuracy.
   std::vector<std::function<void(RunOptions&)>> restarts = {};
+  // > 0: that many runs (seeds 1..N); their patch labels (area majority per
+  // primitive patch) give a co-association matrix, clustered by a k-way
+  // normalized cut; the default refinement runs from that labeling.
+  int consensus = 0;
 };
 
 // Zeroes the named columns (a constant column carries nothing in either stage).
@@ -308,6 +313,10 @@ std::map<std::string, Variant> variants() {
     o.refine.splitMergeMinShare = 0;
     o.refine.splitMergeMinGain = 0;
   }};
+  v["cons3"] = {false, [](RunOptions&) {}};
+  v["cons3"].consensus = 3;
+  v["cons5"] = {false, [](RunOptions&) {}};
+  v["cons5"].consensus = 5;
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
@@ -451,6 +460,51 @@ int main(int argc, char** argv) {
         if (!rr.iterations.empty())
           std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), rr.iterations.back().energy,
                        100 * acc);
+      } else if (variant.consensus > 0) {
+        const int R = variant.consensus;
+        std::vector<int> first(n + 1, 0);
+        for (int i = 0; i < n; ++i) first[i + 1] = first[i] + (*prepared)[i].patches.patchCount;
+        const int P = first[n];
+        Eigen::MatrixXd A = Eigen::MatrixXd::Zero(P, P);
+        std::string runs;
+        for (int r = 0; r < R; ++r) {
+          RunOptions orun = o;
+          orun.seed = static_cast<uint64_t>(r + 1);
+          const CoSegmentation cr = coSegmentPrepared(set.meshes, *prepared, orun, score);
+          if (r == 0) initialAccuracy = cr.initialAccuracy;
+          char buf[32];
+          std::snprintf(buf, sizeof buf, " %.1f", 100 * score(cr.labels));
+          runs += buf;
+          Eigen::VectorXi patchLabel(P);
+          for (int i = 0; i < n; ++i) {
+            const auto& pot = (*prepared)[i].patches.patchOfTriangle;
+            Eigen::MatrixXd vote = Eigen::MatrixXd::Zero((*prepared)[i].patches.patchCount, o.clusters);
+            for (Eigen::Index t = 0; t < pot.size(); ++t) vote(pot[t], cr.labels[i][t]) += (*prepared)[i].graph.area[t];
+            for (int q = 0; q < vote.rows(); ++q) {
+              Eigen::Index b;
+              vote.row(q).maxCoeff(&b);
+              patchLabel[first[i] + q] = static_cast<int>(b);
+            }
+          }
+          for (int a = 0; a < P; ++a)
+            for (int b = 0; b < P; ++b) A(a, b) += patchLabel[a] == patchLabel[b] ? 1.0 / R : 0.0;
+        }
+        A.diagonal().setZero();
+        NormalizedCutOptions nco;
+        nco.kmeans.seed = o.seed;
+        nco.kmeans.restarts = 10;
+        const Eigen::VectorXi pc = normalizedCutClusters(A, o.clusters, nco);
+        std::vector<Eigen::VectorXi> start(n);
+        for (int i = 0; i < n; ++i) {
+          const auto& pot = (*prepared)[i].patches.patchOfTriangle;
+          start[i].resize(pot.size());
+          for (Eigen::Index t = 0; t < pot.size(); ++t) start[i][t] = pc[first[i] + pot[t]];
+        }
+        const double startAcc = score(start);
+        const RefineResult rr = refinePrepared(*prepared, start, o);
+        acc = score(rr.labels);
+        std::fprintf(stderr, "%s %s runs%s start %.1f final %.1f\n", c.c_str(), name.c_str(), runs.c_str(), 100 * startAcc,
+                     100 * acc);
       } else {
         CoSegmentation r;
         if (variant.restarts.empty()) {
