@@ -49,11 +49,10 @@ TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
   const double initial = setAccuracy(meshes, truth, r.initialLabels);
   std::cout << syntheticKindName(GetParam()) << ": initial " << initial << ", final " << acc << "\n";
   // The target of the method is 95% on every kind; these floors record what
-  // the defaults reach today (seed 11, 2026-12-16, session 3: goblet 0.66,
-  // table 0.98, animal 0.86; before it 0.66, 0.91, 0.83), so that a change
-  // that loses quality fails here. The goblet's cup splits along its AGD
-  // bands instead of at the stem (see the issue notes).
-  const double floor = GetParam() == SyntheticKind::Table ? 0.93 : GetParam() == SyntheticKind::Goblet ? 0.61 : 0.82;
+  // the defaults reach today (seed 11, 2026-12-16, session 4, splits within
+  // shapes: goblet 0.87, table 0.98, animal 0.86; session 3: 0.66, 0.98,
+  // 0.86), so that a change that loses quality fails here.
+  const double floor = GetParam() == SyntheticKind::Table ? 0.93 : 0.82;
   EXPECT_GE(acc, floor);
   // The initial co-segmentation alone (issue 4), measured the same day:
   // goblet 0.71, table 0.98, animal 0.71.
