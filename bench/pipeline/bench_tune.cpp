@@ -317,6 +317,7 @@ std::map<std::string, Variant> variants() {
   v["cons3"].consensus = 3;
   v["cons5"] = {false, [](RunOptions&) {}};
   v["cons5"].consensus = 5;
+  v["atw"] = {false, [](RunOptions& o) { o.refine.splitWithinShapes = SplitKind::AcrossThenWithin; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }

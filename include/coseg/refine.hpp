@@ -63,7 +63,7 @@ enum class ClusterPrior {
 };
 
 /// The split proposals of the split-and-merge moves (RefineOptions::splitWithinShapes).
-enum class SplitKind { Across, Within, Both };
+enum class SplitKind { Across, Within, Both, AcrossThenWithin };
 
 struct RefineOptions {
   /// Number of cluster labels; 0 = 1 + the largest initial label.
@@ -167,9 +167,14 @@ struct RefineOptions {
   /// and assigns its faces, after each shape's own mean of the cluster is
   /// subtracted, so that a split cannot follow the differences between
   /// shapes (which the presence guard would refuse); Both tries
-  /// `splitMergeCandidates` moves of each kind.
+  /// `splitMergeCandidates` moves of each kind; AcrossThenWithin first runs
+  /// the session-3 moves (Across, the pairs guard, any energy gain), then
+  /// the Within moves under splitMergeMinShare and splitMergeMinGain.
   /// Within by default: on PSB it lets Ant's merged abdomen and head come
-  /// apart (74.4% -> 86.9%; docs/tuning.md round 10).
+  /// apart (74.4% -> 86.9%), and the synthetic goblet rises from 0.66 to
+  /// 0.87. AcrossThenWithin measured 78.3% over PSB seeds 1-3 against 77.8%
+  /// (Within; Armadillo keeps its across move), but brings the goblet back
+  /// to 0.66 and the animal to 0.83 (docs/tuning.md round 10).
   SplitKind splitWithinShapes = SplitKind::Within;
   /// The presence guard of a move. > 0: the sum over clusters of
   /// min(shapes where the cluster holds >= 2% of the area, ceil(share x

@@ -538,50 +538,63 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // posteriors overlap most and splits the cluster a second Gaussian helps
   // most; it is kept if, refined again, it lowers the energy without losing a
   // cluster or (cluster, shape) presence.
-  for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
-    if (current.records.empty() || (scorer && current.records.back().accuracy >= options.accuracyTarget)) break;
-    std::vector<SplitMergeMove> moves;
-    for (const bool within : {false, true}) {
-      const bool wanted = within ? options.splitWithinShapes != SplitKind::Across : options.splitWithinShapes != SplitKind::Within;
-      if (!wanted) continue;
-      std::vector<SplitMergeMove> more = rankMoves(current, round, within);
-      if (static_cast<int>(more.size()) > options.splitMergeCandidates) more.resize(options.splitMergeCandidates);
-      for (auto& m : more) moves.push_back(std::move(m));
-    }
-    const double energyNow = current.records.back().energy;
-    const int activeNow = current.records.back().activeClusters;
-    const int presenceNow = presence(current.labels);
-    std::optional<Pass> winner;
-    double bestEnergy = energyNow - 1e-6 * std::abs(energyNow);
-    for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
-      Pass trial = runPass(applyMove(current.labels, moves[m]), options.splitMergeIterations,
-                           1 + static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates) +
-                               static_cast<std::uint64_t>(m));
-      if (trial.records.empty()) continue;
-      const IterationRecord& last = trial.records.back();
-      bool present = true;
-      if (options.splitMergeMinShare > 0) {
-        // Presence capped per cluster at minShare of the shapes: a cluster
-        // already present that widely may lose shapes, others may not.
-        const int cap = static_cast<int>(std::ceil(options.splitMergeMinShare * static_cast<double>(shapeCount) - 1e-9));
-        int before = 0, after = 0;
-        for (int c = 0; c < clusters; ++c) {
-          before += std::min(cap, presenceOf(current.labels, c));
-          after += std::min(cap, presenceOf(trial.labels, c));
+  // One phase of moves: up to splitMergeRounds rounds with these split kinds
+  // and this guard; `phase` keeps the trials' seeds apart.
+  auto movePhase = [&](bool across, bool within, double minShare, double minGain, int phase) {
+    for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
+      if (current.records.empty() || (scorer && current.records.back().accuracy >= options.accuracyTarget)) break;
+      std::vector<SplitMergeMove> moves;
+      for (const bool kind : {false, true}) {
+        if (kind ? !within : !across) continue;
+        std::vector<SplitMergeMove> more = rankMoves(current, round + phase * options.splitMergeRounds, kind);
+        if (static_cast<int>(more.size()) > options.splitMergeCandidates) more.resize(options.splitMergeCandidates);
+        for (auto& m : more) moves.push_back(std::move(m));
+      }
+      const double energyNow = current.records.back().energy;
+      const int activeNow = current.records.back().activeClusters;
+      const int presenceNow = presence(current.labels);
+      std::optional<Pass> winner;
+      double bestEnergy = energyNow - 1e-6 * std::abs(energyNow);
+      const std::uint64_t roundSalt =
+          static_cast<std::uint64_t>(round + phase * options.splitMergeRounds) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates);
+      for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
+        Pass trial = runPass(applyMove(current.labels, moves[m]), options.splitMergeIterations,
+                             1 + roundSalt + static_cast<std::uint64_t>(m));
+        if (trial.records.empty()) continue;
+        const IterationRecord& last = trial.records.back();
+        bool present = true;
+        if (minShare > 0) {
+          // Presence capped per cluster at minShare of the shapes: a cluster
+          // already present that widely may lose shapes, others may not.
+          const int cap = static_cast<int>(std::ceil(minShare * static_cast<double>(shapeCount) - 1e-9));
+          int before = 0, after = 0;
+          for (int c = 0; c < clusters; ++c) {
+            before += std::min(cap, presenceOf(current.labels, c));
+            after += std::min(cap, presenceOf(trial.labels, c));
+          }
+          present = after >= before;
+        } else {
+          present = presence(trial.labels) >= presenceNow;
         }
-        present = after >= before;
-      } else {
-        present = presence(trial.labels) >= presenceNow;
+        const double required = energyNow - minGain * std::abs(energyNow);
+        if (last.activeClusters >= activeNow && last.energy < bestEnergy && last.energy < required && present) {
+          bestEnergy = last.energy;
+          winner = std::move(trial);
+        }
       }
-      const double required = energyNow - options.splitMergeMinGain * std::abs(energyNow);
-      if (last.activeClusters >= activeNow && last.energy < bestEnergy && last.energy < required && present) {
-        bestEnergy = last.energy;
-        winner = std::move(trial);
-      }
+      if (!winner) break;
+      current = std::move(*winner);
+      result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
     }
-    if (!winner) break;
-    current = std::move(*winner);
-    result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
+  };
+  switch (options.splitWithinShapes) {
+    case SplitKind::Across: movePhase(true, false, options.splitMergeMinShare, options.splitMergeMinGain, 0); break;
+    case SplitKind::Within: movePhase(false, true, options.splitMergeMinShare, options.splitMergeMinGain, 0); break;
+    case SplitKind::Both: movePhase(true, true, options.splitMergeMinShare, options.splitMergeMinGain, 0); break;
+    case SplitKind::AcrossThenWithin:
+      movePhase(true, false, 0.0, 0.0, 0);
+      movePhase(false, true, options.splitMergeMinShare, options.splitMergeMinGain, 1);
+      break;
   }
   result.labels = std::move(current.labels);
   return result;

@@ -328,11 +328,14 @@ TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   across.splitMergeCandidates = 3;
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
   EXPECT_LT(bestOf3(coseg::refine(set.shapes(), set.initial, across, scorer).labels, set.truth), 0.85);
-  RefineOptions within = across;
-  within.splitWithinShapes = coseg::SplitKind::Within;
-  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, within, scorer);
-  EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
-  for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
+  // Every kind that tries splits within shapes finds the disc.
+  for (const auto kind : {coseg::SplitKind::Within, coseg::SplitKind::Both, coseg::SplitKind::AcrossThenWithin}) {
+    RefineOptions within = across;
+    within.splitWithinShapes = kind;
+    const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, within, scorer);
+    EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95) << "kind " << static_cast<int>(kind);
+    for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
+  }
 }
 
 TEST(Refine, DefaultOptionsRecoverRegionsThatMeetAtCreases) {
