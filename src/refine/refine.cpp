@@ -524,20 +524,14 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     return count;
   };
 
-  auto hasFaces = [&](const std::vector<Eigen::VectorXi>& labels, int c) {
-    for (size_t s = 0; s < shapeCount; ++s)
-      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
-        if (labels[s][t] == c && area[s][t] > 0) return true;
-    return false;
-  };
-
   Pass current = runPass(initialLabels, options.maxIterations, 0);
   RefineResult result;
   result.iterations = current.records;
   // Split-and-merge moves (refine.hpp): a move merges the two clusters whose
   // posteriors overlap most and splits the cluster a second Gaussian helps
-  // most; it is kept if, refined again, it lowers the energy without losing a
-  // cluster or (cluster, shape) presence.
+  // most (fitted within shapes or across them, SplitKind); it is kept if,
+  // refined again, it lowers the energy by at least minGain without losing a
+  // cluster, and the presence guard holds (splitMergeMinShare).
   // One phase of moves: up to splitMergeRounds rounds with these split kinds
   // and this guard; `phase` keeps the trials' seeds apart.
   auto movePhase = [&](bool across, bool within, double minShare, double minGain, int phase) {
