@@ -15,7 +15,6 @@
 #include <sstream>
 
 #include "coseg/dataset.hpp"
-#include "coseg/dual_graph.hpp"
 #include "coseg/eval.hpp"
 #include "coseg/pipeline.hpp"
 #include "coseg/spectral.hpp"
@@ -363,7 +362,8 @@ int main(int argc, char** argv) {
     // the set) of each (cluster, truth part), and in how many shapes each
     // cluster holds >= 2% of the area.
     const bool confusion = std::getenv("COSEG_TUNE_CONFUSION") != nullptr;
-    auto printConfusion = [&](const std::string& name, const std::vector<Eigen::VectorXi>& labels) {
+    auto printConfusion = [&](const std::string& name, const std::vector<PreparedShape>& prepared,
+                              const std::vector<Eigen::VectorXi>& labels) {
       if (!confusion) return;
       const int parts = static_cast<int>(set.partNames.size());
       int k = 0;
@@ -373,7 +373,7 @@ int main(int argc, char** argv) {
       double total = 0;
       for (int i = 0; i < n; ++i) {
         const Mesh& mesh = set.meshes[i];
-        const Eigen::VectorXd area = buildDualGraph(mesh).area;
+        const Eigen::VectorXd& area = prepared[i].graph.area;
         Eigen::VectorXd own = Eigen::VectorXd::Zero(k);
         for (int t = 0; t < mesh.triangleCount(); ++t) {
           const int g = set.truth[i][mesh.inputFace[t]];
@@ -457,7 +457,7 @@ int main(int argc, char** argv) {
         initialAccuracy = score(start);
         const RefineResult rr = refinePrepared(*prepared, start, ot);
         acc = score(rr.labels);
-        printConfusion(name, rr.labels);
+        printConfusion(name, *prepared, rr.labels);
         if (!rr.iterations.empty())
           std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), rr.iterations.back().energy,
                        100 * acc);
@@ -529,8 +529,8 @@ int main(int argc, char** argv) {
         }
         initialAccuracy = r.initialAccuracy;
         acc = score(r.labels);
-        printConfusion(name + " initial", r.initialLabels);
-        printConfusion(name, r.labels);
+        printConfusion(name + " initial", *prepared, r.initialLabels);
+        printConfusion(name, *prepared, r.labels);
         if (!r.iterations.empty())
           std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), r.iterations.back().energy,
                        100 * acc);
@@ -539,7 +539,7 @@ int main(int argc, char** argv) {
           variant.second(o2);
           const RefineResult r2 = refinePrepared(*prepared, r.labels, o2);
           acc = score(r2.labels);
-          printConfusion(name + " second", r2.labels);
+          printConfusion(name + " second", *prepared, r2.labels);
         }
       }
       sums[name].first += initialAccuracy;

@@ -491,10 +491,9 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     return pass;
   };
 
-  // (cluster, shape) pairs where the cluster holds at least 2% of the shape's
-  // area: a move must not lower it, or clusters turn into groups of shapes.
-  auto presence = [&](const std::vector<Eigen::VectorXi>& labels) {
-    int count = 0;
+  // Per cluster, the shapes where it holds at least 2% of the area (one scan).
+  auto shapesWith = [&](const std::vector<Eigen::VectorXi>& labels) {
+    std::vector<int> count(clusters, 0);
     std::vector<double> a(clusters);
     for (size_t s = 0; s < shapeCount; ++s) {
       std::fill(a.begin(), a.end(), 0.0);
@@ -504,36 +503,30 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
         total += at;
         if (labels[s][t] >= 0) a[labels[s][t]] += at;
       }
-      for (int c = 0; c < clusters; ++c) count += a[c] >= 0.02 * total && a[c] > 0;
+      for (int c = 0; c < clusters; ++c) count[c] += a[c] >= 0.02 * total && a[c] > 0;
     }
     return count;
   };
-
-  // Shapes where cluster c holds at least 2% of the area.
-  auto presenceOf = [&](const std::vector<Eigen::VectorXi>& labels, int c) {
-    int count = 0;
-    for (size_t s = 0; s < shapeCount; ++s) {
-      double a = 0, total = 0;
-      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
-        const double at = std::max(0.0, area[s][t]);
-        total += at;
-        if (labels[s][t] == c) a += at;
-      }
-      count += a >= 0.02 * total && a > 0;
-    }
-    return count;
+  // The presence guard's measure: the sum over clusters of min(cap, shapes
+  // with the cluster). With cap = the shape count it is the number of
+  // (cluster, shape) pairs, which no move may lower, or clusters turn into
+  // groups of shapes.
+  auto cappedPresence = [&](const std::vector<Eigen::VectorXi>& labels, int cap) {
+    int sum = 0;
+    for (int n : shapesWith(labels)) sum += std::min(cap, n);
+    return sum;
   };
 
   Pass current = runPass(initialLabels, options.maxIterations, 0);
   RefineResult result;
   result.iterations = current.records;
-  // Split-and-merge moves (refine.hpp): a move merges the two clusters whose
-  // posteriors overlap most and splits the cluster a second Gaussian helps
-  // most (fitted within shapes or across them, SplitKind); it is kept if,
-  // refined again, it lowers the energy by at least minGain without losing a
-  // cluster, and the presence guard holds (splitMergeMinShare).
-  // One phase of moves: up to splitMergeRounds rounds with these split kinds
-  // and this guard; `phase` keeps the trials' seeds apart.
+  // Split-and-merge moves (refine.hpp), in phases: up to splitMergeRounds
+  // rounds with these split kinds and this guard; a move merges the two
+  // clusters whose posteriors overlap most and splits the cluster a second
+  // Gaussian helps most. It is kept if, refined again, it lowers the energy
+  // by at least minGain without losing a cluster, and the presence capped at
+  // minShare of the shapes (all of them for 0) does not fall. `phase` keeps
+  // the trials' seeds apart.
   auto movePhase = [&](bool across, bool within, double minShare, double minGain, int phase) {
     for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
       if (current.records.empty() || (scorer && current.records.back().accuracy >= options.accuracyTarget)) break;
@@ -546,9 +539,12 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       }
       const double energyNow = current.records.back().energy;
       const int activeNow = current.records.back().activeClusters;
-      const int presenceNow = presence(current.labels);
+      const int cap = minShare > 0 ? static_cast<int>(std::ceil(minShare * static_cast<double>(shapeCount) - 1e-9))
+                                   : static_cast<int>(shapeCount);
+      const int presenceNow = cappedPresence(current.labels, cap);
       std::optional<Pass> winner;
-      double bestEnergy = energyNow - 1e-6 * std::abs(energyNow);
+      // A winner must beat this, then every later trial must beat the winner.
+      double bestEnergy = energyNow - std::max(1e-6, minGain) * std::abs(energyNow);
       const std::uint64_t roundSalt =
           static_cast<std::uint64_t>(round + phase * options.splitMergeRounds) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates);
       for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
@@ -556,22 +552,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                              1 + roundSalt + static_cast<std::uint64_t>(m));
         if (trial.records.empty()) continue;
         const IterationRecord& last = trial.records.back();
-        bool present = true;
-        if (minShare > 0) {
-          // Presence capped per cluster at minShare of the shapes: a cluster
-          // already present that widely may lose shapes, others may not.
-          const int cap = static_cast<int>(std::ceil(minShare * static_cast<double>(shapeCount) - 1e-9));
-          int before = 0, after = 0;
-          for (int c = 0; c < clusters; ++c) {
-            before += std::min(cap, presenceOf(current.labels, c));
-            after += std::min(cap, presenceOf(trial.labels, c));
-          }
-          present = after >= before;
-        } else {
-          present = presence(trial.labels) >= presenceNow;
-        }
-        const double required = energyNow - minGain * std::abs(energyNow);
-        if (last.activeClusters >= activeNow && last.energy < bestEnergy && last.energy < required && present) {
+        if (last.activeClusters >= activeNow && last.energy < bestEnergy && cappedPresence(trial.labels, cap) >= presenceNow) {
           bestEnergy = last.energy;
           winner = std::move(trial);
         }
