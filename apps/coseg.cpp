@@ -69,6 +69,7 @@ nlohmann::json optionsJson(const RunOptions& o, int threads) {
   return {{"clusters", o.clusters},
           {"seed", o.seed},
           {"iterations", o.iterations},
+          {"restarts", o.restarts},
           {"threads", threads},
           {"patches", o.patches.patches},
           {"smoothness", o.refine.smoothness},
@@ -81,6 +82,10 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
   cmd->add_option("--iterations", o.iterations, "maximum refinement iterations (0: initial co-segmentation only)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100));
+  cmd->add_option("--restarts", o.restarts,
+                  "runs with different seeds; the one whose part boundaries follow concave creases best is kept")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--patches", o.patches.patches, "primitive patches per shape")->capture_default_str()->check(CLI::Range(2, 1000));
   cmd->add_option("--smoothness", o.refine.smoothness, "weight omega of the smoothness term (Eq. 5)")->capture_default_str();
   cmd->add_option("--split-merge", o.refine.splitMergeCandidates,

@@ -43,6 +43,8 @@ struct Variant {
   // primitive patch) give a co-association matrix, clustered by a k-way
   // normalized cut; the default refinement runs from that labeling.
   int consensus = 0;
+  // With restarts: keep the run of highest creaseScore instead of least energy.
+  bool pickByCrease = false;
 };
 
 // Zeroes the named columns (a constant column carries nothing in either stage).
@@ -52,6 +54,25 @@ std::function<void(FaceDescriptors&)> zeroColumns(std::vector<std::string> names
       for (const auto& n : names)
         if (d.names[c] == n) d.values.col(c).setZero();
   };
+}
+
+// refine.hpp's creaseScore on prepared shapes.
+double creaseScore(const std::vector<PreparedShape>& prepared, const std::vector<Eigen::VectorXi>& labels) {
+  std::vector<const DualGraph*> graphs;
+  for (const auto& p : prepared) graphs.push_back(&p.graph);
+  return coseg::creaseScore(graphs, labels);
+}
+
+// Share of the concave edge length with bend > `minBend` that lies on label boundaries.
+double creaseRecall(const std::vector<PreparedShape>& prepared, const std::vector<Eigen::VectorXi>& labels, double minBend) {
+  double on = 0, all = 0;
+  for (size_t i = 0; i < prepared.size(); ++i)
+    for (const auto& e : prepared[i].graph.edges)
+      if (!e.convex && e.bend > minBend) {
+        all += e.length;
+        if (labels[i][e.a] != labels[i][e.b]) on += e.length;
+      }
+  return all > 0 ? on / all : 0.0;
 }
 
 std::map<std::string, Variant> variants() {
@@ -317,6 +338,21 @@ std::map<std::string, Variant> variants() {
   v["cons5"] = {false, [](RunOptions&) {}};
   v["cons5"].consensus = 5;
   v["atw"] = {false, [](RunOptions& o) { o.refine.splitWithinShapes = SplitKind::AcrossThenWithin; }};
+  // Session 5.
+  v["nosm"] = {false, [](RunOptions& o) { o.refine.splitMergeCandidates = 0; }};
+  v["km50"] = {false, [](RunOptions& o) { o.initial.kmeansRestarts = 50; }};
+  v["agdi"] = {false, [](RunOptions& o) { o.initial.weights[0] = 0.7; }};
+  v["agdi3"] = {false, [](RunOptions& o) { o.initial.weights[0] = 0.3; }};
+  v["agdr"] = {false, [](RunOptions& o) { o.refine.weights[0] = 0.3; }};
+  v["agdir"] = {false, [](RunOptions& o) { o.initial.weights[0] = 0.7; o.refine.weights[0] = 0.3; }};
+  v["cg"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Guard; }};
+  v["cp"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Pick; }};
+  v["cgc4"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Guard; o.refine.splitMergeCandidates = 4; }};
+  v["cpc4"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Pick; o.refine.splitMergeCandidates = 4; }};
+  v["creaseoff"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Off; }};  // round 10
+  v["rs3"] = {false, [](RunOptions& o) { o.restarts = 3; }};
+  v["rs3cp"] = {false, [](RunOptions& o) { o.restarts = 3; o.refine.splitMergeCrease = CreaseReferee::Pick; }};
+  v["rs5"] = {false, [](RunOptions& o) { o.restarts = 5; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
@@ -338,7 +374,24 @@ int main(int argc, char** argv) {
   const auto categories = split(argv[2]);
   const auto names = split(argv[3]);
   const int maxShapes = argc > 4 ? std::atoi(argv[4]) : 0;
-  const auto all = variants();
+  auto all = variants();
+  // "pick:A+B+C": runs the (per-shape-free) variants A, B, C and keeps the
+  // one whose labels have the highest creaseScore.
+  for (const auto& n : names)
+    if (n.rfind("pick:", 0) == 0) {
+      Variant p{false, [](RunOptions&) {}};
+      std::stringstream ss(n.substr(5));
+      std::string part;
+      while (std::getline(ss, part, '+')) {
+        if (!all.count(part) || all.at(part).perShape) {
+          std::cerr << "pick: unknown or per-shape variant " << part << "\n";
+          return 2;
+        }
+        p.restarts.push_back(all.at(part).apply);
+      }
+      p.pickByCrease = true;
+      all[n] = p;
+    }
   // The CLI's descriptor cache (COSEG_TUNE_CACHE overrides; empty disables).
   std::string cache;
   if (const char* c = std::getenv("COSEG_TUNE_CACHE")) cache = c;
@@ -512,6 +565,7 @@ int main(int argc, char** argv) {
           r = coSegmentPrepared(set.meshes, *prepared, o, score);
         } else {
           double bestEnergy = std::numeric_limits<double>::infinity(), bestAcc = 0;
+          double bestCrease = -1;
           std::string energies;
           for (const auto& edit : variant.restarts) {
             RunOptions oi = o;
@@ -520,10 +574,12 @@ int main(int argc, char** argv) {
             const double e = ri.iterations.empty() ? 0.0 : ri.iterations.back().energy;
             const double a = score(ri.labels);
             bestAcc = std::max(bestAcc, a);
-            char buf[64];
-            std::snprintf(buf, sizeof buf, " %.0f:%.1f", e, 100 * a);
+            const double cr = creaseScore(*prepared, ri.labels);
+            char buf[96];
+            std::snprintf(buf, sizeof buf, " %.0f:%.1f:%.4f:r%.3f/%.3f", e, 100 * a, cr,
+                          creaseRecall(*prepared, ri.labels, 0.5), creaseRecall(*prepared, ri.labels, 1.0));
             energies += buf;
-            if (e < bestEnergy) bestEnergy = e, r = std::move(ri);
+            if (variant.pickByCrease ? cr > bestCrease : e < bestEnergy) bestEnergy = e, bestCrease = cr, r = std::move(ri);
           }
           std::fprintf(stderr, "%s multi%s [best %.1f]\n", c.c_str(), energies.c_str(), 100 * bestAcc);
         }

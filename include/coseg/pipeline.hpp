@@ -30,6 +30,11 @@ struct RunOptions {
   /// Maximum refinement iterations (paper: 5); 0 stops after the initial
   /// co-segmentation.
   int iterations = 5;
+  /// Runs of the initial co-segmentation and the refinement, each with its
+  /// own seed (the first with `seed`), of which the one whose final labels
+  /// have the highest crease score (refine.hpp's creaseScore: boundaries on
+  /// concave creases) is kept. 1 = one run.
+  int restarts = 1;
   /// Folder for cached descriptors ("" = no cache). A cached file is reused
   /// when the mesh's contents and the descriptor options are unchanged.
   std::string descriptorCache;
@@ -58,6 +63,17 @@ struct CoSegmentation {
   /// Accuracy of the initial labels when a scorer was given (else NaN).
   double initialAccuracy = 0;
   StageSeconds seconds;
+  /// One record per run (RunOptions::restarts), in order.
+  struct Restart {
+    uint64_t seed = 0;
+    /// creaseScore of the run's final labels.
+    double crease = 0;
+    /// Its last iteration's energy (NaN without iterations).
+    double energy = 0;
+  };
+  std::vector<Restart> restarts;
+  /// Index in `restarts` of the run kept (the first of highest crease score).
+  int chosenRestart = 0;
 };
 
 /// Reports progress: a stage name, items done, items in all.

@@ -62,6 +62,9 @@ enum class ClusterPrior {
   Uniform,
 };
 
+/// How the boundaries' creases judge a split-and-merge move (RefineOptions::splitMergeCrease).
+enum class CreaseReferee { Off, Guard, Pick };
+
 /// The split proposals of the split-and-merge moves (RefineOptions::splitWithinShapes).
 enum class SplitKind { Across, Within, Both, AcrossThenWithin };
 
@@ -187,6 +190,16 @@ struct RefineOptions {
   double splitMergeMinShare = 0.5;
   /// A move is kept only if it lowers the energy by at least this fraction.
   double splitMergeMinGain = 0.05;
+  /// The creases' say in the moves (creaseScore below: the length-weighted
+  /// mean concave bend along the label boundaries, high when they follow
+  /// creases). Off: of the moves that pass the energy gain and the presence
+  /// guard, the least energy wins; Guard: the same, and the winner may not
+  /// lower the crease score; Pick: of those moves, the one of highest crease
+  /// score wins, if it is higher than the current labeling's.
+  /// Pick by default (docs/tuning.md round 11): the energy picked the weaker
+  /// of Ant's two passing moves (86.9% over 91.6%); PSB mean over seeds 1-3
+  /// 78.4% against 77.8% with Off, no category lower at any seed.
+  CreaseReferee splitMergeCrease = CreaseReferee::Pick;
   int splitMergeRounds = 2;
   int splitMergeIterations = 3;
   AlphaExpansionOptions expansion;
@@ -238,5 +251,14 @@ std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOp
 /// area-weighted) and weighted by kind.
 /// \throw InvalidInput as refine.
 std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options);
+
+/// The crease score of a labeling of a set: the length-weighted mean concave
+/// bend (DualEdge::bend, in radians; convex edges count 0) along its label
+/// boundaries, over all shapes. High when the boundaries follow concave
+/// creases (the minima rule), low when they cut across smooth surface; 0
+/// without boundaries. Used to judge split-and-merge moves
+/// (RefineOptions::splitMergeCrease) and restarts (RunOptions::restarts).
+/// \throw InvalidInput if a labeling's size differs from its graph's node count.
+double creaseScore(const std::vector<const DualGraph*>& graphs, const std::vector<Eigen::VectorXi>& labels);
 
 }  // namespace coseg

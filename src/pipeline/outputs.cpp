@@ -71,6 +71,10 @@ void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& 
     j["iterations"].push_back({{"energy", numberOrNull(it.energy)},
                                {"changed_area", numberOrNull(it.changedArea)},
                                {"accuracy", numberOrNull(it.accuracy)}});
+  j["restarts"] = nlohmann::json::array();
+  for (const auto& r : result.restarts)
+    j["restarts"].push_back({{"seed", r.seed}, {"crease", numberOrNull(r.crease)}, {"energy", numberOrNull(r.energy)}});
+  j["chosen_restart"] = result.chosenRestart;
   j["seconds"] = {{"graph", result.seconds.graph},     {"descriptors", result.seconds.descriptors},
                   {"patches", result.seconds.patches}, {"initial", result.seconds.initial},
                   {"refine", result.seconds.refine},   {"total", result.seconds.total}};

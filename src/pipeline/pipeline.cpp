@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "coseg/describe_io.hpp"
+#include "refine/random.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
 
@@ -147,6 +148,7 @@ void validate(const std::vector<Mesh>& meshes, const RunOptions& options) {
   if (options.clusters < 2)
     throw InvalidInput("the number of parts k (--clusters) must be at least 2, got " + std::to_string(options.clusters));
   if (options.iterations < 0) throw InvalidInput("--iterations must be >= 0");
+  if (options.restarts < 1) throw InvalidInput("--restarts must be >= 1, got " + std::to_string(options.restarts));
   if (options.clusters > options.patches.patches * n)
     throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but " + std::to_string(n) + " shapes of " +
                        std::to_string(options.patches.patches) + " patches give only " +
@@ -235,32 +237,58 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
     throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but the shapes have only " +
                        std::to_string(totalPatches) + " primitive patches in all");
 
-  // Initial co-segmentation (paper, section 4).
-  auto a = std::chrono::steady_clock::now();
-  if (progress) progress("initial", 0, 1);
   std::vector<InitialShape> initialShapes(n);
-  for (int i = 0; i < n; ++i)
+  std::vector<const DualGraph*> graphs(n);
+  for (int i = 0; i < n; ++i) {
     initialShapes[i] = InitialShape{&prepared[i].graph.area, &prepared[i].descriptors, &prepared[i].patches, &prepared[i].graph};
-  InitialOptions io = options.initial;
-  io.clusters = options.clusters;
-  io.seed = options.seed;
-  out.initialLabels = initialCoSegmentation(initialShapes, io).labels;
-  out.seconds.initial = secondsSince(a);
-  out.initialAccuracy = scorer ? scorer(out.initialLabels) : std::numeric_limits<double>::quiet_NaN();
-  if (progress) progress("initial", 1, 1);
-
-  // Iterative multi-label optimization (paper, section 5).
-  a = std::chrono::steady_clock::now();
-  if (options.iterations > 0) {
-    if (progress) progress("refine", 0, 1);
-    RefineResult refined = refinePrepared(prepared, out.initialLabels, options, scorer);
-    if (progress) progress("refine", 1, 1);
-    out.labels = std::move(refined.labels);
-    out.iterations = std::move(refined.iterations);
-  } else {
-    out.labels = out.initialLabels;
+    graphs[i] = &prepared[i].graph;
   }
-  out.seconds.refine = secondsSince(a);
+  // Each run: the initial co-segmentation (paper, section 4), then the
+  // iterative multi-label optimization (section 5). With restarts, the run
+  // whose boundaries follow the creases best is kept.
+  const int runs = std::max(1, options.restarts);
+  double bestCrease = -1;
+  for (int r = 0; r < runs; ++r) {
+    const uint64_t seed = r == 0 ? options.seed : detail::deriveSeed(options.seed, 0xC0DE0000ull + static_cast<uint64_t>(r));
+    const std::string suffix = runs > 1 ? " " + std::to_string(r + 1) + "/" + std::to_string(runs) : "";
+    auto a = std::chrono::steady_clock::now();
+    if (progress) progress("initial" + suffix, 0, 1);
+    InitialOptions io = options.initial;
+    io.clusters = options.clusters;
+    io.seed = seed;
+    std::vector<Eigen::VectorXi> initialLabels = initialCoSegmentation(initialShapes, io).labels;
+    out.seconds.initial += secondsSince(a);
+    if (progress) progress("initial" + suffix, 1, 1);
+
+    a = std::chrono::steady_clock::now();
+    std::vector<Eigen::VectorXi> labels;
+    std::vector<IterationRecord> iterations;
+    if (options.iterations > 0) {
+      if (progress) progress("refine" + suffix, 0, 1);
+      RunOptions ro = options;
+      ro.seed = seed;
+      RefineResult refined = refinePrepared(prepared, initialLabels, ro, scorer);
+      if (progress) progress("refine" + suffix, 1, 1);
+      labels = std::move(refined.labels);
+      iterations = std::move(refined.iterations);
+    } else {
+      labels = initialLabels;
+    }
+    out.seconds.refine += secondsSince(a);
+    CoSegmentation::Restart record;
+    record.seed = seed;
+    record.crease = creaseScore(graphs, labels);
+    record.energy = iterations.empty() ? std::numeric_limits<double>::quiet_NaN() : iterations.back().energy;
+    out.restarts.push_back(record);
+    if (record.crease > bestCrease) {
+      bestCrease = record.crease;
+      out.chosenRestart = r;
+      out.initialLabels = std::move(initialLabels);
+      out.labels = std::move(labels);
+      out.iterations = std::move(iterations);
+    }
+  }
+  out.initialAccuracy = scorer ? scorer(out.initialLabels) : std::numeric_limits<double>::quiet_NaN();
   return out;
 }
 

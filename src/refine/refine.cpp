@@ -211,6 +211,25 @@ std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOp
   return edges;
 }
 
+double creaseScore(const std::vector<const DualGraph*>& graphs, const std::vector<Eigen::VectorXi>& labels) {
+  if (graphs.size() != labels.size())
+    throw InvalidInput("creaseScore: " + std::to_string(labels.size()) + " labelings for " +
+                       std::to_string(graphs.size()) + " graphs");
+  double bend = 0, length = 0;
+  for (size_t s = 0; s < graphs.size(); ++s) {
+    if (!graphs[s] || labels[s].size() != graphs[s]->nodeCount())
+      throw InvalidInput("creaseScore: shape " + std::to_string(s) + " has " + std::to_string(labels[s].size()) +
+                         " labels for " + (graphs[s] ? std::to_string(graphs[s]->nodeCount()) : std::string("no")) +
+                         " triangles");
+    for (const DualEdge& e : graphs[s]->edges)
+      if (labels[s][e.a] != labels[s][e.b]) {
+        length += e.length;
+        if (!e.convex) bend += e.length * e.bend;
+      }
+  }
+  return length > 0 ? bend / length : 0.0;
+}
+
 RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& initialLabels,
                     const RefineOptions& options,
                     const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer) {
@@ -517,6 +536,10 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     return sum;
   };
 
+  std::vector<const DualGraph*> graphs(shapeCount);
+  for (size_t s = 0; s < shapeCount; ++s) graphs[s] = shapes[s].graph;
+  auto crease = [&](const std::vector<Eigen::VectorXi>& labels) { return creaseScore(graphs, labels); };
+
   Pass current = runPass(initialLabels, options.maxIterations, 0);
   RefineResult result;
   result.iterations = current.records;
@@ -542,6 +565,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       const int cap = minShare > 0 ? static_cast<int>(std::ceil(minShare * static_cast<double>(shapeCount) - 1e-9))
                                    : static_cast<int>(shapeCount);
       const int presenceNow = cappedPresence(current.labels, cap);
+      const double creaseNow = options.splitMergeCrease != CreaseReferee::Off ? crease(current.labels) : 0.0;
+      double bestCrease = creaseNow;
       std::optional<Pass> winner;
       // A winner must beat this, then every later trial must beat the winner.
       double bestEnergy = energyNow - std::max(1e-6, minGain) * std::abs(energyNow);
@@ -552,8 +577,19 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                              1 + roundSalt + static_cast<std::uint64_t>(m));
         if (trial.records.empty()) continue;
         const IterationRecord& last = trial.records.back();
-        if (last.activeClusters >= activeNow && last.energy < bestEnergy && cappedPresence(trial.labels, cap) >= presenceNow) {
+        const double trialCrease = options.splitMergeCrease != CreaseReferee::Off ? crease(trial.labels) : 0.0;
+        if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
+        bool better = false;
+        switch (options.splitMergeCrease) {
+          case CreaseReferee::Off: better = last.energy < bestEnergy; break;
+          case CreaseReferee::Guard: better = last.energy < bestEnergy && trialCrease >= creaseNow; break;
+          case CreaseReferee::Pick:
+            better = last.energy < energyNow - std::max(1e-6, minGain) * std::abs(energyNow) && trialCrease > bestCrease;
+            break;
+        }
+        if (better) {
           bestEnergy = last.energy;
+          bestCrease = trialCrease;
           winner = std::move(trial);
         }
       }

@@ -121,6 +121,24 @@ TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 
+TEST_F(Cli, RestartsAreRecordedAndChecked) {
+  // --restarts 2: two runs recorded in coseg.json with their crease scores
+  // and the one kept; 0 restarts are refused before any output.
+  Result r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --iterations 1 --split-merge 0 --restarts 2 -o " +
+                          (dir / "out").string(),
+                      dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string json = slurp(dir / "out" / "coseg.json");
+  EXPECT_NE(json.find("\"restarts\": 2"), std::string::npos) << json.substr(0, 400);
+  int records = 0;
+  for (std::size_t at = json.find("\"crease\""); at != std::string::npos; at = json.find("\"crease\"", at + 1)) ++records;
+  EXPECT_EQ(records, 2);
+  EXPECT_NE(json.find("\"chosen_restart\""), std::string::npos);
+  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --restarts 0 -o " + (dir / "bad").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 TEST_F(Cli, SameLabelsAtOneAndTwoThreads) {
   Result r = runCoseg("-q --threads 1 run " + (dir / "family").string() + " -k 3 -o " + (dir / "t1").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;

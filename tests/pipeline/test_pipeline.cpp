@@ -95,6 +95,50 @@ TEST(Pipeline, RejectsWhatItCannotDo) {
   EXPECT_THROW(coSegment({family[0].mesh, family[1].mesh}, o), InvalidInput);
 }
 
+TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
+  SyntheticOptions so;
+  so.kind = SyntheticKind::Animal;
+  so.shapes = 3;
+  so.maxFaces = 3000;
+  so.seed = 4;
+  const auto family = syntheticFamily(so);
+  std::vector<Mesh> meshes;
+  for (const auto& m : family) meshes.push_back(m.mesh);
+  RunOptions o;
+  o.clusters = 4;
+  o.seed = 7;
+  const CoSegmentation single = coSegment(meshes, o);
+  ASSERT_EQ(single.restarts.size(), 1u);
+  EXPECT_EQ(single.restarts[0].seed, 7u);
+  EXPECT_EQ(single.chosenRestart, 0);
+
+  o.restarts = 3;
+  const CoSegmentation multi = coSegment(meshes, o);
+  ASSERT_EQ(multi.restarts.size(), 3u);
+  EXPECT_EQ(multi.restarts[0].seed, 7u);  // the first run is the single run
+  EXPECT_NEAR(multi.restarts[0].crease, single.restarts[0].crease, 1e-12);
+  EXPECT_NE(multi.restarts[1].seed, multi.restarts[2].seed);
+  EXPECT_NE(multi.restarts[1].seed, 7u);
+  const int chosen = multi.chosenRestart;
+  ASSERT_GE(chosen, 0);
+  ASSERT_LT(chosen, 3);
+  for (const auto& r : multi.restarts) EXPECT_LE(r.crease, multi.restarts[chosen].crease);
+  // The labels kept are the chosen run's: one run with its seed gives them.
+  RunOptions again = o;
+  again.restarts = 1;
+  again.seed = multi.restarts[chosen].seed;
+  const CoSegmentation replay = coSegment(meshes, again);
+  for (size_t i = 0; i < meshes.size(); ++i) EXPECT_EQ(replay.labels[i], multi.labels[i]) << "shape " << i;
+  std::vector<const DualGraph*> graphs;
+  std::vector<DualGraph> owned;
+  for (const auto& m : meshes) owned.push_back(buildDualGraph(m));
+  for (const auto& g : owned) graphs.push_back(&g);
+  EXPECT_NEAR(creaseScore(graphs, multi.labels), multi.restarts[chosen].crease, 1e-12);
+
+  o.restarts = 0;
+  EXPECT_THROW(coSegment(meshes, o), InvalidInput);
+}
+
 TEST(Pipeline, NaturalOrder) {
   EXPECT_TRUE(naturalLess("2.off", "10.off"));
   EXPECT_FALSE(naturalLess("10.off", "2.off"));

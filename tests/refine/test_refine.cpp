@@ -477,4 +477,32 @@ TEST(Refine, BadInputIsRejected) {
   }
 }
 
+TEST(Refine, CreaseScoreIsTheMeanConcaveBendAlongTheBoundaries) {
+  PlantedSet set = plantedSet({20, 24}, 2, 5, 2.0, true);
+  std::vector<const DualGraph*> graphs;
+  for (const auto& g : set.graphs) graphs.push_back(&g);
+  // The truth's boundaries lie on the pi/2 folds.
+  EXPECT_NEAR(coseg::creaseScore(graphs, set.truth), M_PI / 2, 1e-12);
+  // A cut across the (almost) flat surface instead: bends of at most 0.05.
+  std::vector<Eigen::VectorXi> across = set.truth;
+  for (size_t s = 0; s < across.size(); ++s)
+    for (int t = 0; t < set.graphs[s].nodeCount(); ++t) across[s][t] = set.graphs[s].centroid(t, 1) < 5 ? 1 : 0;
+  const double flat = coseg::creaseScore(graphs, across);
+  EXPECT_GT(flat, 0.0);
+  EXPECT_LE(flat, 0.05);
+  // No boundary at all: 0.
+  std::vector<Eigen::VectorXi> one = set.truth;
+  for (auto& l : one) l.setZero();
+  EXPECT_EQ(coseg::creaseScore(graphs, one), 0.0);
+  // The same folds made convex count nothing.
+  for (auto& g : set.graphs)
+    for (auto& e : g.edges) e.convex = e.bend > 1;
+  EXPECT_NEAR(coseg::creaseScore(graphs, set.truth), 0.0, 1e-12);
+  // Sizes must match.
+  EXPECT_THROW(coseg::creaseScore(graphs, {set.truth[0]}), coseg::InvalidInput);
+  std::vector<Eigen::VectorXi> shortLabels = set.truth;
+  shortLabels[1].conservativeResize(3);
+  EXPECT_THROW(coseg::creaseScore(graphs, shortLabels), coseg::InvalidInput);
+}
+
 }  // namespace
