@@ -198,7 +198,8 @@ struct RefineOptions {
   /// score wins, if it is higher than the current labeling's.
   /// Pick by default (docs/tuning.md round 11): the energy picked the weaker
   /// of Ant's two passing moves (86.9% over 91.6%); PSB mean over seeds 1-3
-  /// 78.4% against 77.8% with Off, no category lower at any seed.
+  /// 78.4% against 77.8% with Off, no category lower at any seed by more
+  /// than 0.2 points.
   CreaseReferee splitMergeCrease = CreaseReferee::Pick;
   int splitMergeRounds = 2;
   int splitMergeIterations = 3;

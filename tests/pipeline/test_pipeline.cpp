@@ -48,11 +48,11 @@ TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
   const double acc = setAccuracy(meshes, truth, r.labels);
   const double initial = setAccuracy(meshes, truth, r.initialLabels);
   std::cout << syntheticKindName(GetParam()) << ": initial " << initial << ", final " << acc << "\n";
-  // The target of the method is 95% on every kind; these floors record what
-  // the defaults reach today (seed 11, 2026-12-16, session 4, splits within
-  // shapes: goblet 0.87, table 0.98, animal 0.86; session 3: 0.66, 0.98,
-  // 0.86), so that a change that loses quality fails here.
-  const double floor = GetParam() == SyntheticKind::Table ? 0.93 : 0.82;
+  // The issue's target is 95% on a synthetic family: the table family holds
+  // it. The other floors record what the defaults reach today (seed 11,
+  // 2026-12-16, sessions 4 and 5: goblet 0.87, table 0.98, animal 0.86;
+  // session 3: 0.66, 0.98, 0.86), so that a change that loses quality fails.
+  const double floor = GetParam() == SyntheticKind::Table ? 0.95 : 0.82;
   EXPECT_GE(acc, floor);
   // The initial co-segmentation alone (issue 4), measured the same day:
   // goblet 0.71, table 0.98, animal 0.71.
