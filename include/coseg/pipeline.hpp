@@ -33,8 +33,12 @@ struct RunOptions {
   /// Runs of the initial co-segmentation and the refinement, each with its
   /// own seed (the first with `seed`), of which the one whose final labels
   /// have the highest crease score (refine.hpp's creaseScore: boundaries on
-  /// concave creases) is kept. 1 = one run.
-  int restarts = 1;
+  /// concave creases) is kept. 1 = one run. 3 by default (docs/tuning.md
+  /// round 11): PSB mean over seeds 1-3 78.8% (78.8 / 79.0 / 78.6) against
+  /// 78.4% (79.6 / 78.2 / 77.3) with one run, the seed's spread down from
+  /// 2.3 to 0.4 points, and the synthetic animal family 0.86 -> 0.92; the
+  /// initial and refinement stages take 3 times as long.
+  int restarts = 3;
   /// Folder for cached descriptors ("" = no cache). A cached file is reused
   /// when the mesh's contents and the descriptor options are unchanged.
   std::string descriptorCache;

@@ -50,9 +50,10 @@ TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
   std::cout << syntheticKindName(GetParam()) << ": initial " << initial << ", final " << acc << "\n";
   // The issue's target is 95% on a synthetic family: the table family holds
   // it. The other floors record what the defaults reach today (seed 11,
-  // 2026-12-16, sessions 4 and 5: goblet 0.87, table 0.98, animal 0.86;
-  // session 3: 0.66, 0.98, 0.86), so that a change that loses quality fails.
-  const double floor = GetParam() == SyntheticKind::Table ? 0.95 : 0.82;
+  // 2026-12-16, session 5, 3 restarts: goblet 0.87, table 0.98, animal 0.92;
+  // session 4: 0.87, 0.98, 0.86; session 3: 0.66, 0.98, 0.86), so that a
+  // change that loses quality fails.
+  const double floor = GetParam() == SyntheticKind::Table ? 0.95 : GetParam() == SyntheticKind::Animal ? 0.88 : 0.82;
   EXPECT_GE(acc, floor);
   // The initial co-segmentation alone (issue 4), measured the same day:
   // goblet 0.71, table 0.98, animal 0.71.
@@ -107,6 +108,7 @@ TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
   RunOptions o;
   o.clusters = 4;
   o.seed = 7;
+  o.restarts = 1;
   const CoSegmentation single = coSegment(meshes, o);
   ASSERT_EQ(single.restarts.size(), 1u);
   EXPECT_EQ(single.restarts[0].seed, 7u);
