@@ -14,9 +14,9 @@
 #include <sstream>
 
 #include "coseg/describe_io.hpp"
-#include "refine/random.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
+#include "refine/random.hpp"
 
 namespace coseg {
 namespace fs = std::filesystem;
