@@ -37,7 +37,8 @@ struct Variant {
   // Score each patch's majority truth label: the patches' ceiling.
   bool patchOracle = false;
   // Several runs (each edits a copy of the variant's options); the one of
-  // least final energy is kept. Prints chosen [best] accuracy.
+  // least final energy (or, with pickByCrease, of highest creaseScore) is
+  // kept. Prints energy:accuracy:crease per run and the best accuracy.
   std::vector<std::function<void(RunOptions&)>> restarts = {};
   // > 0: that many runs (seeds 1..N); their patch labels (area majority per
   // primitive patch) give a co-association matrix, clustered by a k-way
@@ -61,18 +62,6 @@ double creaseScore(const std::vector<PreparedShape>& prepared, const std::vector
   std::vector<const DualGraph*> graphs;
   for (const auto& p : prepared) graphs.push_back(&p.graph);
   return coseg::creaseScore(graphs, labels);
-}
-
-// Share of the concave edge length with bend > `minBend` that lies on label boundaries.
-double creaseRecall(const std::vector<PreparedShape>& prepared, const std::vector<Eigen::VectorXi>& labels, double minBend) {
-  double on = 0, all = 0;
-  for (size_t i = 0; i < prepared.size(); ++i)
-    for (const auto& e : prepared[i].graph.edges)
-      if (!e.convex && e.bend > minBend) {
-        all += e.length;
-        if (labels[i][e.a] != labels[i][e.b]) on += e.length;
-      }
-  return all > 0 ? on / all : 0.0;
 }
 
 std::map<std::string, Variant> variants() {
@@ -575,9 +564,8 @@ int main(int argc, char** argv) {
             const double a = score(ri.labels);
             bestAcc = std::max(bestAcc, a);
             const double cr = creaseScore(*prepared, ri.labels);
-            char buf[96];
-            std::snprintf(buf, sizeof buf, " %.0f:%.1f:%.4f:r%.3f/%.3f", e, 100 * a, cr,
-                          creaseRecall(*prepared, ri.labels, 0.5), creaseRecall(*prepared, ri.labels, 1.0));
+            char buf[64];
+            std::snprintf(buf, sizeof buf, " %.0f:%.1f:%.4f", e, 100 * a, cr);
             energies += buf;
             if (variant.pickByCrease ? cr > bestCrease : e < bestEnergy) bestEnergy = e, bestCrease = cr, r = std::move(ri);
           }

@@ -246,7 +246,7 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
   // Each run: the initial co-segmentation (paper, section 4), then the
   // iterative multi-label optimization (section 5). With restarts, the run
   // whose boundaries follow the creases best is kept.
-  const int runs = std::max(1, options.restarts);
+  const int runs = options.restarts;  // >= 1 (validate)
   double bestCrease = -1;
   for (int r = 0; r < runs; ++r) {
     const uint64_t seed = r == 0 ? options.seed : detail::deriveSeed(options.seed, 0xC0DE0000ull + static_cast<uint64_t>(r));

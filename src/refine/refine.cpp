@@ -546,9 +546,10 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // Split-and-merge moves (refine.hpp), in phases: up to splitMergeRounds
   // rounds with these split kinds and this guard; a move merges the two
   // clusters whose posteriors overlap most and splits the cluster a second
-  // Gaussian helps most. It is kept if, refined again, it lowers the energy
-  // by at least minGain without losing a cluster, and the presence capped at
-  // minShare of the shapes (all of them for 0) does not fall. `phase` keeps
+  // Gaussian helps most. A move passes if, refined again, it lowers the
+  // energy by at least minGain without losing a cluster, and the presence
+  // capped at minShare of the shapes (all of them for 0) does not fall; of
+  // the passing moves, splitMergeCrease says which is kept. `phase` keeps
   // the trials' seeds apart.
   auto movePhase = [&](bool across, bool within, double minShare, double minGain, int phase) {
     for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
@@ -566,10 +567,10 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                                    : static_cast<int>(shapeCount);
       const int presenceNow = cappedPresence(current.labels, cap);
       const double creaseNow = options.splitMergeCrease != CreaseReferee::Off ? crease(current.labels) : 0.0;
-      double bestCrease = creaseNow;
+      // A move passes below this energy; the winner so far sets the bar for the rest.
+      const double required = energyNow - std::max(1e-6, minGain) * std::abs(energyNow);
+      double bestEnergy = required, bestCrease = creaseNow;
       std::optional<Pass> winner;
-      // A winner must beat this, then every later trial must beat the winner.
-      double bestEnergy = energyNow - std::max(1e-6, minGain) * std::abs(energyNow);
       const std::uint64_t roundSalt =
           static_cast<std::uint64_t>(round + phase * options.splitMergeRounds) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates);
       for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
@@ -577,15 +578,13 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                              1 + roundSalt + static_cast<std::uint64_t>(m));
         if (trial.records.empty()) continue;
         const IterationRecord& last = trial.records.back();
-        const double trialCrease = options.splitMergeCrease != CreaseReferee::Off ? crease(trial.labels) : 0.0;
         if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
+        const double trialCrease = options.splitMergeCrease != CreaseReferee::Off ? crease(trial.labels) : 0.0;
         bool better = false;
         switch (options.splitMergeCrease) {
           case CreaseReferee::Off: better = last.energy < bestEnergy; break;
           case CreaseReferee::Guard: better = last.energy < bestEnergy && trialCrease >= creaseNow; break;
-          case CreaseReferee::Pick:
-            better = last.energy < energyNow - std::max(1e-6, minGain) * std::abs(energyNow) && trialCrease > bestCrease;
-            break;
+          case CreaseReferee::Pick: better = last.energy < required && trialCrease > bestCrease; break;
         }
         if (better) {
           bestEnergy = last.energy;
