@@ -74,6 +74,8 @@ nlohmann::json optionsJson(const RunOptions& o, int threads) {
           {"patches", o.patches.patches},
           {"smoothness", o.refine.smoothness},
           {"split_merge", o.refine.splitMergeCandidates},
+          {"context", o.refine.contextWeight},
+          {"restart_agd_weights", o.restartAgdWeights},
           {"gmm_components", o.refine.gmm.components}};
 }
 
@@ -92,6 +94,10 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
                   "split-and-merge moves tried per round once the iterations settle (0: the paper's iteration alone)")
       ->capture_default_str()
       ->check(CLI::Range(0, 64));
+  cmd->add_option("--context", o.refine.contextWeight,
+                  "weight of the label context in the last refinement pass (0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }

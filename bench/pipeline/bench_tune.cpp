@@ -339,7 +339,35 @@ std::map<std::string, Variant> variants() {
   v["cgc4"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Guard; o.refine.splitMergeCandidates = 4; }};
   v["cpc4"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Pick; o.refine.splitMergeCandidates = 4; }};
   v["creaseoff"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Off; }};  // round 10
+  v["rs1"] = {false, [](RunOptions& o) { o.restarts = 1; }};
   v["rs3"] = {false, [](RunOptions& o) { o.restarts = 3; }};
+  for (int w : {2, 3, 5, 10})
+    for (int sc : {5, 10, 20}) {
+      const std::string name = "ctx" + std::to_string(w) + (sc == 10 ? "" : "s" + std::to_string(sc));
+      v[name] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.contextWeight = w / 10.0; o.refine.contextScale = sc / 100.0; }};
+      v["o" + name] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.contextWeight = w / 10.0; o.refine.contextScale = sc / 100.0; }, {}, true};
+    }
+  v["orc1"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, true};
+  for (int w : {2, 5, 10}) {
+    v["ct" + std::to_string(w)] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) {
+      o.refine.contextWeight = w / 10.0;
+      o.refine.splitMergeCandidates = 0;
+    }};
+    v["ct" + std::to_string(w) + "m"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false,
+                                         [=](RunOptions& o) { o.refine.contextWeight = w / 10.0; }};
+  }
+  v["noagdw"] = {false, [](RunOptions& o) { o.restartAgdWeights.clear(); }};
+  v["noctx"] = {false, [](RunOptions& o) { o.refine.contextWeight = 0; }};
+  for (int f : {3, 5, 20, 40})
+    v["cf" + std::to_string(f)] = {false, [=](RunOptions& o) { o.refine.contextFloor = f / 100.0; }};
+  for (int sc : {5, 20})
+    v["cs" + std::to_string(sc)] = {false, [=](RunOptions& o) { o.refine.contextScale = sc / 100.0; }};
+  for (int f : {3, 30})
+    v["r1cf" + std::to_string(f)] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.contextFloor = f / 100.0; }};
+  for (int sc : {5, 20})
+    v["r1cs" + std::to_string(sc)] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.contextScale = sc / 100.0; }};
+  v["agdi1"] = {false, [](RunOptions& o) { o.restarts = 1; o.initial.weights[0] = 0.7; }};
+  v["agdi31"] = {false, [](RunOptions& o) { o.restarts = 1; o.initial.weights[0] = 0.3; }};
   v["rs3cp"] = {false, [](RunOptions& o) { o.restarts = 3; o.refine.splitMergeCrease = CreaseReferee::Pick; }};
   v["rs5"] = {false, [](RunOptions& o) { o.restarts = 5; }};
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};

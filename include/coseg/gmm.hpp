@@ -34,6 +34,11 @@ struct GmmOptions {
   /// clusters (all points identical, a descriptor constant on a part) from
   /// giving singular covariances.
   double regularization = 1e-3;
+  /// Empty, or one absolute variance per column added to that column's
+  /// covariance diagonal on top of `regularization`: a floor for columns
+  /// whose spread within a cluster can vanish (the refinement's label
+  /// context, RefineOptions::contextWeight).
+  Eigen::VectorXd columnFloor;
   /// Fit on a deterministic weighted subsample of at most this many points
   /// (systematic sampling with probability proportional to weight, every
   /// sample carrying an equal share of the total weight); 0 = use every point.

@@ -39,6 +39,14 @@ struct RunOptions {
   /// 2.3 to 0.4 points, and the synthetic animal family 0.86 -> 0.92; the
   /// initial and refinement stages take 3 times as long.
   int restarts = 3;
+  /// The initial stage's AGD weight of each restart, in turn (restart r
+  /// takes entry r mod size, in place of initial.weights[Agd]); empty (the
+  /// default) = the same weights for every restart, which then differ by
+  /// their seeds only. {0, 0.7, 0.3} measured (docs/tuning.md round 12, with
+  /// the label context): PSB Chair 85.5% -> 96.4%, but Bust 46.5% -> 44.1%,
+  /// Armadillo 59.1% -> 57.4%, a little lower on 5 more categories, and the
+  /// synthetic animal family 0.92 -> 0.87: not the default.
+  std::vector<double> restartAgdWeights;
   /// Folder for cached descriptors ("" = no cache). A cached file is reused
   /// when the mesh's contents and the descriptor options are unchanged.
   std::string descriptorCache;
@@ -70,6 +78,8 @@ struct CoSegmentation {
   /// One record per run (RunOptions::restarts), in order.
   struct Restart {
     uint64_t seed = 0;
+    /// The initial stage's AGD weight in this run (RunOptions::restartAgdWeights).
+    double agdWeight = 0;
     /// creaseScore of the run's final labels.
     double crease = 0;
     /// Its last iteration's energy (NaN without iterations).

@@ -203,6 +203,30 @@ struct RefineOptions {
   CreaseReferee splitMergeCrease = CreaseReferee::Pick;
   int splitMergeRounds = 2;
   int splitMergeIterations = 3;
+  /// Label context (beyond the paper): after the split-and-merge moves, a
+  /// last pass of up to maxIterations iterations in which each cluster's
+  /// model also sees, for every other cluster c', the proximity
+  /// exp(-g / sigma) of the face to the nearest face labeled c' on its shape
+  /// (g geodesic, along the dual graph's centroids, cut off at 6 sigma;
+  /// sigma = contextScale x sqrt(shape area)), times contextWeight. A
+  /// cluster then learns which parts it borders (an upper arm the torso, a
+  /// lower arm the hand), which the descriptors alone cannot tell apart.
+  /// Refined from the ground truth, it holds far more of it (PSB Hand 72.7%
+  /// -> 97.6%, Human 87.2% -> 92.7%, Airplane 82.7% -> 89.4%); as the last
+  /// pass after the default iterations it lifts the PSB mean at seed 1 from
+  /// 79.6% to 80.2% with one restart (Plier 70.3% -> 78.7%; docs/tuning.md
+  /// round 12). 0 = off.
+  double contextWeight = 0.5;
+  double contextScale = 0.1;
+  /// Use the label context in every pass, not only the last one. It then
+  /// holds the start's errors as well (one restart, seed 1: Ant 91.6% ->
+  /// 71.8%, Airplane 69.7% -> 61.5%): for refining a labeling that is
+  /// nearly right.
+  bool contextThroughout = false;
+  /// Variance floor of a context column, in proximity units (squared, times
+  /// contextWeight^2): a cluster that never borders c' does not make the
+  /// faces near c' impossible.
+  double contextFloor = 0.1;
   AlphaExpansionOptions expansion;
   uint64_t seed = 1;
 };

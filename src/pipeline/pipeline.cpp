@@ -149,6 +149,8 @@ void validate(const std::vector<Mesh>& meshes, const RunOptions& options) {
     throw InvalidInput("the number of parts k (--clusters) must be at least 2, got " + std::to_string(options.clusters));
   if (options.iterations < 0) throw InvalidInput("--iterations must be >= 0");
   if (options.restarts < 1) throw InvalidInput("--restarts must be >= 1, got " + std::to_string(options.restarts));
+  for (double w : options.restartAgdWeights)
+    if (!(w >= 0) || !std::isfinite(w)) throw InvalidInput("RunOptions.restartAgdWeights: every weight must be finite and >= 0");
   if (options.clusters > options.patches.patches * n)
     throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but " + std::to_string(n) + " shapes of " +
                        std::to_string(options.patches.patches) + " patches give only " +
@@ -256,6 +258,9 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
     InitialOptions io = options.initial;
     io.clusters = options.clusters;
     io.seed = seed;
+    if (!options.restartAgdWeights.empty())
+      io.weights[static_cast<int>(DescriptorKind::Agd)] =
+          options.restartAgdWeights[static_cast<size_t>(r) % options.restartAgdWeights.size()];
     std::vector<Eigen::VectorXi> initialLabels = initialCoSegmentation(initialShapes, io).labels;
     out.seconds.initial += secondsSince(a);
     if (progress) progress("initial" + suffix, 1, 1);
@@ -277,6 +282,7 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
     out.seconds.refine += secondsSince(a);
     CoSegmentation::Restart record;
     record.seed = seed;
+    record.agdWeight = io.weights[static_cast<int>(DescriptorKind::Agd)];
     record.crease = creaseScore(graphs, labels);
     record.energy = iterations.empty() ? std::numeric_limits<double>::quiet_NaN() : iterations.back().energy;
     out.restarts.push_back(record);

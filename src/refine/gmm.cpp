@@ -230,6 +230,7 @@ class EmFitter {
       p.covariances[c] /= mass[c];
       p.covariances[c] = 0.5 * (p.covariances[c] + p.covariances[c].transpose());
       p.covariances[c].diagonal().array() += ridge_;
+      if (options_.columnFloor.size() == d) p.covariances[c].diagonal() += options_.columnFloor;
       if (!choleskyWithRidge(p.covariances[c], ridge_, true, p.cholesky[c]))
         throw SolverError("GMM fit: covariance of component " + std::to_string(c) +
                           " is not positive definite even with added ridge (non-finite data?)");
@@ -270,6 +271,8 @@ void validateOptions(const GmmOptions& o) {
   if (!(o.tolerance >= 0)) throw InvalidInput("GmmOptions.tolerance must be >= 0");
   if (!(o.regularization >= 0) || !std::isfinite(o.regularization))
     throw InvalidInput("GmmOptions.regularization must be finite and >= 0");
+  if (o.columnFloor.size() > 0 && !(o.columnFloor.array() >= 0).all())
+    throw InvalidInput("GmmOptions.columnFloor must be >= 0");
   if (o.maxSamples < 0) throw InvalidInput("GmmOptions.maxSamples is " + std::to_string(o.maxSamples) + ", must be >= 0");
 }
 
@@ -309,6 +312,9 @@ GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::Vect
   if (X.rows() != w.size())
     throw InvalidInput("GMM fit: " + std::to_string(X.rows()) + " samples but " + std::to_string(w.size()) + " weights");
   if (X.cols() < 1) throw InvalidInput("GMM fit: samples have no columns");
+  if (options.columnFloor.size() > 0 && options.columnFloor.size() != X.cols())
+    throw InvalidInput("GMM fit: " + std::to_string(options.columnFloor.size()) + " column floors for " +
+                       std::to_string(X.cols()) + " columns");
   if (!X.allFinite()) throw InvalidInput("GMM fit: a sample has a non-finite coordinate");
   if (!w.allFinite() || (w.array() < 0).any()) throw InvalidInput("GMM fit: a sample weight is negative or non-finite");
 

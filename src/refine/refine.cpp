@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <queue>
 #include <string>
 
 #include <tbb/parallel_for.h>
@@ -39,6 +40,8 @@ void validateOptions(const RefineOptions& o) {
     throw InvalidInput("RefineOptions: splitMergeCandidates and splitMergeRounds must be >= 0, splitMergeIterations >= 1");
   if (!(o.splitMergeMinShare >= 0 && o.splitMergeMinShare <= 1))
     throw InvalidInput("RefineOptions.splitMergeMinShare must be in [0, 1]");
+  if (!(o.contextWeight >= 0) || !(o.contextScale > 0) || !(o.contextFloor >= 0))
+    throw InvalidInput("RefineOptions: contextWeight and contextFloor must be >= 0, contextScale > 0");
   if (!(o.splitMergeMinGain >= 0 && o.splitMergeMinGain < 1))
     throw InvalidInput("RefineOptions.splitMergeMinGain must be in [0, 1)");
 }
@@ -79,6 +82,8 @@ struct Pass {
   std::vector<std::optional<GaussianMixture>> models;
   std::vector<int> active;
   Eigen::VectorXd logPrior;
+  // The label context the models were fitted with (empty without context).
+  std::vector<Eigen::MatrixXd> context;
 };
 
 // Merge cluster `from` into `into` (none if into < 0: `from` is a cluster
@@ -299,6 +304,83 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     return mean;
   };
 
+  // Label context (RefineOptions::contextWeight): per shape, #T x clusters
+  // proximities exp(-g / sigma) to the nearest face of each cluster, by a
+  // multi-source Dijkstra over the dual graph's centroid distances, cut off
+  // at 6 sigma (proximity 0 beyond, and for a cluster absent from the shape).
+  const bool useContext = options.contextWeight > 0;
+  auto labelContext = [&](const std::vector<Eigen::VectorXi>& labels) {
+    if (!useContext) return std::vector<Eigen::MatrixXd>{};
+    std::vector<Eigen::MatrixXd> q(shapeCount);
+    tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
+      const DualGraph& g = *shapes[s].graph;
+      const Eigen::Index n = g.nodeCount();
+      const double sigma = options.contextScale * std::sqrt(std::max(g.area.cwiseMax(0.0).sum(), 1e-300));
+      const double cutoff = 6 * sigma;
+      q[s] = Eigen::MatrixXd::Zero(n, clusters);
+      std::vector<double> dist(static_cast<size_t>(n));
+      using Item = std::pair<double, int>;
+      for (int c = 0; c < clusters; ++c) {
+        std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+        std::fill(dist.begin(), dist.end(), std::numeric_limits<double>::infinity());
+        for (Eigen::Index t = 0; t < n; ++t)
+          if (labels[s][t] == c) dist[t] = 0, heap.push({0.0, static_cast<int>(t)});
+        while (!heap.empty()) {
+          const auto [dt, t] = heap.top();
+          heap.pop();
+          if (dt > dist[t]) continue;
+          for (int i = g.offset[t]; i < g.offset[t + 1]; ++i) {
+            const int u = g.neighbor[i];
+            const double du = dt + (g.centroid.row(t) - g.centroid.row(u)).norm();
+            if (du < dist[u] && du <= cutoff) dist[u] = du, heap.push({du, u});
+          }
+        }
+        for (Eigen::Index t = 0; t < n; ++t)
+          if (std::isfinite(dist[t])) q[s](t, c) = std::exp(-dist[t] / sigma);
+      }
+    });
+    return q;
+  };
+  const Eigen::Index contextColumns = useContext ? clusters - 1 : 0;
+  // The input of cluster c's model on shape s: the features, then the
+  // weighted proximities to every other cluster.
+  auto modelInput = [&](size_t s, int c, const std::vector<Eigen::MatrixXd>& q) {
+    Eigen::MatrixXd X(features[s].rows(), d + contextColumns);
+    X.leftCols(d) = features[s];
+    Eigen::Index col = d;
+    for (int c2 = 0; c2 < clusters; ++c2)
+      if (c2 != c) X.col(col++) = options.contextWeight * q[s].col(c2);
+    return X;
+  };
+  // log p(f | c) of model m (cluster c) on shape s, with context q or without (empty).
+  auto modelLogDensity = [&](const GaussianMixture& m, size_t s, int c, const std::vector<Eigen::MatrixXd>& q) {
+    return q.empty() ? m.logDensity(features[s]) : m.logDensity(modelInput(s, c, q));
+  };
+  auto gatherModelRows = [&](const std::vector<Eigen::VectorXi>& labels, int c, Eigen::Index count,
+                             const std::vector<Eigen::MatrixXd>& q) {
+    if (q.empty()) return gatherCluster(labels, c, count);
+    ClusterRows rows{Eigen::MatrixXd(count, d + contextColumns), Eigen::VectorXd(count)};
+    Eigen::Index row = 0;
+    for (size_t s = 0; s < shapeCount; ++s)
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+        const double a = area[s][t];
+        if (labels[s][t] == c && a > 0) {
+          rows.X.row(row).head(d) = features[s].row(t);
+          Eigen::Index col = d;
+          for (int c2 = 0; c2 < clusters; ++c2)
+            if (c2 != c) rows.X(row, col++) = options.contextWeight * q[s](t, c2);
+          rows.w[row] = a;
+          ++row;
+        }
+      }
+    return rows;
+  };
+  Eigen::VectorXd contextFloor;
+  if (useContext) {
+    contextFloor = Eigen::VectorXd::Zero(d + contextColumns);
+    contextFloor.tail(contextColumns).setConstant(std::pow(options.contextFloor * options.contextWeight, 2));
+  }
+
   // Split-and-merge candidates from a pass's last models, best first: pairs by
   // the overlap of their posteriors (Ueda et al. 2000: P_a . P_b / |P_a| |P_b|
   // over the faces, area weighted), each with the other cluster whose
@@ -310,7 +392,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     std::vector<Eigen::MatrixXd> gram(shapeCount, Eigen::MatrixXd::Zero(k, k));
     tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
       Eigen::MatrixXd P(features[s].rows(), k);
-      for (int j = 0; j < k; ++j) P.col(j) = pass.models[j]->logDensity(features[s]).array() + pass.logPrior[j];
+      for (int j = 0; j < k; ++j)
+        P.col(j) = modelLogDensity(*pass.models[j], s, pass.active[j], pass.context).array() + pass.logPrior[j];
       for (Eigen::Index t = 0; t < P.rows(); ++t) {
         const double mx = P.row(t).maxCoeff();
         P.row(t) = (P.row(t).array() - mx).exp();
@@ -415,7 +498,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
 
   // One pass of the paper's iteration from `start`: fit, label, refit, ...
   // `salt` 0 gives the seeds of the plain method; split-and-merge trials use others.
-  auto runPass = [&](std::vector<Eigen::VectorXi> start, int iterations, std::uint64_t salt) {
+  auto runPass = [&](std::vector<Eigen::VectorXi> start, int iterations, std::uint64_t salt, bool withContext = false) {
     Pass pass;
     pass.labels = std::move(start);
     const std::uint64_t base = salt == 0 ? options.seed : detail::deriveSeed(options.seed, 0x5EED0000ull + salt);
@@ -431,6 +514,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
           const double a = area[s][t];
           if (c >= 0 && a > 0) clusterArea[c] += a, ++clusterRows[c];
         }
+      std::vector<Eigen::MatrixXd> context = withContext || options.contextThroughout ? labelContext(pass.labels) : std::vector<Eigen::MatrixXd>{};
       std::vector<int> active;  // cluster ids with a model, in increasing order
       for (int c = 0; c < clusters; ++c) {
         if (clusterRows[c] == 0) dropped[c] = true;  // an empty cluster stays dropped
@@ -441,8 +525,9 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       std::vector<std::optional<GaussianMixture>> models(k);
       tbb::parallel_for(0, k, [&](int j) {
         const int c = active[j];
-        const ClusterRows rows = gatherCluster(pass.labels, c, clusterRows[c]);
+        const ClusterRows rows = gatherModelRows(pass.labels, c, clusterRows[c], context);
         GmmOptions gmm = options.gmm;
+        if (!context.empty()) gmm.columnFloor = contextFloor;
         gmm.seed = detail::deriveSeed(detail::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
                                       static_cast<std::uint64_t>(c));
         models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
@@ -461,7 +546,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
         const Eigen::Index n = features[s].rows();
         Eigen::MatrixXd logPosterior(n, k);
-        for (int j = 0; j < k; ++j) logPosterior.col(j) = models[j]->logDensity(features[s]).array() + logPrior[j];
+        for (int j = 0; j < k; ++j)
+          logPosterior.col(j) = modelLogDensity(*models[j], s, active[j], context).array() + logPrior[j];
         LabelingProblem problem;
         problem.nodes = static_cast<int>(n);
         problem.labels = k;
@@ -504,6 +590,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       pass.models = std::move(models);
       pass.active = std::move(active);
       pass.logPrior = std::move(logPrior);
+      pass.context = std::move(context);
       if (record.changedArea < options.changedAreaThreshold) break;
       if (scorer && record.accuracy >= options.accuracyTarget) break;
     }
@@ -578,8 +665,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                              1 + roundSalt + static_cast<std::uint64_t>(m));
         if (trial.records.empty()) continue;
         const IterationRecord& last = trial.records.back();
-        if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
         const double trialCrease = options.splitMergeCrease != CreaseReferee::Off ? crease(trial.labels) : 0.0;
+        if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
         bool better = false;
         switch (options.splitMergeCrease) {
           case CreaseReferee::Off: better = last.energy < bestEnergy; break;
@@ -605,6 +692,12 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       movePhase(true, false, 0.0, 0.0, 0);
       movePhase(false, true, options.splitMergeMinShare, options.splitMergeMinGain, 1);
       break;
+  }
+  // The label-context pass (RefineOptions::contextWeight), from the settled labels.
+  if (useContext && !current.records.empty() &&
+      !(scorer && current.records.back().accuracy >= options.accuracyTarget)) {
+    current = runPass(current.labels, options.maxIterations, 0xC0417E87ull, true);
+    result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
   }
   result.labels = std::move(current.labels);
   return result;

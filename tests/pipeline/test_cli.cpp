@@ -103,20 +103,25 @@ TEST_F(Cli, RunWritesEveryOutputAndEvalScoresIt) {
 }
 
 TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
-  // --split-merge 0 is the paper's iteration alone: at most --iterations
-  // records; the option is written to coseg.json; a negative count is refused.
-  Result r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --iterations 2 --split-merge 0 -o " +
+  // --split-merge 0 --context 0 is the paper's iteration alone: at most
+  // --iterations records; the options are written to coseg.json; a negative
+  // count is refused.
+  Result r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --iterations 2 --split-merge 0 --context 0 -o " +
                           (dir / "out").string(),
                       dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const std::string json = slurp(dir / "out" / "coseg.json");
   EXPECT_NE(json.find("\"split_merge\": 0"), std::string::npos) << json.substr(0, 400);
+  EXPECT_NE(json.find("\"context\": 0.0"), std::string::npos) << json.substr(0, 400);
   int records = 0;
   for (std::size_t at = json.find("\"changed_area\""); at != std::string::npos; at = json.find("\"changed_area\"", at + 1))
     ++records;
   EXPECT_GE(records, 1);
   EXPECT_LE(records, 2);
   r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --split-merge -1 -o " + (dir / "bad").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --context -0.5 -o " + (dir / "bad").string(), dir);
   EXPECT_NE(r.status, 0);
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }

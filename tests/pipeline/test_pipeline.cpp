@@ -50,10 +50,11 @@ TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
   std::cout << syntheticKindName(GetParam()) << ": initial " << initial << ", final " << acc << "\n";
   // The issue's target is 95% on a synthetic family: the table family holds
   // it. The other floors record what the defaults reach today (seed 11,
-  // 2026-12-16, session 5, 3 restarts: goblet 0.87, table 0.98, animal 0.92;
-  // session 4: 0.87, 0.98, 0.86; session 3: 0.66, 0.98, 0.86), so that a
-  // change that loses quality fails.
-  const double floor = GetParam() == SyntheticKind::Table ? 0.95 : GetParam() == SyntheticKind::Animal ? 0.88 : 0.82;
+  // 2026-12-16, session 6, with the label context: goblet 0.90, table 0.98,
+  // animal 0.92; session 5, 3 restarts: 0.87, 0.98, 0.92; session 4: 0.87,
+  // 0.98, 0.86; session 3: 0.66, 0.98, 0.86), so that a change that loses
+  // quality fails.
+  const double floor = GetParam() == SyntheticKind::Table ? 0.95 : GetParam() == SyntheticKind::Animal ? 0.88 : 0.86;
   EXPECT_GE(acc, floor);
   // The initial co-segmentation alone (issue 4), measured the same day:
   // goblet 0.71, table 0.98, animal 0.71.
@@ -136,6 +137,21 @@ TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
   for (const auto& m : meshes) owned.push_back(buildDualGraph(m));
   for (const auto& g : owned) graphs.push_back(&g);
   EXPECT_NEAR(creaseScore(graphs, multi.labels), multi.restarts[chosen].crease, 1e-12);
+
+  // Restarts that take the AGD weights in turn: recorded per run, and the
+  // first run (weight 0, the default's own) is again the single run.
+  for (const auto& r : multi.restarts) EXPECT_EQ(r.agdWeight, 0.0);
+  RunOptions agd = o;
+  agd.restarts = 3;
+  agd.restartAgdWeights = {0.0, 0.7};
+  const CoSegmentation turns = coSegment(meshes, agd);
+  ASSERT_EQ(turns.restarts.size(), 3u);
+  EXPECT_EQ(turns.restarts[0].agdWeight, 0.0);
+  EXPECT_EQ(turns.restarts[1].agdWeight, 0.7);
+  EXPECT_EQ(turns.restarts[2].agdWeight, 0.0);
+  EXPECT_NEAR(turns.restarts[0].crease, single.restarts[0].crease, 1e-12);
+  agd.restartAgdWeights = {0.3, -1.0};
+  EXPECT_THROW(coSegment(meshes, agd), InvalidInput);
 
   o.restarts = 0;
   EXPECT_THROW(coSegment(meshes, o), InvalidInput);

@@ -201,6 +201,31 @@ TEST(Gmm, ConstantColumnAndFewPointsAreHandled) {
   EXPECT_TRUE(small.logDensity(two).allFinite());
 }
 
+TEST(Gmm, ColumnFloorIsAddedToThatColumnsVariance) {
+  // A column constant over the samples: without a floor its variance is the
+  // relative ridge alone; with one it is at least the floor.
+  const Planted data = sample(planted2d(), 300, 9);
+  Eigen::MatrixXd X(300, 3);
+  X << data.X, Eigen::VectorXd::Constant(300, 4.0);
+  GmmOptions o;
+  o.components = 1;
+  const GaussianMixture plain = GaussianMixture::fit(X, Eigen::VectorXd::Ones(300), o);
+  o.columnFloor = Eigen::Vector3d(0, 0, 0.25);
+  const GaussianMixture floored = GaussianMixture::fit(X, Eigen::VectorXd::Ones(300), o);
+  EXPECT_LT(plain.covariances()[0](2, 2), 0.01);
+  EXPECT_NEAR(floored.covariances()[0](2, 2), 0.25 + plain.covariances()[0](2, 2), 1e-9);
+  // The other columns are untouched.
+  EXPECT_NEAR(floored.covariances()[0](0, 0), plain.covariances()[0](0, 0), 1e-9);
+  // A sample off the constant by 0.5 is far less unlikely with the floor.
+  Eigen::MatrixXd probe = X.topRows(1);
+  probe(0, 2) += 0.5;
+  EXPECT_GT(floored.logDensity(probe)[0], plain.logDensity(probe)[0] + 10);
+  o.columnFloor = Eigen::Vector2d(0, 0.25);
+  EXPECT_THROW(GaussianMixture::fit(X, Eigen::VectorXd::Ones(300), o), coseg::InvalidInput);
+  o.columnFloor = Eigen::Vector3d(0, -1, 0);
+  EXPECT_THROW(GaussianMixture::fit(X, Eigen::VectorXd::Ones(300), o), coseg::InvalidInput);
+}
+
 TEST(Gmm, NoSamplesIsASolverError) {
   EXPECT_THROW(GaussianMixture::fit(Eigen::MatrixXd(0, 2), Eigen::VectorXd(0), {}), coseg::SolverError);
   EXPECT_THROW(GaussianMixture::fit(Eigen::MatrixXd::Ones(4, 2), Eigen::VectorXd::Zero(4), {}), coseg::SolverError);

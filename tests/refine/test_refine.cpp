@@ -210,6 +210,7 @@ TEST(Refine, StopsWhenLittleAreaChanges) {
   RefineOptions options = flatGridOptions();
   options.maxIterations = 10;
   options.changedAreaThreshold = 0.01;
+  options.contextWeight = 0;  // one pass: the paper's iteration and its stop
   const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options);
   ASSERT_LT(r.iterations.size(), 10u);
   EXPECT_LT(r.iterations.back().changedArea, 0.01);
@@ -295,6 +296,7 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   const PlantedSet set = mergedAndSplitSet(4, false);
   RefineOptions plain;
   plain.splitMergeCandidates = 0;  // the paper's iteration alone
+  plain.contextWeight = 0;         // no last pass, whose energies differ
   const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, plain);
   EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
   for (const auto& it : stuck.iterations) EXPECT_EQ(it.activeClusters, 3);
@@ -335,6 +337,75 @@ TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
     const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, within, scorer);
     EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95) << "kind " << static_cast<int>(kind);
     for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
+  }
+}
+
+/// Four bands across x: A [0, 0.25), B [0.25, 0.45), C [0.45, 0.65), D
+/// [0.65, 1] of the side; B and D have the same features, so only their
+/// neighbours tell them apart (B borders A, D does not). Initial labels: the
+/// truth with 30% of the faces wrong.
+PlantedSet bandSet(unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform;
+  const Eigen::Matrix3d means = (Eigen::Matrix3d() << 0, 0, 0, 3, 3, 0, 0, 3, 3).finished();
+  const int featureRow[4] = {0, 1, 2, 1};
+  PlantedSet set;
+  for (int side : {30, 34, 38}) {
+    set.graphs.push_back(gridDualGraph(side));
+    const DualGraph& g = set.graphs.back();
+    const int n = g.nodeCount();
+    Eigen::VectorXi truth(n), initial(n);
+    Eigen::MatrixXd f(n, 3);
+    for (int t = 0; t < n; ++t) {
+      const double u = g.centroid(t, 0) / side;
+      const int r = u < 0.25 ? 0 : u < 0.45 ? 1 : u < 0.65 ? 2 : 3;
+      truth[t] = r;
+      for (int c = 0; c < 3; ++c) f(t, c) = means(featureRow[r], c) + normal(rng);
+      initial[t] = uniform(rng) < 0.3 ? static_cast<int>((r + 1 + rng() % 3) % 4) : r;
+    }
+    set.features.push_back(f);
+    set.truth.push_back(truth);
+    set.initial.push_back(initial);
+  }
+  return set;
+}
+
+TEST(Refine, LabelContextTellsApartPartsThatOnlyTheirNeighboursDistinguish) {
+  const PlantedSet set = bandSet(12);
+  RefineOptions plain = flatGridOptions();
+  plain.splitMergeCandidates = 0;
+  plain.contextWeight = 0;
+  // Without context, D's larger area wins B's faces (same features).
+  const coseg::RefineResult without = coseg::refine(set.shapes(), set.initial, plain);
+  EXPECT_LT(accuracy(without.labels, set.truth), 0.9);
+  // With the proximity to the other clusters in every pass, B is the cluster
+  // that borders A.
+  RefineOptions context = plain;
+  context.contextWeight = 0.5;
+  context.contextThroughout = true;
+  const coseg::RefineResult with = coseg::refine(set.shapes(), set.initial, context);
+  EXPECT_GE(accuracy(with.labels, set.truth), 0.95);
+  // Only in the last pass (the default): that pass runs after the others
+  // and is recorded.
+  context.contextThroughout = false;
+  const coseg::RefineResult last = coseg::refine(set.shapes(), set.initial, context);
+  EXPECT_GT(last.iterations.size(), without.iterations.size());
+  // Deterministic at any thread count.
+  context.contextThroughout = true;
+  coseg::RefineResult serial;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    serial = coseg::refine(set.shapes(), set.initial, context);
+  }
+  for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == with.labels[s]);
+  // Bad context options are refused.
+  for (auto edit : std::vector<std::function<void(RefineOptions&)>>{[](RefineOptions& o) { o.contextWeight = -1; },
+                                                                     [](RefineOptions& o) { o.contextScale = 0; },
+                                                                     [](RefineOptions& o) { o.contextFloor = -0.1; }}) {
+    RefineOptions bad = context;
+    edit(bad);
+    EXPECT_THROW(coseg::refine(set.shapes(), set.initial, bad), coseg::InvalidInput);
   }
 }
 
