@@ -212,10 +212,11 @@ struct RefineOptions {
   /// cluster then learns which parts it borders (an upper arm the torso, a
   /// lower arm the hand), which the descriptors alone cannot tell apart.
   /// Refined from the ground truth, it holds far more of it (PSB Hand 72.7%
-  /// -> 97.6%, Human 87.2% -> 92.7%, Airplane 82.7% -> 89.4%); as the last
-  /// pass after the default iterations it lifts the PSB mean at seed 1 from
-  /// 79.6% to 80.2% with one restart (Plier 70.3% -> 78.7%; docs/tuning.md
-  /// round 12). 0 = off.
+  /// -> 97.6%, Human 87.2% -> 92.7%, Airplane 82.7% -> 89.4%). As the last
+  /// pass, with 3 restarts, the PSB mean goes from 78.8% to 80.4% at seed 1
+  /// and stays at 79.0% at seed 2 (Plier 70.3% -> 78.8% at both, Hand +1,
+  /// Airplane -2; docs/tuning.md round 12). In every pass it would hold the
+  /// start's errors too (contextThroughout). 0 = off.
   double contextWeight = 0.5;
   double contextScale = 0.1;
   /// Use the label context in every pass, not only the last one. It then
