@@ -271,8 +271,8 @@ void validateOptions(const GmmOptions& o) {
   if (!(o.tolerance >= 0)) throw InvalidInput("GmmOptions.tolerance must be >= 0");
   if (!(o.regularization >= 0) || !std::isfinite(o.regularization))
     throw InvalidInput("GmmOptions.regularization must be finite and >= 0");
-  if (o.columnFloor.size() > 0 && !(o.columnFloor.array() >= 0).all())
-    throw InvalidInput("GmmOptions.columnFloor must be >= 0");
+  if (o.columnFloor.size() > 0 && (!o.columnFloor.allFinite() || !(o.columnFloor.array() >= 0).all()))
+    throw InvalidInput("GmmOptions.columnFloor must be finite and >= 0");
   if (o.maxSamples < 0) throw InvalidInput("GmmOptions.maxSamples is " + std::to_string(o.maxSamples) + ", must be >= 0");
 }
 

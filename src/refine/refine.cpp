@@ -514,7 +514,9 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
           const double a = area[s][t];
           if (c >= 0 && a > 0) clusterArea[c] += a, ++clusterRows[c];
         }
-      std::vector<Eigen::MatrixXd> context = withContext || options.contextThroughout ? labelContext(pass.labels) : std::vector<Eigen::MatrixXd>{};
+      // The label context of this iteration's start (empty outside the context pass).
+      std::vector<Eigen::MatrixXd> context =
+          (withContext || options.contextThroughout) ? labelContext(pass.labels) : std::vector<Eigen::MatrixXd>{};
       std::vector<int> active;  // cluster ids with a model, in increasing order
       for (int c = 0; c < clusters; ++c) {
         if (clusterRows[c] == 0) dropped[c] = true;  // an empty cluster stays dropped
@@ -665,8 +667,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                              1 + roundSalt + static_cast<std::uint64_t>(m));
         if (trial.records.empty()) continue;
         const IterationRecord& last = trial.records.back();
-        const double trialCrease = options.splitMergeCrease != CreaseReferee::Off ? crease(trial.labels) : 0.0;
         if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
+        const double trialCrease = options.splitMergeCrease != CreaseReferee::Off ? crease(trial.labels) : 0.0;
         bool better = false;
         switch (options.splitMergeCrease) {
           case CreaseReferee::Off: better = last.energy < bestEnergy; break;

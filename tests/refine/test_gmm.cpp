@@ -7,6 +7,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -223,6 +224,8 @@ TEST(Gmm, ColumnFloorIsAddedToThatColumnsVariance) {
   o.columnFloor = Eigen::Vector2d(0, 0.25);
   EXPECT_THROW(GaussianMixture::fit(X, Eigen::VectorXd::Ones(300), o), coseg::InvalidInput);
   o.columnFloor = Eigen::Vector3d(0, -1, 0);
+  EXPECT_THROW(GaussianMixture::fit(X, Eigen::VectorXd::Ones(300), o), coseg::InvalidInput);
+  o.columnFloor = Eigen::Vector3d(0, std::numeric_limits<double>::infinity(), 0);
   EXPECT_THROW(GaussianMixture::fit(X, Eigen::VectorXd::Ones(300), o), coseg::InvalidInput);
 }
 
