@@ -366,6 +366,9 @@ std::map<std::string, Variant> variants() {
     v["r1cf" + std::to_string(f)] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.contextFloor = f / 100.0; }};
   for (int sc : {5, 20})
     v["r1cs" + std::to_string(sc)] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.contextScale = sc / 100.0; }};
+  // Round 12: from the defaults' labels, a second refinement with the context
+  // in every pass, its split-and-merge moves included.
+  v["ctm"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [](RunOptions& o) { o.refine.contextThroughout = true; }};
   v["agdi1"] = {false, [](RunOptions& o) { o.restarts = 1; o.initial.weights[0] = 0.7; }};
   v["agdi31"] = {false, [](RunOptions& o) { o.restarts = 1; o.initial.weights[0] = 0.3; }};
   v["rs3cp"] = {false, [](RunOptions& o) { o.restarts = 3; o.refine.splitMergeCrease = CreaseReferee::Pick; }};
