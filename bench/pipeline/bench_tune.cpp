@@ -57,13 +57,6 @@ std::function<void(FaceDescriptors&)> zeroColumns(std::vector<std::string> names
   };
 }
 
-// refine.hpp's creaseScore on prepared shapes.
-double creaseScore(const std::vector<PreparedShape>& prepared, const std::vector<Eigen::VectorXi>& labels) {
-  std::vector<const DualGraph*> graphs;
-  for (const auto& p : prepared) graphs.push_back(&p.graph);
-  return coseg::creaseScore(graphs, labels);
-}
-
 std::map<std::string, Variant> variants() {
   std::map<std::string, Variant> v;
   v["default"] = {false, [](RunOptions&) {}};
@@ -594,7 +587,7 @@ int main(int argc, char** argv) {
             const double e = ri.iterations.empty() ? 0.0 : ri.iterations.back().energy;
             const double a = score(ri.labels);
             bestAcc = std::max(bestAcc, a);
-            const double cr = creaseScore(*prepared, ri.labels);
+            const double cr = ri.restarts[ri.chosenRestart].crease;  // creaseScore of ri.labels
             char buf[64];
             std::snprintf(buf, sizeof buf, " %.0f:%.1f:%.4f", e, 100 * a, cr);
             energies += buf;

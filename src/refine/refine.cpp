@@ -272,15 +272,29 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     totalArea += area[s].sum();
   }
 
-  // The faces (of positive area) labeled c, in shape then face order.
-  auto gatherCluster = [&](const std::vector<Eigen::VectorXi>& labels, int c, Eigen::Index count) {
-    ClusterRows rows{Eigen::MatrixXd(count, d), Eigen::VectorXd(count)};
+  // Label context (RefineOptions::contextWeight): with it, the models of the
+  // context pass have k - 1 more columns, the weighted proximities to the
+  // other clusters (labelContext below).
+  const bool useContext = options.contextWeight > 0;
+  const Eigen::Index contextColumns = useContext ? clusters - 1 : 0;
+
+  // The faces (of positive area) labeled c, in shape then face order; with a
+  // label context q, each row also carries the weighted proximities of its
+  // face to every other cluster.
+  auto gatherCluster = [&](const std::vector<Eigen::VectorXi>& labels, int c, Eigen::Index count,
+                           const std::vector<Eigen::MatrixXd>& q = {}) {
+    ClusterRows rows{Eigen::MatrixXd(count, d + (q.empty() ? 0 : contextColumns)), Eigen::VectorXd(count)};
     Eigen::Index row = 0;
     for (size_t s = 0; s < shapeCount; ++s)
       for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
         const double a = area[s][t];
         if (labels[s][t] == c && a > 0) {
-          rows.X.row(row) = features[s].row(t);
+          rows.X.row(row).head(d) = features[s].row(t);
+          if (!q.empty()) {
+            Eigen::Index col = d;
+            for (int c2 = 0; c2 < clusters; ++c2)
+              if (c2 != c) rows.X(row, col++) = options.contextWeight * q[s](t, c2);
+          }
           rows.w[row] = a;
           ++row;
         }
@@ -308,12 +322,21 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // proximities exp(-g / sigma) to the nearest face of each cluster, by a
   // multi-source Dijkstra over the dual graph's centroid distances, cut off
   // at 6 sigma (proximity 0 beyond, and for a cluster absent from the shape).
-  const bool useContext = options.contextWeight > 0;
+  // Per shape, the centroid distance across each dual edge (the Dijkstra's
+  // steps), computed once.
+  std::vector<Eigen::VectorXd> centroidStep(useContext ? shapeCount : 0);
+  tbb::parallel_for(size_t(0), centroidStep.size(), [&](size_t s) {
+    const DualGraph& g = *shapes[s].graph;
+    centroidStep[s].resize(static_cast<Eigen::Index>(g.edges.size()));
+    for (size_t e = 0; e < g.edges.size(); ++e)
+      centroidStep[s][static_cast<Eigen::Index>(e)] = (g.centroid.row(g.edges[e].a) - g.centroid.row(g.edges[e].b)).norm();
+  });
   auto labelContext = [&](const std::vector<Eigen::VectorXi>& labels) {
     if (!useContext) return std::vector<Eigen::MatrixXd>{};
     std::vector<Eigen::MatrixXd> q(shapeCount);
     tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
       const DualGraph& g = *shapes[s].graph;
+      const Eigen::VectorXd& step = centroidStep[s];
       const Eigen::Index n = g.nodeCount();
       const double sigma = options.contextScale * std::sqrt(std::max(g.area.cwiseMax(0.0).sum(), 1e-300));
       const double cutoff = 6 * sigma;
@@ -331,7 +354,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
           if (dt > dist[t]) continue;
           for (int i = g.offset[t]; i < g.offset[t + 1]; ++i) {
             const int u = g.neighbor[i];
-            const double du = dt + (g.centroid.row(t) - g.centroid.row(u)).norm();
+            const double du = dt + step[g.edgeOf[i]];
             if (du < dist[u] && du <= cutoff) dist[u] = du, heap.push({du, u});
           }
         }
@@ -341,7 +364,6 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     });
     return q;
   };
-  const Eigen::Index contextColumns = useContext ? clusters - 1 : 0;
   // The input of cluster c's model on shape s: the features, then the
   // weighted proximities to every other cluster.
   auto modelInput = [&](size_t s, int c, const std::vector<Eigen::MatrixXd>& q) {
@@ -355,25 +377,6 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // log p(f | c) of model m (cluster c) on shape s, with context q or without (empty).
   auto modelLogDensity = [&](const GaussianMixture& m, size_t s, int c, const std::vector<Eigen::MatrixXd>& q) {
     return q.empty() ? m.logDensity(features[s]) : m.logDensity(modelInput(s, c, q));
-  };
-  auto gatherModelRows = [&](const std::vector<Eigen::VectorXi>& labels, int c, Eigen::Index count,
-                             const std::vector<Eigen::MatrixXd>& q) {
-    if (q.empty()) return gatherCluster(labels, c, count);
-    ClusterRows rows{Eigen::MatrixXd(count, d + contextColumns), Eigen::VectorXd(count)};
-    Eigen::Index row = 0;
-    for (size_t s = 0; s < shapeCount; ++s)
-      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
-        const double a = area[s][t];
-        if (labels[s][t] == c && a > 0) {
-          rows.X.row(row).head(d) = features[s].row(t);
-          Eigen::Index col = d;
-          for (int c2 = 0; c2 < clusters; ++c2)
-            if (c2 != c) rows.X(row, col++) = options.contextWeight * q[s](t, c2);
-          rows.w[row] = a;
-          ++row;
-        }
-      }
-    return rows;
   };
   Eigen::VectorXd contextFloor;
   if (useContext) {
@@ -527,7 +530,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       std::vector<std::optional<GaussianMixture>> models(k);
       tbb::parallel_for(0, k, [&](int j) {
         const int c = active[j];
-        const ClusterRows rows = gatherModelRows(pass.labels, c, clusterRows[c], context);
+        const ClusterRows rows = gatherCluster(pass.labels, c, clusterRows[c], context);
         GmmOptions gmm = options.gmm;
         if (!context.empty()) gmm.columnFloor = contextFloor;
         gmm.seed = detail::deriveSeed(detail::deriveSeed(base, static_cast<std::uint64_t>(iteration)),

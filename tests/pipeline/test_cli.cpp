@@ -35,6 +35,13 @@ Result runCoseg(const std::string& args, const fs::path& dir) {
 
 void writeText(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
 
+// How many times `what` occurs in `s`.
+int occurrences(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
+  return n;
+}
+
 int lines(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';
@@ -113,9 +120,7 @@ TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   const std::string json = slurp(dir / "out" / "coseg.json");
   EXPECT_NE(json.find("\"split_merge\": 0"), std::string::npos) << json.substr(0, 400);
   EXPECT_NE(json.find("\"context\": 0.0"), std::string::npos) << json.substr(0, 400);
-  int records = 0;
-  for (std::size_t at = json.find("\"changed_area\""); at != std::string::npos; at = json.find("\"changed_area\"", at + 1))
-    ++records;
+  const int records = occurrences(json, "\"changed_area\"");
   EXPECT_GE(records, 1);
   EXPECT_LE(records, 2);
   r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --split-merge -1 -o " + (dir / "bad").string(), dir);
@@ -135,9 +140,7 @@ TEST_F(Cli, RestartsAreRecordedAndChecked) {
   ASSERT_EQ(r.status, 0) << r.err;
   const std::string json = slurp(dir / "out" / "coseg.json");
   EXPECT_NE(json.find("\"restarts\": 2"), std::string::npos) << json.substr(0, 400);
-  int records = 0;
-  for (std::size_t at = json.find("\"crease\""); at != std::string::npos; at = json.find("\"crease\"", at + 1)) ++records;
-  EXPECT_EQ(records, 2);
+  EXPECT_EQ(occurrences(json, "\"crease\""), 2);
   EXPECT_NE(json.find("\"chosen_restart\""), std::string::npos);
   r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --restarts 0 -o " + (dir / "bad").string(), dir);
   EXPECT_NE(r.status, 0);
