@@ -46,6 +46,9 @@ struct Variant {
   int consensus = 0;
   // With restarts: keep the run of highest creaseScore instead of least energy.
   bool pickByCrease = false;
+  // With restarts: keep the medoid run, whose labels agree most (mean Rand
+  // index over the shapes) with the other runs'; overrides pickByCrease.
+  bool pickMedoid = false;
 };
 
 // Zeroes the named columns (a constant column carries nothing in either stage).
@@ -341,6 +344,8 @@ std::map<std::string, Variant> variants() {
       v["o" + name] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.contextWeight = w / 10.0; o.refine.contextScale = sc / 100.0; }, {}, true};
     }
   v["orc1"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, true};
+  // Session 7: from the truth with the context in every pass (the model's ceiling).
+  v["orctx"] = {false, [](RunOptions& o) { o.restarts = 1; o.refine.contextThroughout = true; }, {}, true};
   for (int w : {2, 5, 10}) {
     v["ct" + std::to_string(w)] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) {
       o.refine.contextWeight = w / 10.0;
@@ -366,6 +371,18 @@ std::map<std::string, Variant> variants() {
   v["agdi31"] = {false, [](RunOptions& o) { o.restarts = 1; o.initial.weights[0] = 0.3; }};
   v["rs3cp"] = {false, [](RunOptions& o) { o.restarts = 3; o.refine.splitMergeCrease = CreaseReferee::Pick; }};
   v["rs5"] = {false, [](RunOptions& o) { o.restarts = 5; }};
+  // Session 7: the context in every pass, with a looser floor (weaker context).
+  for (int f : {30, 60})
+    v["ctxt" + std::to_string(f)] = {false, [=](RunOptions& o) {
+      o.restarts = 1;
+      o.refine.contextThroughout = true;
+      o.refine.contextFloor = f / 100.0;
+    }};
+  // Session 7: 5 one-restart runs at seeds seed..seed+4, the medoid kept.
+  v["med5"] = {false, [](RunOptions&) {}};
+  for (int i = 0; i < 5; ++i)
+    v["med5"].restarts.push_back([=](RunOptions& o) { o.restarts = 1; o.seed += i; });
+  v["med5"].pickMedoid = true;
   v["sdfnolog"] = {true, [](RunOptions& o) { o.descriptors.sdf.logNormalize = false; }};
   return v;
 }
@@ -580,10 +597,16 @@ int main(int argc, char** argv) {
           double bestEnergy = std::numeric_limits<double>::infinity(), bestAcc = 0;
           double bestCrease = -1;
           std::string energies;
+          std::vector<CoSegmentation> all;
+          std::vector<double> creases;
           for (const auto& edit : variant.restarts) {
             RunOptions oi = o;
             edit(oi);
             CoSegmentation ri = coSegmentPrepared(set.meshes, *prepared, oi, score);
+            if (variant.pickMedoid) {
+              creases.push_back(ri.restarts[ri.chosenRestart].crease);
+              all.push_back(ri);
+            }
             const double e = ri.iterations.empty() ? 0.0 : ri.iterations.back().energy;
             const double a = score(ri.labels);
             bestAcc = std::max(bestAcc, a);
@@ -592,6 +615,31 @@ int main(int argc, char** argv) {
             std::snprintf(buf, sizeof buf, " %.0f:%.1f:%.4f", e, 100 * a, cr);
             energies += buf;
             if (variant.pickByCrease ? cr > bestCrease : e < bestEnergy) bestEnergy = e, bestCrease = cr, r = std::move(ri);
+          }
+          if (variant.pickMedoid && !all.empty()) {
+            const size_t runs = all.size();
+            std::vector<double> agree(runs, 0.0);
+            for (size_t a = 0; a < runs; ++a)
+              for (size_t b = a + 1; b < runs; ++b) {
+                double ri = 0;
+                for (int i = 0; i < n; ++i)
+                  ri += 1 - randIndexError((*prepared)[i].graph.area, all[a].labels[i], all[b].labels[i]);
+                agree[a] += ri / n, agree[b] += ri / n;
+              }
+            size_t best = 0;
+            std::string line;
+            for (size_t a = 0; a < runs; ++a) {
+              char buf[48];
+              std::snprintf(buf, sizeof buf, " %.4f", agree[a] / std::max<size_t>(1, runs - 1));
+              line += buf;
+              if (agree[a] > agree[best]) best = a;
+            }
+            size_t byCrease = 0;
+            for (size_t a = 0; a < runs; ++a)
+              if (creases[a] > creases[byCrease]) byCrease = a;
+            std::fprintf(stderr, "%s agreement%s medoid %.1f crease-pick %.1f\n", c.c_str(), line.c_str(),
+                         100 * score(all[best].labels), 100 * score(all[byCrease].labels));
+            r = std::move(all[best]);
           }
           std::fprintf(stderr, "%s multi%s [best %.1f]\n", c.c_str(), energies.c_str(), 100 * bestAcc);
         }
