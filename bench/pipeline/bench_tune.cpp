@@ -49,6 +49,10 @@ struct Variant {
   // With restarts: keep the medoid run, whose labels agree most (mean Rand
   // index over the shapes) with the other runs'; overrides pickByCrease.
   bool pickMedoid = false;
+  // > 0: the run uses k + extraClusters clusters, and the cluster pair whose
+  // shared boundary is the least concave over the set is merged until k
+  // remain (then `second`, if any, refines from the merged labels).
+  int extraClusters = 0;
 };
 
 // Zeroes the named columns (a constant column carries nothing in either stage).
@@ -378,6 +382,14 @@ std::map<std::string, Variant> variants() {
       o.refine.contextThroughout = true;
       o.refine.contextFloor = f / 100.0;
     }};
+  // Session 7: k + 1 or k + 2 clusters, merged back by the smoothest boundary.
+  for (int x : {1, 2}) {
+    v["kp" + std::to_string(x)] = {false, [=](RunOptions& o) { o.restarts = 1; o.clusters += x; }};
+    v["kp" + std::to_string(x)].extraClusters = x;
+    v["kp" + std::to_string(x) + "r"] = {false, [=](RunOptions& o) { o.restarts = 1; o.clusters += x; }, {}, false,
+                                         [](RunOptions& o) { o.refine.splitMergeCandidates = 0; }};
+    v["kp" + std::to_string(x) + "r"].extraClusters = x;
+  }
   // Session 7: 5 one-restart runs at seeds seed..seed+4, the medoid kept.
   v["med5"] = {false, [](RunOptions&) {}};
   for (int i = 0; i < 5; ++i)
@@ -645,6 +657,47 @@ int main(int argc, char** argv) {
         }
         initialAccuracy = r.initialAccuracy;
         acc = score(r.labels);
+        if (variant.extraClusters > 0) {
+          std::vector<Eigen::VectorXi> merged = r.labels;
+          const int want = set.labelCount;
+          for (;;) {
+            int top = 0;
+            for (const auto& l : merged) top = std::max(top, l.size() ? l.maxCoeff() + 1 : 0);
+            std::vector<char> used(top, 0);
+            for (const auto& l : merged)
+              for (Eigen::Index t = 0; t < l.size(); ++t) used[l[t]] = 1;
+            int live = 0;
+            for (char u : used) live += u;
+            if (live <= want) break;
+            Eigen::MatrixXd len = Eigen::MatrixXd::Zero(top, top), bend = Eigen::MatrixXd::Zero(top, top);
+            Eigen::MatrixXi shared = Eigen::MatrixXi::Zero(top, top);
+            for (int i = 0; i < n; ++i) {
+              Eigen::MatrixXi here = Eigen::MatrixXi::Zero(top, top);
+              for (const DualEdge& e : (*prepared)[i].graph.edges) {
+                int a = merged[i][e.a], b = merged[i][e.b];
+                if (a == b) continue;
+                if (a > b) std::swap(a, b);
+                len(a, b) += e.length;
+                if (!e.convex) bend(a, b) += e.length * e.bend;
+                here(a, b) = 1;
+              }
+              shared += here;
+            }
+            int ba = -1, bb = -1;
+            double best = std::numeric_limits<double>::infinity();
+            for (int a = 0; a < top; ++a)
+              for (int b = a + 1; b < top; ++b)
+                if (shared(a, b) >= std::max(2, n / 4) && len(a, b) > 0 && bend(a, b) / len(a, b) < best)
+                  best = bend(a, b) / len(a, b), ba = a, bb = b;
+            if (ba < 0) break;
+            for (auto& l : merged)
+              for (Eigen::Index t = 0; t < l.size(); ++t)
+                if (l[t] == bb) l[t] = ba;
+            std::fprintf(stderr, "%s merge %d into %d (concave %.4f): %.1f\n", c.c_str(), bb, ba, best, 100 * score(merged));
+          }
+          acc = score(merged);
+          r.labels = merged;
+        }
         printConfusion(name + " initial", *prepared, r.initialLabels);
         printConfusion(name, *prepared, r.labels);
         if (!r.iterations.empty())
