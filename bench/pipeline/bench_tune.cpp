@@ -386,9 +386,6 @@ std::map<std::string, Variant> variants() {
   for (int x : {1, 2}) {
     v["kp" + std::to_string(x)] = {false, [=](RunOptions& o) { o.restarts = 1; o.clusters += x; }};
     v["kp" + std::to_string(x)].extraClusters = x;
-    v["kp" + std::to_string(x) + "r"] = {false, [=](RunOptions& o) { o.restarts = 1; o.clusters += x; }, {}, false,
-                                         [](RunOptions& o) { o.refine.splitMergeCandidates = 0; }};
-    v["kp" + std::to_string(x) + "r"].extraClusters = x;
   }
   // Session 7: 5 one-restart runs at seeds seed..seed+4, the medoid kept.
   v["med5"] = {false, [](RunOptions&) {}};
@@ -610,15 +607,11 @@ int main(int argc, char** argv) {
           double bestCrease = -1;
           std::string energies;
           std::vector<CoSegmentation> all;
-          std::vector<double> creases;
           for (const auto& edit : variant.restarts) {
             RunOptions oi = o;
             edit(oi);
             CoSegmentation ri = coSegmentPrepared(set.meshes, *prepared, oi, score);
-            if (variant.pickMedoid) {
-              creases.push_back(ri.restarts[ri.chosenRestart].crease);
-              all.push_back(ri);
-            }
+            if (variant.pickMedoid) all.push_back(ri);
             const double e = ri.iterations.empty() ? 0.0 : ri.iterations.back().energy;
             const double a = score(ri.labels);
             bestAcc = std::max(bestAcc, a);
@@ -647,8 +640,9 @@ int main(int argc, char** argv) {
               if (agree[a] > agree[best]) best = a;
             }
             size_t byCrease = 0;
+            auto creaseOf = [&](size_t a) { return all[a].restarts[all[a].chosenRestart].crease; };
             for (size_t a = 0; a < runs; ++a)
-              if (creases[a] > creases[byCrease]) byCrease = a;
+              if (creaseOf(a) > creaseOf(byCrease)) byCrease = a;
             std::fprintf(stderr, "%s agreement%s medoid %.1f crease-pick %.1f\n", c.c_str(), line.c_str(),
                          100 * score(all[best].labels), 100 * score(all[byCrease].labels));
             r = std::move(all[best]);

@@ -54,4 +54,8 @@ struct DualGraph {
 /// Builds the dual graph of `mesh`.
 DualGraph buildDualGraph(const Mesh& mesh);
 
+/// Per dual edge (in `g.edges` order), the distance between the centroids of
+/// its two triangles: the step of a walk across the surface from face to face.
+Eigen::VectorXd centroidDistances(const DualGraph& g);
+
 }  // namespace coseg

@@ -140,4 +140,11 @@ DualGraph buildDualGraph(const Mesh& mesh) {
   return g;
 }
 
+Eigen::VectorXd centroidDistances(const DualGraph& g) {
+  Eigen::VectorXd step(static_cast<Eigen::Index>(g.edges.size()));
+  for (size_t e = 0; e < g.edges.size(); ++e)
+    step[static_cast<Eigen::Index>(e)] = (g.centroid.row(g.edges[e].a) - g.centroid.row(g.edges[e].b)).norm();
+  return step;
+}
+
 }  // namespace coseg

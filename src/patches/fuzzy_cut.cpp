@@ -32,9 +32,7 @@ void refineBoundariesByFuzzyCuts(const DualGraph& g, const Eigen::VectorXd& w,
     if (label[t] >= 0) labelArea[label[t]] += g.area[t];
 
   // The distance from the boundary is walked between face centroids.
-  std::vector<double> step(g.edges.size());
-  for (std::size_t e = 0; e < g.edges.size(); ++e)
-    step[e] = (g.centroid.row(g.edges[e].a) - g.centroid.row(g.edges[e].b)).norm();
+  const Eigen::VectorXd step = centroidDistances(g);
 
   std::vector<double> dist(nt, kInf);
   std::vector<int> node(nt, -1), touched, band;

@@ -36,12 +36,11 @@ EdgeTerms edgeTerms(const DualGraph& g, const OverSegmentationOptions& o) {
   const int m = static_cast<int>(g.edges.size());
   EdgeTerms t;
   t.angular.resize(m);
-  t.distance.resize(m);
+  t.distance = centroidDistances(g);
   for (int e = 0; e < m; ++e) {
     const DualEdge& d = g.edges[e];
     const double eta = d.convex ? o.convexAngleFactor : 1.0;
     t.angular[e] = eta * (1.0 - std::cos(d.bend));
-    t.distance[e] = (g.centroid.row(d.a) - g.centroid.row(d.b)).norm();
   }
   if (m > 0) {
     t.meanAngular = t.angular.mean();

@@ -325,12 +325,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // Per shape, the centroid distance across each dual edge (the Dijkstra's
   // steps), computed once.
   std::vector<Eigen::VectorXd> centroidStep(useContext ? shapeCount : 0);
-  tbb::parallel_for(size_t(0), centroidStep.size(), [&](size_t s) {
-    const DualGraph& g = *shapes[s].graph;
-    centroidStep[s].resize(static_cast<Eigen::Index>(g.edges.size()));
-    for (size_t e = 0; e < g.edges.size(); ++e)
-      centroidStep[s][static_cast<Eigen::Index>(e)] = (g.centroid.row(g.edges[e].a) - g.centroid.row(g.edges[e].b)).norm();
-  });
+  tbb::parallel_for(size_t(0), centroidStep.size(), [&](size_t s) { centroidStep[s] = centroidDistances(*shapes[s].graph); });
   auto labelContext = [&](const std::vector<Eigen::VectorXi>& labels) {
     if (!useContext) return std::vector<Eigen::MatrixXd>{};
     std::vector<Eigen::MatrixXd> q(shapeCount);
