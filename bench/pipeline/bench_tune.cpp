@@ -5,7 +5,12 @@
 // variant and category. Used to choose the defaults; see docs/tuning.md.
 //
 // usage: bench_tune PSB_DIR CATEGORIES(comma) VARIANT[,VARIANT...] [MAX_SHAPES]
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <chrono>
+#include <cmath>
+#include <random>
+#include <tuple>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -53,7 +58,58 @@ struct Variant {
   // shared boundary is the least concave over the set is merged until k
   // remain (then `second`, if any, refines from the merged labels).
   int extraClusters = 0;
+  // Optional: like `columns`, with the shape's dual graph (for columns
+  // derived from the surface, e.g. diffused descriptors).
+  std::function<void(const DualGraph&, FaceDescriptors&)> graphColumns = {};
+  // With fromTruth: this share of each shape's primitive patches starts with
+  // a random label instead of the truth (seeded, the same for every variant).
+  double truthNoise = 0.0;
 };
+
+// Session 8: a face-level diffusion of column `name`, u = (M + t L)^-1 M f
+// with L the dual graph's finite-volume Laplacian (weights edge length /
+// centroid distance), M the face areas and t = (c sqrt(A))^2: the
+// descriptor's mean over a geodesic neighbourhood of radius ~ c sqrt(A).
+// Appended as Extra columns "d<name><c*100>".
+std::function<void(const DualGraph&, FaceDescriptors&)> diffuseColumns(std::vector<std::string> names,
+                                                                       std::vector<double> scales) {
+  return [=](const DualGraph& g, FaceDescriptors& d) {
+    const int n = g.nodeCount();
+    const Eigen::VectorXd dist = centroidDistances(g);
+    std::vector<Eigen::Triplet<double>> lap;
+    for (size_t e = 0; e < g.edges.size(); ++e) {
+      const double w = g.edges[e].length / std::max(dist[e], 1e-12);
+      const int a = g.edges[e].a, b = g.edges[e].b;
+      lap.emplace_back(a, a, w);
+      lap.emplace_back(b, b, w);
+      lap.emplace_back(a, b, -w);
+      lap.emplace_back(b, a, -w);
+    }
+    Eigen::SparseMatrix<double> L(n, n);
+    L.setFromTriplets(lap.begin(), lap.end());
+    std::vector<std::pair<std::string, Eigen::VectorXd>> added;
+    for (double c : scales) {
+      const double t = c * c * g.totalArea;
+      Eigen::SparseMatrix<double> A = t * L;
+      for (int i = 0; i < n; ++i) A.coeffRef(i, i) += std::max(g.area[i], 1e-300);
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+      for (const auto& name : names)
+        for (int col = 0; col < d.columns(); ++col)
+          if (d.names[col] == name) {
+            const Eigen::VectorXd rhs = g.area.cwiseProduct(d.values.col(col));
+            added.emplace_back("d" + name + std::to_string(static_cast<int>(std::lround(100 * c))), solver.solve(rhs));
+          }
+    }
+    Eigen::MatrixXd values(n, d.columns() + static_cast<int>(added.size()));
+    values.leftCols(d.columns()) = d.values;
+    for (size_t j = 0; j < added.size(); ++j) {
+      values.col(d.columns() + static_cast<int>(j)) = added[j].second;
+      d.names.push_back(added[j].first);
+      d.kinds.push_back(DescriptorKind::Extra);
+    }
+    d.values = std::move(values);
+  };
+}
 
 // Zeroes the named columns (a constant column carries nothing in either stage).
 std::function<void(FaceDescriptors&)> zeroColumns(std::vector<std::string> names) {
@@ -339,6 +395,34 @@ std::map<std::string, Variant> variants() {
   v["cgc4"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Guard; o.refine.splitMergeCandidates = 4; }};
   v["cpc4"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Pick; o.refine.splitMergeCandidates = 4; }};
   v["creaseoff"] = {false, [](RunOptions& o) { o.refine.splitMergeCrease = CreaseReferee::Off; }};  // round 10
+  // Session 8: diffused SDF / HKS columns (Extra kind: weights 0.3 initial,
+  // 0.7 refinement by default), one restart.
+  for (const auto& [vname, cols, scales] :
+       std::vector<std::tuple<std::string, std::vector<std::string>, std::vector<double>>>{
+           {"dsdf", {"sdf"}, {0.1, 0.3}},
+           {"dsdf2", {"sdf"}, {0.2}},
+           {"dsdf5", {"sdf"}, {0.05}},
+           {"dhks", {"sdf", "hks2"}, {0.2}},
+           {"dall", {"sdf", "hks0", "hks2", "hks4"}, {0.1, 0.3}}}) {
+    Variant d{false, [](RunOptions& o) { o.restarts = 1; }};
+    d.graphColumns = diffuseColumns(cols, scales);
+    v[vname] = d;
+    Variant t = d;
+    t.fromTruth = true;
+    v["or" + vname] = t;
+    Variant r = d;  // refinement only: the initial stage ignores the new columns
+    r.apply = [](RunOptions& o) {
+      o.restarts = 1;
+      o.initial.weights[static_cast<int>(DescriptorKind::Extra)] = 0.0;
+    };
+    v[vname + "r"] = r;
+  }
+  // Session 8: the local-scaling neighbour of the initial stage (7 by default).
+  for (int nb : {3, 15, 30})
+    v["sn" + std::to_string(nb)] = {false, [=](RunOptions& o) {
+      o.restarts = 1;
+      o.initial.scaleNeighbor = nb;
+    }};
   v["rs1"] = {false, [](RunOptions& o) { o.restarts = 1; }};
   v["rs3"] = {false, [](RunOptions& o) { o.restarts = 3; }};
   for (int w : {2, 3, 5, 10})
@@ -357,6 +441,40 @@ std::map<std::string, Variant> variants() {
     }};
     v["ct" + std::to_string(w) + "m"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false,
                                          [=](RunOptions& o) { o.refine.contextWeight = w / 10.0; }};
+  }
+  // Session 8: the paper's fuller model (all four descriptors and the HKS,
+  // K = 3) as a second refinement from the defaults' labels (no moves), and
+  // from the truth.
+  auto fuller = [](RunOptions& o) {
+    o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0};
+    o.refine.gmm.components = 3;
+  };
+  v["fin3"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) {
+    fuller(o);
+    o.refine.splitMergeCandidates = 0;
+  }};
+  v["fin1"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) {
+    fuller(o);
+    o.refine.gmm.components = 1;
+    o.refine.splitMergeCandidates = 0;
+  }};
+  v["fin3k"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) {
+    o.refine.gmm.components = 3;
+    o.refine.splitMergeCandidates = 0;
+  }};
+  v["full3"] = {false, [=](RunOptions& o) { o.restarts = 1; fuller(o); }};
+  v["orfull3"] = {false, [=](RunOptions& o) { o.restarts = 1; fuller(o); }, {}, true};
+  // Session 8: how far the truth's basin reaches: N% of the patches start
+  // with a random label, then the defaults (orcnN) or the context in every
+  // pass (orxnN), one restart.
+  for (int noise : {20, 40}) {
+    Variant a = v.at("orc1"), b = v.at("orctx");
+    a.truthNoise = b.truthNoise = noise / 100.0;
+    v["orcn" + std::to_string(noise)] = a;
+    v["orxn" + std::to_string(noise)] = b;
+    Variant f = v.at("orfull3");
+    f.truthNoise = noise / 100.0;
+    v["orfn" + std::to_string(noise)] = f;
   }
   v["noagdw"] = {false, [](RunOptions& o) { o.restartAgdWeights.clear(); }};
   v["noctx"] = {false, [](RunOptions& o) { o.refine.contextWeight = 0; }};
@@ -506,9 +624,12 @@ int main(int argc, char** argv) {
       }
       const Variant& variant = all.at(name);
       std::vector<PreparedShape> edited;
-      if (variant.columns) {
+      if (variant.columns || variant.graphColumns) {
         edited = *prepared;
-        for (auto& p : edited) variant.columns(p.descriptors);
+        for (auto& p : edited) {
+          if (variant.columns) variant.columns(p.descriptors);
+          if (variant.graphColumns) variant.graphColumns(p.graph, p.descriptors);
+        }
         prepared = &edited;
       }
       double initialAccuracy = 0, acc = 0;
@@ -542,6 +663,19 @@ int main(int argc, char** argv) {
           for (int t = 0; t < m.triangleCount(); ++t) {
             const int l = set.truth[i][m.inputFace[t]];
             start[i][t] = l >= 0 ? dense.at(l) : -1;
+          }
+        }
+        if (variant.truthNoise > 0) {
+          std::mt19937_64 rng(12345);
+          for (int i = 0; i < n; ++i) {
+            const auto& pot = (*prepared)[i].patches.patchOfTriangle;
+            const int patches = (*prepared)[i].patches.patchCount;
+            std::vector<int> relabel(patches, -1);
+            for (int q = 0; q < patches; ++q)
+              if (std::uniform_real_distribution<double>(0, 1)(rng) < variant.truthNoise)
+                relabel[q] = std::uniform_int_distribution<int>(0, next - 1)(rng);
+            for (int t = 0; t < start[i].size(); ++t)
+              if (relabel[pot[t]] >= 0) start[i][t] = relabel[pot[t]];
           }
         }
         RunOptions ot = o;
