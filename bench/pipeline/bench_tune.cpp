@@ -9,15 +9,15 @@
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cmath>
-#include <random>
-#include <tuple>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <iostream>
 #include <limits>
 #include <map>
+#include <random>
 #include <sstream>
+#include <tuple>
 
 #include "coseg/dataset.hpp"
 #include "coseg/eval.hpp"
@@ -401,8 +401,6 @@ std::map<std::string, Variant> variants() {
        std::vector<std::tuple<std::string, std::vector<std::string>, std::vector<double>>>{
            {"dsdf", {"sdf"}, {0.1, 0.3}},
            {"dsdf2", {"sdf"}, {0.2}},
-           {"dsdf5", {"sdf"}, {0.05}},
-           {"dhks", {"sdf", "hks2"}, {0.2}},
            {"dall", {"sdf", "hks0", "hks2", "hks4"}, {0.1, 0.3}}}) {
     Variant d{false, [](RunOptions& o) { o.restarts = 1; }};
     d.graphColumns = diffuseColumns(cols, scales);
@@ -456,10 +454,6 @@ std::map<std::string, Variant> variants() {
   v["fin1"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) {
     fuller(o);
     o.refine.gmm.components = 1;
-    o.refine.splitMergeCandidates = 0;
-  }};
-  v["fin3k"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) {
-    o.refine.gmm.components = 3;
     o.refine.splitMergeCandidates = 0;
   }};
   v["full3"] = {false, [=](RunOptions& o) { o.restarts = 1; fuller(o); }};
