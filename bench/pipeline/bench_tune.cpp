@@ -64,7 +64,111 @@ struct Variant {
   // With fromTruth: this share of each shape's primitive patches starts with
   // a random label instead of the truth (seeded, the same for every variant).
   double truthNoise = 0.0;
+  // Session 9: > 0: the initial co-segmentation makes this many clusters
+  // (at most k); the refinement runs with k, and its split-and-merge moves
+  // may refill the empty clusters, one a round (divisive). -1: ceil(k / 2).
+  int initialClusters = 0;
+  // Session 9: edits (a copy of) each shape's primitive patches, e.g. merges
+  // them into super-patches before the initial stage.
+  std::function<void(const DualGraph&, const FaceDescriptors&, OverSegmentation&)> patchEdit = {};
+  // Session 9: print, per adjacent patch pair, the smoothness b of their
+  // shared boundary against whether their majority truth labels agree.
+  bool boundaryStats = false;
 };
+
+// Per shape, for each pair of adjacent patches (a < b): the sums over their
+// shared boundary of the dual-edge affinity w(e) and of the edge length.
+std::map<std::pair<int, int>, std::pair<double, double>> patchBoundaries(const DualGraph& g, const Eigen::VectorXi& patchOf,
+                                                                         const Eigen::VectorXd& w) {
+  std::map<std::pair<int, int>, std::pair<double, double>> bd;
+  for (size_t e = 0; e < g.edges.size(); ++e) {
+    int a = patchOf[g.edges[e].a], b = patchOf[g.edges[e].b];
+    if (a == b) continue;
+    if (a > b) std::swap(a, b);
+    auto& x = bd[{a, b}];
+    x.first += w[static_cast<Eigen::Index>(e)];
+    x.second += g.edges[e].length;
+  }
+  return bd;
+}
+
+// Session 9: per patch, the area-weighted mean of the SDF and the five HKS
+// columns, each standardized on the shape (area-weighted), scaled so that
+// d^2 = 0.3 dSDF^2 + 0.5 mean_j dHKS_j^2 (the initial stage's weights).
+Eigen::MatrixXd patchMeans(const DualGraph& g, const FaceDescriptors& d, const Eigen::VectorXi& patchOf, int patches) {
+  std::vector<int> cols;
+  std::vector<double> scale;
+  for (size_t c = 0; c < d.names.size(); ++c) {
+    if (d.names[c] == "sdf") cols.push_back(static_cast<int>(c)), scale.push_back(std::sqrt(0.3));
+    if (d.names[c].rfind("hks", 0) == 0) cols.push_back(static_cast<int>(c)), scale.push_back(std::sqrt(0.5 / 5));
+  }
+  const double A = g.area.sum();
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(patches, static_cast<Eigen::Index>(cols.size()) + 1);
+  for (size_t j = 0; j < cols.size(); ++j) {
+    const Eigen::VectorXd f = d.values.col(cols[j]);
+    const double mean = g.area.dot(f) / A;
+    const double sd = std::sqrt(std::max(1e-24, g.area.dot((f.array() - mean).square().matrix()) / A));
+    for (Eigen::Index t = 0; t < f.size(); ++t) out(patchOf[t], j) += g.area[t] * (f[t] - mean) / sd * scale[j];
+  }
+  const Eigen::Index last = out.cols() - 1;
+  for (Eigen::Index t = 0; t < patchOf.size(); ++t) out(patchOf[t], last) += g.area[t];
+  for (int q = 0; q < patches; ++q)
+    if (out(q, last) > 0) out.row(q).head(last) /= out(q, last);
+  return out;  // last column: the patch's area
+}
+
+// Session 9: super-patches. Adjacent patches of one shape are merged, the
+// pair of smoothest shared boundary first (b = sum w(e) / sum length over
+// it, w the over-segmentation's affinity: near 1 on smooth surface, low
+// along creases), while b >= tau and more than minPatches remain.
+// With maxDistance > 0, only pairs whose descriptor means (patchMeans) are
+// within that distance are merged.
+std::function<void(const DualGraph&, const FaceDescriptors&, OverSegmentation&)> mergeSmoothPatches(double tau, int minPatches,
+                                                                                                  double maxDistance = 0) {
+  return [=](const DualGraph& g, const FaceDescriptors& desc, OverSegmentation& p) {
+    const Eigen::VectorXd w = dualEdgeAffinity(g);
+    auto bd = patchBoundaries(g, p.patchOfTriangle, w);
+    Eigen::MatrixXd means = patchMeans(g, desc, p.patchOfTriangle, p.patchCount);
+    const Eigen::Index last = means.cols() - 1;
+    auto distance = [&](int a, int b) { return (means.row(a).head(last) - means.row(b).head(last)).norm(); };
+    std::vector<int> root(p.patchCount);
+    for (int i = 0; i < p.patchCount; ++i) root[i] = i;
+    int count = p.patchCount;
+    while (count > minPatches) {
+      double best = -1;
+      std::pair<int, int> pick{-1, -1};
+      for (const auto& [key, v] : bd)
+        if (v.second > 0 && v.first / v.second > best && (maxDistance <= 0 || distance(key.first, key.second) <= maxDistance))
+          best = v.first / v.second, pick = key;
+      if (pick.first < 0 || best < tau) break;
+      const int a = pick.first, b = pick.second;  // b into a
+      const double wa = means(a, last), wb = means(b, last);
+      if (wa + wb > 0) means.row(a).head(last) = (wa * means.row(a).head(last) + wb * means.row(b).head(last)) / (wa + wb);
+      means(a, last) = wa + wb;
+      for (auto& r : root)
+        if (r == b) r = a;
+      std::map<std::pair<int, int>, std::pair<double, double>> next;
+      for (const auto& [key, v] : bd) {
+        int x = key.first == b ? a : key.first, y = key.second == b ? a : key.second;
+        if (x == y) continue;
+        if (x > y) std::swap(x, y);
+        next[{x, y}].first += v.first;
+        next[{x, y}].second += v.second;
+      }
+      bd = std::move(next);
+      --count;
+    }
+    std::map<int, int> dense;
+    Eigen::VectorXi out(p.patchOfTriangle.size());
+    for (Eigen::Index t = 0; t < out.size(); ++t) {
+      const int r = root[p.patchOfTriangle[t]];
+      auto it = dense.emplace(r, static_cast<int>(dense.size())).first;
+      out[t] = it->second;
+    }
+    p.patchOfTriangle = out;
+    p.patchCount = static_cast<int>(dense.size());
+  };
+}
 
 // Session 8: a face-level diffusion of column `name`, u = (M + t L)^-1 M f
 // with L the dual graph's finite-volume Laplacian (weights edge length /
@@ -470,6 +574,58 @@ std::map<std::string, Variant> variants() {
     f.truthNoise = noise / 100.0;
     v["orfn" + std::to_string(noise)] = f;
   }
+  // Session 9: divisive: the initial stage makes 2 (div2) or ceil(k/2)
+  // (divh) clusters; the moves refill the rest. `o`: the crease referee off
+  // (least energy), `c4`: 4 candidates a round, `i`: the initial stage alone.
+  for (int k0 : {2, 3, -1}) {
+    const std::string base = k0 < 0 ? "divh" : "div" + std::to_string(k0);
+    Variant d{false, [](RunOptions& o) { o.restarts = 1; }};
+    d.initialClusters = k0;
+    Variant i0 = d;
+    i0.apply = [](RunOptions& o) { o.restarts = 1; o.iterations = 0; };
+    v[base + "i"] = i0;
+    if (k0 == 3) continue;
+    v[base] = d;
+    Variant off = d;
+    off.apply = [](RunOptions& o) { o.restarts = 1; o.refine.splitMergeCrease = CreaseReferee::Off; };
+    v[base + "o"] = off;
+    Variant c4 = d;
+    c4.apply = [](RunOptions& o) { o.restarts = 1; o.refine.splitMergeCandidates = 4; };
+    v[base + "c4"] = c4;
+  }
+  // Session 9: super-patches (mergeSmoothPatches): `spT` merges at b >= T/100,
+  // `spTTDD` at b >= TT/100 with the descriptor gate DD/10; then the
+  // defaults at one restart. `o`: the merged patches' oracle, `i`: the
+  // initial stage alone; sp60f / sp60x: the fuller model / the label context
+  // in every pass from the sp60 start. `bstat`: b against the truth.
+  {
+    Variant st{false, [](RunOptions& o) { o.restarts = 1; o.iterations = 0; }};
+    st.boundaryStats = true;
+    v["bstat"] = st;
+  }
+  for (int tau : {50, 60, 70, 80, 3008, 4005, 5003, 6005}) {
+    Variant sp{false, [](RunOptions& o) { o.restarts = 1; }};
+    sp.patchEdit = tau > 100 ? mergeSmoothPatches(tau / 100 / 100.0, 1, (tau % 100) / 10.0) : mergeSmoothPatches(tau / 100.0, 1);
+    const std::string name = "sp" + std::to_string(tau);
+    v[name] = sp;
+    Variant so = sp;
+    so.patchOracle = true;
+    v[name + "o"] = so;
+    Variant si = sp;
+    si.apply = [](RunOptions& o) { o.restarts = 1; o.iterations = 0; };
+    v[name + "i"] = si;
+    if (tau != 60) continue;
+    Variant sf = sp;
+    sf.apply = [](RunOptions& o) {
+      o.restarts = 1;
+      o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0};
+      o.refine.gmm.components = 3;
+    };
+    v[name + "f"] = sf;
+    Variant sx = sp;
+    sx.apply = [](RunOptions& o) { o.restarts = 1; o.refine.contextThroughout = true; };
+    v[name + "x"] = sx;
+  }
   v["noagdw"] = {false, [](RunOptions& o) { o.restartAgdWeights.clear(); }};
   v["noctx"] = {false, [](RunOptions& o) { o.refine.contextWeight = 0; }};
   for (int f : {3, 5, 20, 40})
@@ -618,13 +774,60 @@ int main(int argc, char** argv) {
       }
       const Variant& variant = all.at(name);
       std::vector<PreparedShape> edited;
-      if (variant.columns || variant.graphColumns) {
+      if (variant.columns || variant.graphColumns || variant.patchEdit) {
         edited = *prepared;
         for (auto& p : edited) {
           if (variant.columns) variant.columns(p.descriptors);
           if (variant.graphColumns) variant.graphColumns(p.graph, p.descriptors);
+          if (variant.patchEdit) variant.patchEdit(p.graph, p.descriptors, p.patches);
         }
         prepared = &edited;
+        if (variant.patchEdit) {
+          double patches = 0;
+          for (const auto& p : edited) patches += p.patches.patchCount;
+          std::fprintf(stderr, "%s %s patches per shape %.1f\n", c.c_str(), name.c_str(), patches / n);
+        }
+      }
+      if (variant.boundaryStats) {
+        // Per adjacent pair: b and whether the majority truth labels agree; histogram in 10 bins of b.
+        std::vector<int> same(10, 0), diff(10, 0), dsame(10, 0), ddiff(10, 0);
+        for (int i = 0; i < n; ++i) {
+          const Mesh& m = set.meshes[i];
+          const auto& pot = (*prepared)[i].patches.patchOfTriangle;
+          const int P = (*prepared)[i].patches.patchCount;
+          Eigen::MatrixXd vote = Eigen::MatrixXd::Zero(P, set.labelCount + 1);
+          for (int t = 0; t < m.triangleCount(); ++t) {
+            const int l = set.truth[i][m.inputFace[t]];
+            vote(pot[t], l >= 0 && l < set.labelCount ? l : set.labelCount) += (*prepared)[i].graph.area[t];
+          }
+          std::vector<int> major(P);
+          for (int q = 0; q < P; ++q) {
+            Eigen::Index b;
+            vote.row(q).maxCoeff(&b);
+            major[q] = static_cast<int>(b);
+          }
+          const auto bd = patchBoundaries((*prepared)[i].graph, pot, dualEdgeAffinity((*prepared)[i].graph));
+          const Eigen::MatrixXd means = patchMeans((*prepared)[i].graph, (*prepared)[i].descriptors, pot, P);
+          for (const auto& [key, v] : bd) {
+            if (v.second <= 0) continue;
+            if (v.first / v.second >= 0.6) {
+              const double dd = (means.row(key.first).head(means.cols() - 1) - means.row(key.second).head(means.cols() - 1)).norm();
+              const int db = std::min(9, static_cast<int>(dd / 0.1));
+              (major[key.first] == major[key.second] ? dsame : ddiff)[db]++;
+            }
+            const int bin = std::min(9, std::max(0, static_cast<int>(10 * v.first / v.second)));
+            (major[key.first] == major[key.second] ? same : diff)[bin]++;
+          }
+        }
+        std::fprintf(stderr, "%s boundary b bins 0..1: same", c.c_str());
+        for (int x : same) std::fprintf(stderr, " %d", x);
+        std::fprintf(stderr, " | different");
+        for (int x : diff) std::fprintf(stderr, " %d", x);
+        std::fprintf(stderr, "\n%s b >= 0.6, descriptor distance bins of 0.1: same", c.c_str());
+        for (int x : dsame) std::fprintf(stderr, " %d", x);
+        std::fprintf(stderr, " | different");
+        for (int x : ddiff) std::fprintf(stderr, " %d", x);
+        std::fprintf(stderr, "\n");
       }
       double initialAccuracy = 0, acc = 0;
       if (variant.patchOracle) {
@@ -726,6 +929,28 @@ int main(int argc, char** argv) {
         acc = score(rr.labels);
         std::fprintf(stderr, "%s %s runs%s start %.1f final %.1f\n", c.c_str(), name.c_str(), runs.c_str(), 100 * startAcc,
                      100 * acc);
+      } else if (variant.initialClusters != 0) {
+        std::vector<InitialShape> is(n);
+        for (int i = 0; i < n; ++i)
+          is[i] = InitialShape{&(*prepared)[i].graph.area, &(*prepared)[i].descriptors, &(*prepared)[i].patches,
+                               &(*prepared)[i].graph};
+        InitialOptions io = o.initial;
+        io.clusters = variant.initialClusters < 0 ? (o.clusters + 1) / 2 : std::min(variant.initialClusters, o.clusters);
+        io.seed = o.seed;
+        const std::vector<Eigen::VectorXi> start = initialCoSegmentation(is, io).labels;
+        initialAccuracy = score(start);
+        RunOptions od = o;
+        od.refine.splitMergeRounds = std::max(od.refine.splitMergeRounds, o.clusters - io.clusters + 2);
+        const RefineResult rr = refinePrepared(*prepared, start, od);
+        acc = score(rr.labels);
+        printConfusion(name, *prepared, rr.labels);
+        std::vector<char> used(o.clusters, 0);
+        for (const auto& l : rr.labels)
+          for (Eigen::Index t = 0; t < l.size(); ++t) used[l[t]] = 1;
+        int live = 0;
+        for (char u : used) live += u;
+        std::fprintf(stderr, "%s %s clusters %d of %d, iterations %zu, accuracy %.1f\n", c.c_str(), name.c_str(), live,
+                     o.clusters, rr.iterations.size(), 100 * acc);
       } else {
         CoSegmentation r;
         if (variant.restarts.empty()) {
@@ -822,6 +1047,11 @@ int main(int argc, char** argv) {
         }
         printConfusion(name + " initial", *prepared, r.initialLabels);
         printConfusion(name, *prepared, r.labels);
+        {
+          std::vector<const DualGraph*> gs(n);
+          for (int i = 0; i < n; ++i) gs[i] = &(*prepared)[i].graph;
+          std::fprintf(stderr, "%s %s crease %.5f accuracy %.1f\n", c.c_str(), name.c_str(), creaseScore(gs, r.labels), 100 * acc);
+        }
         if (!r.iterations.empty())
           std::fprintf(stderr, "%s %s energy %.0f accuracy %.1f\n", c.c_str(), name.c_str(), r.iterations.back().energy,
                        100 * acc);
