@@ -74,6 +74,12 @@ struct Variant {
   // Session 9: print, per adjacent patch pair, the smoothness b of their
   // shared boundary against whether their majority truth labels agree.
   bool boundaryStats = false;
+  // Session 9: with fromTruth: one structured error in the start. The two
+  // truth parts of longest shared boundary (over the set) are merged, and
+  // the biggest other part is split in two by its faces' first HKS column
+  // (standardized per shape, at the part's area-weighted median on each
+  // shape); the freed label takes the split's upper half.
+  bool truthSplitMerge = false;
 };
 
 // Per shape, for each pair of adjacent patches (a < b): the sums over their
@@ -626,6 +632,12 @@ std::map<std::string, Variant> variants() {
     sx.apply = [](RunOptions& o) { o.restarts = 1; o.refine.contextThroughout = true; };
     v[name + "x"] = sx;
   }
+  // Session 9: from the truth with one merged pair and one split part.
+  {
+    Variant a = v.at("orc1");
+    a.truthSplitMerge = true;
+    v["orsm"] = a;
+  }
   v["noagdw"] = {false, [](RunOptions& o) { o.restartAgdWeights.clear(); }};
   v["noctx"] = {false, [](RunOptions& o) { o.refine.contextWeight = 0; }};
   for (int f : {3, 5, 20, 40})
@@ -861,6 +873,45 @@ int main(int argc, char** argv) {
             const int l = set.truth[i][m.inputFace[t]];
             start[i][t] = l >= 0 ? dense.at(l) : -1;
           }
+        }
+        if (variant.truthSplitMerge) {
+          Eigen::MatrixXd shared = Eigen::MatrixXd::Zero(next, next);
+          Eigen::VectorXd partArea = Eigen::VectorXd::Zero(next);
+          for (int i = 0; i < n; ++i) {
+            const DualGraph& g = (*prepared)[i].graph;
+            for (const DualEdge& e : g.edges) {
+              const int a = start[i][e.a], b = start[i][e.b];
+              if (a >= 0 && b >= 0 && a != b) shared(std::min(a, b), std::max(a, b)) += e.length / std::sqrt(g.area.sum());
+            }
+            for (Eigen::Index t = 0; t < start[i].size(); ++t)
+              if (start[i][t] >= 0) partArea[start[i][t]] += g.area[t] / g.area.sum();
+          }
+          Eigen::Index ma, mb;
+          shared.maxCoeff(&ma, &mb);
+          int big = -1;
+          for (int q = 0; q < next; ++q)
+            if (q != ma && q != mb && (big < 0 || partArea[q] > partArea[big])) big = q;
+          int hks = -1;
+          for (size_t cc = 0; cc < (*prepared)[0].descriptors.names.size(); ++cc)
+            if ((*prepared)[0].descriptors.names[cc] == "hks0") hks = static_cast<int>(cc);
+          for (int i = 0; i < n && big >= 0 && hks >= 0; ++i) {
+            const Eigen::VectorXd& area = (*prepared)[i].graph.area;
+            const Eigen::VectorXd f = (*prepared)[i].descriptors.values.col(hks);
+            std::vector<std::pair<double, double>> vals;
+            for (Eigen::Index t = 0; t < f.size(); ++t)
+              if (start[i][t] == big) vals.push_back({f[t], area[t]});
+            std::sort(vals.begin(), vals.end());
+            double total = 0, acc = 0, median = 0;
+            for (const auto& x : vals) total += x.second;
+            for (const auto& x : vals)
+              if ((acc += x.second) >= total / 2) { median = x.first; break; }
+            for (Eigen::Index t = 0; t < f.size(); ++t) {
+              if (start[i][t] == static_cast<int>(mb)) start[i][t] = static_cast<int>(ma);
+              else if (start[i][t] == big && f[t] > median) start[i][t] = static_cast<int>(mb);
+            }
+          }
+          std::fprintf(stderr, "%s %s merged parts %s + %s, split %s\n", c.c_str(), name.c_str(),
+                       set.partNames[ma].c_str(), set.partNames[mb].c_str(), big >= 0 ? set.partNames[big].c_str() : "-");
         }
         if (variant.truthNoise > 0) {
           std::mt19937_64 rng(12345);
