@@ -637,6 +637,12 @@ std::map<std::string, Variant> variants() {
     Variant a = v.at("orc1");
     a.truthSplitMerge = true;
     v["orsm"] = a;
+    Variant x = v.at("orctx");  // the label context in every pass
+    x.truthSplitMerge = true;
+    v["orsmx"] = x;
+    Variant f = v.at("orfull3");  // the fuller model, K = 3
+    f.truthSplitMerge = true;
+    v["orsmf"] = f;
   }
   v["noagdw"] = {false, [](RunOptions& o) { o.restartAgdWeights.clear(); }};
   v["noctx"] = {false, [](RunOptions& o) { o.refine.contextWeight = 0; }};
