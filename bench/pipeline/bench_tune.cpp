@@ -82,20 +82,22 @@ struct Variant {
   bool truthSplitMerge = false;
 };
 
-// Per shape, for each pair of adjacent patches (a < b): the sums over their
-// shared boundary of the dual-edge affinity w(e) and of the edge length.
-std::map<std::pair<int, int>, std::pair<double, double>> patchBoundaries(const DualGraph& g, const Eigen::VectorXi& patchOf,
-                                                                         const Eigen::VectorXd& w) {
-  std::map<std::pair<int, int>, std::pair<double, double>> bd;
-  for (size_t e = 0; e < g.edges.size(); ++e) {
-    int a = patchOf[g.edges[e].a], b = patchOf[g.edges[e].b];
-    if (a == b) continue;
-    if (a > b) std::swap(a, b);
-    auto& x = bd[{a, b}];
-    x.first += w[static_cast<Eigen::Index>(e)];
-    x.second += g.edges[e].length;
+// Per patch, the label of most area among its faces (negative labels are
+// ignored; ties and patches without a label go to the lowest label).
+Eigen::VectorXi patchMajority(const OverSegmentation& p, const Eigen::VectorXd& area, const std::function<int(int)>& labelOf,
+                              int labels) {
+  Eigen::MatrixXd vote = Eigen::MatrixXd::Zero(p.patchCount, labels);
+  for (Eigen::Index t = 0; t < p.patchOfTriangle.size(); ++t) {
+    const int l = labelOf(static_cast<int>(t));
+    if (l >= 0 && l < labels) vote(p.patchOfTriangle[t], l) += area[t];
   }
-  return bd;
+  Eigen::VectorXi out(p.patchCount);
+  for (int q = 0; q < p.patchCount; ++q) {
+    Eigen::Index b;
+    vote.row(q).maxCoeff(&b);
+    out[q] = static_cast<int>(b);
+  }
+  return out;
 }
 
 // Session 9: per patch, the area-weighted mean of the SDF and the five HKS
@@ -108,7 +110,7 @@ Eigen::MatrixXd patchMeans(const DualGraph& g, const FaceDescriptors& d, const E
     if (d.names[c] == "sdf") cols.push_back(static_cast<int>(c)), scale.push_back(std::sqrt(0.3));
     if (d.names[c].rfind("hks", 0) == 0) cols.push_back(static_cast<int>(c)), scale.push_back(std::sqrt(0.5 / 5));
   }
-  const double A = g.area.sum();
+  const double A = g.totalArea;
   Eigen::MatrixXd out = Eigen::MatrixXd::Zero(patches, static_cast<Eigen::Index>(cols.size()) + 1);
   for (size_t j = 0; j < cols.size(); ++j) {
     const Eigen::VectorXd f = d.values.col(cols[j]);
@@ -132,8 +134,8 @@ Eigen::MatrixXd patchMeans(const DualGraph& g, const FaceDescriptors& d, const E
 std::function<void(const DualGraph&, const FaceDescriptors&, OverSegmentation&)> mergeSmoothPatches(double tau, int minPatches,
                                                                                                   double maxDistance = 0) {
   return [=](const DualGraph& g, const FaceDescriptors& desc, OverSegmentation& p) {
-    const Eigen::VectorXd w = dualEdgeAffinity(g);
-    auto bd = patchBoundaries(g, p.patchOfTriangle, w);
+    std::map<std::pair<int, int>, std::pair<double, double>> bd;  // (a, b) -> (sum w, sum length)
+    for (const PatchBoundary& x : patchBoundaries(g, p, dualEdgeAffinity(g))) bd[{x.p, x.q}] = {x.affinity, x.length};
     Eigen::MatrixXd means = patchMeans(g, desc, p.patchOfTriangle, p.patchCount);
     const Eigen::Index last = means.cols() - 1;
     auto distance = [&](int a, int b) { return (means.row(a).head(last) - means.row(b).head(last)).norm(); };
@@ -622,11 +624,7 @@ std::map<std::string, Variant> variants() {
     v[name + "i"] = si;
     if (tau != 60) continue;
     Variant sf = sp;
-    sf.apply = [](RunOptions& o) {
-      o.restarts = 1;
-      o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0};
-      o.refine.gmm.components = 3;
-    };
+    sf.apply = [=](RunOptions& o) { o.restarts = 1; fuller(o); };
     v[name + "f"] = sf;
     Variant sx = sp;
     sx.apply = [](RunOptions& o) { o.restarts = 1; o.refine.contextThroughout = true; };
@@ -733,6 +731,9 @@ int main(int argc, char** argv) {
   for (const auto& c : categories) {
     const LabeledSet set = loadLabeledSet(std::string(argv[1]) + "/" + c, maxShapes);
     const int n = static_cast<int>(set.meshes.size());
+    int truthLabels = 0;  // 1 + the largest truth label
+    for (const auto& t : set.truth)
+      if (t.size()) truthLabels = std::max(truthLabels, t.maxCoeff() + 1);
     auto score = [&](const std::vector<Eigen::VectorXi>& labels) {
       return scoreTriangleLabels(set.meshes, set.truth, labels).accuracy;
     };
@@ -811,30 +812,19 @@ int main(int argc, char** argv) {
         std::vector<int> same(10, 0), diff(10, 0), dsame(10, 0), ddiff(10, 0);
         for (int i = 0; i < n; ++i) {
           const Mesh& m = set.meshes[i];
-          const auto& pot = (*prepared)[i].patches.patchOfTriangle;
-          const int P = (*prepared)[i].patches.patchCount;
-          Eigen::MatrixXd vote = Eigen::MatrixXd::Zero(P, set.labelCount + 1);
-          for (int t = 0; t < m.triangleCount(); ++t) {
-            const int l = set.truth[i][m.inputFace[t]];
-            vote(pot[t], l >= 0 && l < set.labelCount ? l : set.labelCount) += (*prepared)[i].graph.area[t];
-          }
-          std::vector<int> major(P);
-          for (int q = 0; q < P; ++q) {
-            Eigen::Index b;
-            vote.row(q).maxCoeff(&b);
-            major[q] = static_cast<int>(b);
-          }
-          const auto bd = patchBoundaries((*prepared)[i].graph, pot, dualEdgeAffinity((*prepared)[i].graph));
-          const Eigen::MatrixXd means = patchMeans((*prepared)[i].graph, (*prepared)[i].descriptors, pot, P);
-          for (const auto& [key, v] : bd) {
-            if (v.second <= 0) continue;
-            if (v.first / v.second >= 0.6) {
-              const double dd = (means.row(key.first).head(means.cols() - 1) - means.row(key.second).head(means.cols() - 1)).norm();
-              const int db = std::min(9, static_cast<int>(dd / 0.1));
-              (major[key.first] == major[key.second] ? dsame : ddiff)[db]++;
+          const PreparedShape& ps = (*prepared)[i];
+          const Eigen::VectorXi major = patchMajority(
+              ps.patches, ps.graph.area, [&](int t) { return set.truth[i][m.inputFace[t]]; }, truthLabels);
+          const Eigen::MatrixXd means = patchMeans(ps.graph, ps.descriptors, ps.patches.patchOfTriangle, ps.patches.patchCount);
+          const Eigen::Index last = means.cols() - 1;
+          for (const PatchBoundary& x : patchBoundaries(ps.graph, ps.patches, dualEdgeAffinity(ps.graph))) {
+            const double b = x.affinity / x.length;
+            const bool agree = major[x.p] == major[x.q];
+            if (b >= 0.6) {
+              const double dd = (means.row(x.p).head(last) - means.row(x.q).head(last)).norm();
+              (agree ? dsame : ddiff)[std::min(9, static_cast<int>(dd / 0.1))]++;
             }
-            const int bin = std::min(9, std::max(0, static_cast<int>(10 * v.first / v.second)));
-            (major[key.first] == major[key.second] ? same : diff)[bin]++;
+            (agree ? same : diff)[std::min(9, std::max(0, static_cast<int>(10 * b)))]++;
           }
         }
         std::fprintf(stderr, "%s boundary b bins 0..1: same", c.c_str());
@@ -853,14 +843,11 @@ int main(int argc, char** argv) {
         for (int i = 0; i < n; ++i) {
           const Mesh& m = set.meshes[i];
           const auto& pot = (*prepared)[i].patches.patchOfTriangle;
-          std::map<std::pair<int, int>, double> vote;  // (patch, truth) -> area
-          for (int t = 0; t < m.triangleCount(); ++t)
-            vote[{pot[t], set.truth[i][m.inputFace[t]]}] += (*prepared)[i].graph.area[t];
-          std::map<int, std::pair<double, int>> best;
-          for (const auto& [key, a] : vote)
-            if (key.second >= 0 && a > best[key.first].first) best[key.first] = {a, key.second};
+          const Eigen::VectorXi major = patchMajority(
+              (*prepared)[i].patches, (*prepared)[i].graph.area, [&](int t) { return set.truth[i][m.inputFace[t]]; },
+              truthLabels);
           labels[i].resize(m.triangleCount());
-          for (int t = 0; t < m.triangleCount(); ++t) labels[i][t] = best.count(pot[t]) ? best[pot[t]].second : 0;
+          for (int t = 0; t < m.triangleCount(); ++t) labels[i][t] = major[pot[t]];
         }
         initialAccuracy = acc = score(labels);
       } else if (variant.fromTruth) {
@@ -887,10 +874,10 @@ int main(int argc, char** argv) {
             const DualGraph& g = (*prepared)[i].graph;
             for (const DualEdge& e : g.edges) {
               const int a = start[i][e.a], b = start[i][e.b];
-              if (a >= 0 && b >= 0 && a != b) shared(std::min(a, b), std::max(a, b)) += e.length / std::sqrt(g.area.sum());
+              if (a >= 0 && b >= 0 && a != b) shared(std::min(a, b), std::max(a, b)) += e.length / std::sqrt(g.totalArea);
             }
             for (Eigen::Index t = 0; t < start[i].size(); ++t)
-              if (start[i][t] >= 0) partArea[start[i][t]] += g.area[t] / g.area.sum();
+              if (start[i][t] >= 0) partArea[start[i][t]] += g.area[t] / g.totalArea;
           }
           Eigen::Index ma, mb;
           shared.maxCoeff(&ma, &mb);
@@ -957,16 +944,9 @@ int main(int argc, char** argv) {
           std::snprintf(buf, sizeof buf, " %.1f", 100 * score(cr.labels));
           runs += buf;
           Eigen::VectorXi patchLabel(P);
-          for (int i = 0; i < n; ++i) {
-            const auto& pot = (*prepared)[i].patches.patchOfTriangle;
-            Eigen::MatrixXd vote = Eigen::MatrixXd::Zero((*prepared)[i].patches.patchCount, o.clusters);
-            for (Eigen::Index t = 0; t < pot.size(); ++t) vote(pot[t], cr.labels[i][t]) += (*prepared)[i].graph.area[t];
-            for (int q = 0; q < vote.rows(); ++q) {
-              Eigen::Index b;
-              vote.row(q).maxCoeff(&b);
-              patchLabel[first[i] + q] = static_cast<int>(b);
-            }
-          }
+          for (int i = 0; i < n; ++i)
+            patchLabel.segment(first[i], (*prepared)[i].patches.patchCount) = patchMajority(
+                (*prepared)[i].patches, (*prepared)[i].graph.area, [&](int t) { return cr.labels[i][t]; }, o.clusters);
           for (int a = 0; a < P; ++a)
             for (int b = 0; b < P; ++b) A(a, b) += patchLabel[a] == patchLabel[b] ? 1.0 / R : 0.0;
         }

@@ -33,6 +33,7 @@
 /// shares a vertex with them (or form their own patch if there is none).
 #include <Eigen/Core>
 #include <cstdint>
+#include <vector>
 
 #include "coseg/dual_graph.hpp"
 #include "coseg/mesh.hpp"
@@ -79,5 +80,21 @@ OverSegmentation overSegment(const Mesh& mesh, const DualGraph& graph, const Ove
 
 /// The affinity w(e) of every dual edge (graph.edges order), as defined above.
 Eigen::VectorXd dualEdgeAffinity(const DualGraph& graph, const OverSegmentationOptions& options = {});
+
+/// Two adjacent patches p < q and the sums, over the dual edges of positive
+/// length between them, of the edge affinity w(e) and of the edge length.
+/// affinity / length is the boundary's smoothness, the length-weighted mean
+/// of 1 / (1 + D(e)): near 1 across smooth surface, near 0 along a crease.
+struct PatchBoundary {
+  int p = 0, q = 0;
+  double affinity = 0;
+  double length = 0;
+};
+
+/// Every pair of adjacent patches of `patches`, sorted by (p, q).
+/// `affinity` is w(e) per dual edge (dualEdgeAffinity, graph.edges order).
+/// \throw InvalidInput if the sizes do not match the graph.
+std::vector<PatchBoundary> patchBoundaries(const DualGraph& graph, const OverSegmentation& patches,
+                                           const Eigen::VectorXd& affinity);
 
 }  // namespace coseg

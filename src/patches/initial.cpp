@@ -79,36 +79,6 @@ void validate(const std::vector<InitialShape>& shapes, const InitialOptions& o) 
   }
 }
 
-// Adjacent patch pairs (p < q, shape-local ids) with b_pq: the
-// length-weighted mean over their shared boundary of the edge affinity over
-// the edge length, 1 / (1 + D(e)) (patches.hpp).
-struct PatchContact {
-  int p, q;
-  double smooth;
-};
-
-std::vector<PatchContact> patchContacts(const InitialShape& sh) {
-  const DualGraph& g = *sh.graph;
-  const Eigen::VectorXd w = dualEdgeAffinity(g);
-  const Eigen::VectorXi& pot = sh.patches->patchOfTriangle;
-  std::vector<std::pair<std::pair<int, int>, std::pair<double, double>>> acc;  // ((p, q), (sum w, sum length))
-  for (std::size_t e = 0; e < g.edges.size(); ++e) {
-    const int p = pot[g.edges[e].a], q = pot[g.edges[e].b];
-    if (p == q || !(g.edges[e].length > 0)) continue;
-    acc.push_back({{std::min(p, q), std::max(p, q)}, {w[static_cast<Eigen::Index>(e)], g.edges[e].length}});
-  }
-  std::sort(acc.begin(), acc.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-  std::vector<PatchContact> out;
-  for (std::size_t i = 0; i < acc.size();) {
-    std::size_t j = i;
-    double sw = 0, sl = 0;
-    for (; j < acc.size() && acc[j].first == acc[i].first; ++j) sw += acc[j].second.first, sl += acc[j].second.second;
-    out.push_back({acc[i].first.first, acc[i].first.second, sw / sl});
-    i = j;
-  }
-  return out;
-}
-
 // Area-weighted quantile of (value, weight) pairs sorted by value.
 double weightedQuantile(const std::vector<std::pair<double, double>>& sorted, double total, double q) {
   double acc = 0;
@@ -330,13 +300,17 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   // Same-shape adjacency terms, in global patch ids: (i, j, adjacency * b^2).
   std::vector<std::tuple<int, int, double>> contacts;
   if (o.adjacency > 0) {
-    std::vector<std::vector<PatchContact>> per(S);
+    // b_pq: the smoothness of the shared boundary (patches.hpp's PatchBoundary).
+    std::vector<std::vector<PatchBoundary>> per(S);
     tbb::parallel_for(0, S, [&](int s) {
-      if (shapes[s].graph) per[s] = patchContacts(shapes[s]);
+      if (shapes[s].graph)
+        per[s] = patchBoundaries(*shapes[s].graph, *shapes[s].patches, dualEdgeAffinity(*shapes[s].graph));
     });
     for (int s = 0; s < S; ++s)
-      for (const auto& c : per[s])
-        contacts.emplace_back(firstPatch[s] + c.p, firstPatch[s] + c.q, o.adjacency * c.smooth * c.smooth);
+      for (const auto& c : per[s]) {
+        const double smooth = c.affinity / c.length;
+        contacts.emplace_back(firstPatch[s] + c.p, firstPatch[s] + c.q, o.adjacency * smooth * smooth);
+      }
   }
 
   const int scaleK = std::min(o.scaleNeighbor, n - 1);

@@ -237,6 +237,34 @@ Eigen::VectorXd dualEdgeAffinity(const DualGraph& g, const OverSegmentationOptio
   return w;
 }
 
+std::vector<PatchBoundary> patchBoundaries(const DualGraph& g, const OverSegmentation& patches,
+                                           const Eigen::VectorXd& affinity) {
+  const Eigen::VectorXi& pot = patches.patchOfTriangle;
+  if (pot.size() != g.nodeCount() || affinity.size() != static_cast<Eigen::Index>(g.edges.size()))
+    throw InvalidInput("patchBoundaries: " + std::to_string(pot.size()) + " patch ids and " +
+                       std::to_string(affinity.size()) + " edge affinities for a graph of " +
+                       std::to_string(g.nodeCount()) + " nodes and " + std::to_string(g.edges.size()) + " edges");
+  std::vector<PatchBoundary> edges;  // one per dual edge between patches, then merged per pair
+  for (std::size_t e = 0; e < g.edges.size(); ++e) {
+    const int p = pot[g.edges[e].a], q = pot[g.edges[e].b];
+    if (p == q || !(g.edges[e].length > 0)) continue;
+    edges.push_back({std::min(p, q), std::max(p, q), affinity[static_cast<Eigen::Index>(e)], g.edges[e].length});
+  }
+  std::stable_sort(edges.begin(), edges.end(), [](const PatchBoundary& x, const PatchBoundary& y) {
+    return std::make_pair(x.p, x.q) < std::make_pair(y.p, y.q);
+  });
+  std::vector<PatchBoundary> out;
+  for (const PatchBoundary& b : edges) {
+    if (out.empty() || out.back().p != b.p || out.back().q != b.q) {
+      out.push_back(b);
+    } else {
+      out.back().affinity += b.affinity;
+      out.back().length += b.length;
+    }
+  }
+  return out;
+}
+
 OverSegmentation overSegment(const Mesh& mesh, const DualGraph& g, const OverSegmentationOptions& o) {
   validate(mesh, g, o);
   const int nt = g.nodeCount();

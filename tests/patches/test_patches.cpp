@@ -59,6 +59,15 @@ void expectValid(const coseg::DualGraph& g, const coseg::OverSegmentation& s) {
   for (int p = 0; p < s.patchCount; ++p) EXPECT_EQ(pieces[p], 1) << "patch " << p << " is not one connected piece";
 }
 
+// Three stacked boxes of shrinking width, parts 0 (bottom) to 2 (top).
+PlantedMesh stackOfBoxes() {
+  VoxelShape stack;
+  stack.box(0, 0, 0, 8, 8, 3, 0);
+  stack.box(2, 2, 3, 6, 6, 6, 1);
+  stack.box(3, 3, 6, 5, 5, 10, 2);
+  return meshVoxels(stack, 4);
+}
+
 TEST(OverSegment, TablePatchesAreConnectedAndCoverThePlantedBoundaries) {
   // 10x10x2 slab on four 1x1x5 legs, inset: legs meet the slab at concave creases.
   PlantedMesh t = meshVoxels(coseg::testing::table(10, 2, 5), 4);
@@ -77,11 +86,7 @@ TEST(OverSegment, TablePatchesAreConnectedAndCoverThePlantedBoundaries) {
 }
 
 TEST(OverSegment, StackOfBoxesBoundariesFollowCreases) {
-  VoxelShape stack;
-  stack.box(0, 0, 0, 8, 8, 3, 0);
-  stack.box(2, 2, 3, 6, 6, 6, 1);
-  stack.box(3, 3, 6, 5, 5, 10, 2);
-  PlantedMesh m = meshVoxels(stack, 4);
+  PlantedMesh m = stackOfBoxes();
   coseg::DualGraph g = coseg::buildDualGraph(m.mesh);
   coseg::OverSegmentationOptions o;
   o.patches = 20;
@@ -173,6 +178,36 @@ TEST(OverSegment, RejectsAMismatchedGraph) {
   coseg::OverSegmentationOptions bad;
   bad.patches = 0;
   EXPECT_THROW(coseg::overSegment(b.mesh, g, bad), coseg::InvalidInput);
+}
+
+TEST(PatchBoundaries, StackOfBoxesPartsMeetAtTwoCreases) {
+  // Three stacked boxes, the planted parts as patches: parts 0-1 and 1-2
+  // touch, 0-2 do not; each boundary's length is that of the planted
+  // crease, and a concave crease is less smooth than the parts' insides.
+  PlantedMesh m = stackOfBoxes();
+  coseg::DualGraph g = coseg::buildDualGraph(m.mesh);
+  coseg::OverSegmentation parts;
+  parts.patchOfTriangle = m.part;
+  parts.patchCount = m.part.maxCoeff() + 1;
+  ASSERT_EQ(parts.patchCount, 3);
+  const Eigen::VectorXd w = coseg::dualEdgeAffinity(g);
+  const std::vector<coseg::PatchBoundary> b = coseg::patchBoundaries(g, parts, w);
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(b[0].p, 0);
+  EXPECT_EQ(b[0].q, 1);
+  EXPECT_EQ(b[1].p, 1);
+  EXPECT_EQ(b[1].q, 2);
+  double crease01 = 0, insideAffinity = 0, insideLength = 0;
+  for (std::size_t e = 0; e < g.edges.size(); ++e) {
+    const int pa = m.part[g.edges[e].a], pb = m.part[g.edges[e].b];
+    if (std::min(pa, pb) == 0 && std::max(pa, pb) == 1) crease01 += g.edges[e].length;
+    if (pa == pb) insideAffinity += w[static_cast<Eigen::Index>(e)], insideLength += g.edges[e].length;
+  }
+  EXPECT_NEAR(b[0].length, crease01, 1e-9 * crease01);
+  for (const auto& x : b) EXPECT_LT(x.affinity / x.length, insideAffinity / insideLength);
+  coseg::OverSegmentation wrong = parts;
+  wrong.patchOfTriangle.conservativeResize(parts.patchOfTriangle.size() - 1);
+  EXPECT_THROW(coseg::patchBoundaries(g, wrong, w), coseg::InvalidInput);
 }
 
 }  // namespace
