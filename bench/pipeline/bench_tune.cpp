@@ -80,6 +80,11 @@ struct Variant {
   // (standardized per shape, at the part's area-weighted median on each
   // shape); the freed label takes the split's upper half.
   bool truthSplitMerge = false;
+  // Session 10: print the truth's presence (per part, the shapes where it
+  // holds >= 2% of the area; the sum capped at half the shapes, as the
+  // split-and-merge moves' guard counts it) and its exclusivity (over part
+  // pairs, the shapes where the rarer is present without the other).
+  bool truthPresence = false;
 };
 
 // Per patch, the label of most area among its faces (negative labels are
@@ -568,6 +573,13 @@ std::map<std::string, Variant> variants() {
     o.refine.gmm.components = 1;
     o.refine.splitMergeCandidates = 0;
   }};
+  {
+    Variant tp{false, [](RunOptions& o) { o.restarts = 1; o.iterations = 0; }};
+    tp.truthPresence = true;
+    v["tpres"] = tp;
+  }
+  // Session 10: fin3 with the split-and-merge moves.
+  v["fin3m"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) { fuller(o); }};
   v["full3"] = {false, [=](RunOptions& o) { o.restarts = 1; fuller(o); }};
   v["orfull3"] = {false, [=](RunOptions& o) { o.restarts = 1; fuller(o); }, {}, true};
   // Session 8: how far the truth's basin reaches: N% of the patches start
@@ -837,6 +849,37 @@ int main(int argc, char** argv) {
         for (int x : ddiff) std::fprintf(stderr, " %d", x);
         std::fprintf(stderr, "\n");
       }
+      if (variant.truthPresence) {
+        const int parts = static_cast<int>(set.partNames.size());
+        std::vector<std::vector<char>> present(n, std::vector<char>(parts, 0));
+        for (int i = 0; i < n; ++i) {
+          const Mesh& m = set.meshes[i];
+          const Eigen::VectorXd& area = (*prepared)[i].graph.area;
+          std::vector<double> share(parts, 0.0);
+          for (int t = 0; t < m.triangleCount(); ++t) {
+            const int g = set.truth[i][m.inputFace[t]];
+            if (g >= 0 && g < parts) share[g] += area[t];
+          }
+          for (int g = 0; g < parts; ++g) present[i][g] = share[g] > 0 && share[g] >= 0.02 * area.sum();
+        }
+        const int cap = (n + 1) / 2;
+        int capped = 0, exclusive = 0;
+        std::string rare;
+        std::vector<int> count(parts, 0);
+        for (int g = 0; g < parts; ++g) {
+          for (int i = 0; i < n; ++i) count[g] += present[i][g];
+          capped += std::min(cap, count[g]);
+          if (count[g] < cap) rare += " " + set.partNames[g] + " " + std::to_string(count[g]);
+        }
+        for (int g = 0; g < parts; ++g)
+          for (int h = g + 1; h < parts; ++h) {
+            int both = 0;
+            for (int i = 0; i < n; ++i) both += present[i][g] && present[i][h];
+            exclusive += std::min(count[g], count[h]) - both;
+          }
+        std::fprintf(stderr, "%s truth presence %d of %d, exclusivity %d, parts in fewer than %d shapes:%s\n", c.c_str(),
+                     capped, cap * parts, exclusive, cap, rare.c_str());
+      }
       double initialAccuracy = 0, acc = 0;
       if (variant.patchOracle) {
         std::vector<Eigen::VectorXi> labels(n);
@@ -903,8 +946,8 @@ int main(int argc, char** argv) {
               else if (start[i][t] == big && f[t] > median) start[i][t] = static_cast<int>(mb);
             }
           }
-          std::fprintf(stderr, "%s %s merged parts %s + %s, split %s\n", c.c_str(), name.c_str(),
-                       set.partNames[ma].c_str(), set.partNames[mb].c_str(), big >= 0 ? set.partNames[big].c_str() : "-");
+          std::fprintf(stderr, "%s %s merged parts %s (%d) + %s (%d), split %s (%d)\n", c.c_str(), name.c_str(),
+                       set.partNames[ma].c_str(), int(ma), set.partNames[mb].c_str(), int(mb), big >= 0 ? set.partNames[big].c_str() : "-", big);
         }
         if (variant.truthNoise > 0) {
           std::mt19937_64 rng(12345);

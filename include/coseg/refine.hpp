@@ -187,6 +187,10 @@ struct RefineOptions {
   /// Default 0.5, with splitMergeMinGain 0.05 (round 10: PSB mean 78.7% ->
   /// 79.2%; the pairs guard refused Ant's right move, a looser one let
   /// harmful moves through on Human and Teddy).
+  /// Mind that a part present in fewer shapes than the cap (PSB: Airplane's
+  /// engines, Bearing's bases, Vase's spouts) cannot gain its own cluster by
+  /// a move once every cluster is spread over the set; without the guard
+  /// the PSB mean falls from 80.2% to 78.0% (docs/tuning.md round 16).
   double splitMergeMinShare = 0.5;
   /// A move is kept only if it lowers the energy by at least this fraction.
   double splitMergeMinGain = 0.05;
