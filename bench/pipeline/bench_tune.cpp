@@ -105,6 +105,25 @@ Eigen::VectorXi patchMajority(const OverSegmentation& p, const Eigen::VectorXd& 
   return out;
 }
 
+// Per shape, per label in [0, labels): whether the label holds at least 2%
+// of the shape's area, as the split-and-merge moves' presence guard counts
+// it (refine.hpp). labelOf(shape, triangle); other labels are ignored.
+std::vector<std::vector<char>> presentIn(const std::vector<PreparedShape>& prepared,
+                                         const std::function<int(int, int)>& labelOf, int labels) {
+  std::vector<std::vector<char>> present(prepared.size(), std::vector<char>(labels, 0));
+  for (size_t i = 0; i < prepared.size(); ++i) {
+    const Eigen::VectorXd& area = prepared[i].graph.area;
+    std::vector<double> share(labels, 0.0);
+    for (Eigen::Index t = 0; t < area.size(); ++t) {
+      const int l = labelOf(static_cast<int>(i), static_cast<int>(t));
+      if (l >= 0 && l < labels) share[l] += area[t];
+    }
+    const double total = area.sum();
+    for (int l = 0; l < labels; ++l) present[i][l] = share[l] > 0 && share[l] >= 0.02 * total;
+  }
+  return present;
+}
+
 // Session 9: per patch, the area-weighted mean of the SDF and the five HKS
 // columns, each standardized on the shape (area-weighted), scaled so that
 // d^2 = 0.3 dSDF^2 + 0.5 mean_j dHKS_j^2 (the initial stage's weights).
@@ -139,8 +158,8 @@ Eigen::MatrixXd patchMeans(const DualGraph& g, const FaceDescriptors& d, const E
 std::function<void(const DualGraph&, const FaceDescriptors&, OverSegmentation&)> mergeSmoothPatches(double tau, int minPatches,
                                                                                                   double maxDistance = 0) {
   return [=](const DualGraph& g, const FaceDescriptors& desc, OverSegmentation& p) {
-    std::map<std::pair<int, int>, std::pair<double, double>> bd;  // (a, b) -> (sum w, sum length)
-    for (const PatchBoundary& x : patchBoundaries(g, p, dualEdgeAffinity(g))) bd[{x.p, x.q}] = {x.affinity, x.length};
+    std::map<std::pair<int, int>, PatchBoundary> bd;  // by (p, q)
+    for (const PatchBoundary& x : patchBoundaries(g, p, dualEdgeAffinity(g))) bd[{x.p, x.q}] = x;
     Eigen::MatrixXd means = patchMeans(g, desc, p.patchOfTriangle, p.patchCount);
     const Eigen::Index last = means.cols() - 1;
     auto distance = [&](int a, int b) { return (means.row(a).head(last) - means.row(b).head(last)).norm(); };
@@ -151,8 +170,8 @@ std::function<void(const DualGraph&, const FaceDescriptors&, OverSegmentation&)>
       double best = -1;
       std::pair<int, int> pick{-1, -1};
       for (const auto& [key, v] : bd)
-        if (v.second > 0 && v.first / v.second > best && (maxDistance <= 0 || distance(key.first, key.second) <= maxDistance))
-          best = v.first / v.second, pick = key;
+        if (v.length > 0 && v.smoothness() > best && (maxDistance <= 0 || distance(key.first, key.second) <= maxDistance))
+          best = v.smoothness(), pick = key;
       if (pick.first < 0 || best < tau) break;
       const int a = pick.first, b = pick.second;  // b into a
       const double wa = means(a, last), wb = means(b, last);
@@ -160,13 +179,15 @@ std::function<void(const DualGraph&, const FaceDescriptors&, OverSegmentation&)>
       means(a, last) = wa + wb;
       for (auto& r : root)
         if (r == b) r = a;
-      std::map<std::pair<int, int>, std::pair<double, double>> next;
+      std::map<std::pair<int, int>, PatchBoundary> next;
       for (const auto& [key, v] : bd) {
         int x = key.first == b ? a : key.first, y = key.second == b ? a : key.second;
         if (x == y) continue;
         if (x > y) std::swap(x, y);
-        next[{x, y}].first += v.first;
-        next[{x, y}].second += v.second;
+        PatchBoundary& merged = next[{x, y}];
+        merged.p = x, merged.q = y;
+        merged.affinity += v.affinity;
+        merged.length += v.length;
       }
       bd = std::move(next);
       --count;
@@ -760,20 +781,19 @@ int main(int argc, char** argv) {
       int k = 0;
       for (const auto& l : labels) k = std::max(k, l.size() ? l.maxCoeff() + 1 : 0);
       Eigen::MatrixXd m = Eigen::MatrixXd::Zero(k, std::max(parts, 1));
-      Eigen::VectorXi present = Eigen::VectorXi::Zero(k);
       double total = 0;
       for (int i = 0; i < n; ++i) {
         const Mesh& mesh = set.meshes[i];
         const Eigen::VectorXd& area = prepared[i].graph.area;
-        Eigen::VectorXd own = Eigen::VectorXd::Zero(k);
         for (int t = 0; t < mesh.triangleCount(); ++t) {
           const int g = set.truth[i][mesh.inputFace[t]];
           if (g >= 0 && g < m.cols()) m(labels[i][t], g) += area[t];
-          own[labels[i][t]] += area[t];
           total += area[t];
         }
-        for (int j = 0; j < k; ++j) present[j] += own[j] >= 0.02 * own.sum();
       }
+      std::vector<int> present(k, 0);
+      for (const auto& shape : presentIn(prepared, [&](int i, int t) { return labels[i][t]; }, k))
+        for (int j = 0; j < k; ++j) present[j] += shape[j];
       std::fprintf(stderr, "%s %s confusion (rows clusters, %% of set area; shapes present)\n%12s", c.c_str(), name.c_str(), "");
       for (int g = 0; g < parts; ++g) std::fprintf(stderr, " %9.9s", set.partNames[g].c_str());
       std::fprintf(stderr, "\n");
@@ -830,7 +850,7 @@ int main(int argc, char** argv) {
           const Eigen::MatrixXd means = patchMeans(ps.graph, ps.descriptors, ps.patches.patchOfTriangle, ps.patches.patchCount);
           const Eigen::Index last = means.cols() - 1;
           for (const PatchBoundary& x : patchBoundaries(ps.graph, ps.patches, dualEdgeAffinity(ps.graph))) {
-            const double b = x.affinity / x.length;
+            const double b = x.smoothness();
             const bool agree = major[x.p] == major[x.q];
             if (b >= 0.6) {
               const double dd = (means.row(x.p).head(last) - means.row(x.q).head(last)).norm();
@@ -851,17 +871,8 @@ int main(int argc, char** argv) {
       }
       if (variant.truthPresence) {
         const int parts = static_cast<int>(set.partNames.size());
-        std::vector<std::vector<char>> present(n, std::vector<char>(parts, 0));
-        for (int i = 0; i < n; ++i) {
-          const Mesh& m = set.meshes[i];
-          const Eigen::VectorXd& area = (*prepared)[i].graph.area;
-          std::vector<double> share(parts, 0.0);
-          for (int t = 0; t < m.triangleCount(); ++t) {
-            const int g = set.truth[i][m.inputFace[t]];
-            if (g >= 0 && g < parts) share[g] += area[t];
-          }
-          for (int g = 0; g < parts; ++g) present[i][g] = share[g] > 0 && share[g] >= 0.02 * area.sum();
-        }
+        const std::vector<std::vector<char>> present = presentIn(
+            *prepared, [&](int i, int t) { return set.truth[i][set.meshes[i].inputFace[t]]; }, parts);
         const int cap = (n + 1) / 2;
         int capped = 0, exclusive = 0;
         std::string rare;
@@ -937,10 +948,10 @@ int main(int argc, char** argv) {
             for (Eigen::Index t = 0; t < f.size(); ++t)
               if (start[i][t] == big) vals.push_back({f[t], area[t]});
             std::sort(vals.begin(), vals.end());
-            double total = 0, acc = 0, median = 0;
+            double total = 0, below = 0, median = 0;
             for (const auto& x : vals) total += x.second;
             for (const auto& x : vals)
-              if ((acc += x.second) >= total / 2) { median = x.first; break; }
+              if ((below += x.second) >= total / 2) { median = x.first; break; }
             for (Eigen::Index t = 0; t < f.size(); ++t) {
               if (start[i][t] == static_cast<int>(mb)) start[i][t] = static_cast<int>(ma);
               else if (start[i][t] == big && f[t] > median) start[i][t] = static_cast<int>(mb);

@@ -89,6 +89,8 @@ struct PatchBoundary {
   int p = 0, q = 0;
   double affinity = 0;
   double length = 0;
+  /// affinity / length (length > 0 for every boundary patchBoundaries returns).
+  double smoothness() const { return affinity / length; }
 };
 
 /// Every pair of adjacent patches of `patches`, sorted by (p, q).

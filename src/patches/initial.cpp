@@ -308,7 +308,7 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     });
     for (int s = 0; s < S; ++s)
       for (const auto& c : per[s]) {
-        const double smooth = c.affinity / c.length;
+        const double smooth = c.smoothness();
         contacts.emplace_back(firstPatch[s] + c.p, firstPatch[s] + c.q, o.adjacency * smooth * smooth);
       }
   }

@@ -204,7 +204,7 @@ TEST(PatchBoundaries, StackOfBoxesPartsMeetAtTwoCreases) {
     if (pa == pb) insideAffinity += w[static_cast<Eigen::Index>(e)], insideLength += g.edges[e].length;
   }
   EXPECT_NEAR(b[0].length, crease01, 1e-9 * crease01);
-  for (const auto& x : b) EXPECT_LT(x.affinity / x.length, insideAffinity / insideLength);
+  for (const auto& x : b) EXPECT_LT(x.smoothness(), insideAffinity / insideLength);
   coseg::OverSegmentation wrong = parts;
   wrong.patchOfTriangle.conservativeResize(parts.patchOfTriangle.size() - 1);
   EXPECT_THROW(coseg::patchBoundaries(g, wrong, w), coseg::InvalidInput);
