@@ -222,6 +222,8 @@ int main(int argc, char** argv) {
   bench->add_option("--json", benchJson, "write JSON Lines, one object per category");
   bench->add_option("--paper", benchOptions.paperCsv, "the paper's Table 1 as CSV");
   bench->add_option("--shapes", benchOptions.maxShapes, "use only the first N shapes of each category");
+  bench->add_option("--label-scheme", benchOptions.labelScheme,
+                    "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
   addMethodOptions(bench, benchOptions.run);
 
   CLI11_PARSE(app, argc, argv);

@@ -3,7 +3,8 @@
 /// \file bench.hpp
 /// `coseg bench`: the whole method with its defaults on every category of a
 /// labeled data set, scored with `coseg eval`'s metrics, beside the paper's
-/// numbers. k for a category is the number of ground-truth labels present in it.
+/// numbers. k for a category is the number of ground-truth labels present in it
+/// (after merging parts, with a labeling scheme).
 #include <map>
 #include <string>
 #include <vector>
@@ -19,6 +20,11 @@ struct BenchOptions {
   int maxShapes = 0;
   /// The paper's Table 1 (category,dataset,accuracy_percent); "" = none.
   std::string paperCsv;
+  /// A coarser labeling scheme (`readLabelScheme`'s CSV) applied to the
+  /// ground truth before k is counted and the results scored; "" = the data's
+  /// own labels. A part it names that no shape of its category has is an error
+  /// (unless `maxShapes` leaves shapes out).
+  std::string labelScheme;
   /// The method's options; clusters is set per category.
   RunOptions run;
 };

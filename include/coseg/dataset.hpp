@@ -7,6 +7,7 @@
 /// (`shapes/<id>.off` with `gt/<id>.seg`, 1-based), or PSB `.seg` (0-based)
 /// beside the meshes.
 #include <Eigen/Core>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,25 @@ struct LabeledSet {
   /// Number of distinct truth labels present in the set.
   int labelCount = 0;
 };
+
+/// A coarser labeling scheme for one category: part name -> the part it is
+/// merged into. Parts not named keep their own label.
+using PartMerge = std::map<std::string, std::string>;
+
+/// Reads a labeling scheme, a CSV with the header `category,part,merged_into`
+/// and one merged part per line, e.g. `Hand,finger1,finger`. Returns the
+/// merges by category. A part may be merged only once, and never into a part
+/// that is itself merged away. \throw IoError naming the file and line.
+std::map<std::string, PartMerge> readLabelScheme(const std::string& csvPath);
+
+/// Applies `merge` to the truth of `set`: every face of a merged part gets the
+/// label of the part it is merged into (a new part name when the target is not
+/// one of the set's parts). `partNames` and `labelCount` are rebuilt; the
+/// labels stay contiguous, in the order of the first surviving part. Returns
+/// the parts named in `merge` that no shape of `set` has.
+/// \throw InvalidInput when `merge` is not empty and the set's ground truth
+/// has no part names (COSEG and PSB `.seg` files are numbered only).
+std::vector<std::string> mergeParts(LabeledSet& set, const PartMerge& merge);
 
 /// Reads a labeled set from `dir`; `maxShapes` > 0 keeps the first ones.
 /// \throw IoError naming the file at fault.

@@ -58,12 +58,19 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     if (!fs::is_directory(fs::path(dataDir) / c)) throw IoError((fs::path(dataDir) / c).string() + ": no such category folder");
   std::map<std::string, double> paper;
   if (!options.paperCsv.empty()) paper = readPaperTable(options.paperCsv);
+  std::map<std::string, PartMerge> scheme;
+  if (!options.labelScheme.empty()) scheme = readLabelScheme(options.labelScheme);
 
   std::vector<BenchResult> results;
   for (const auto& category : categories) {
     resetPeakRss();
     const auto t0 = std::chrono::steady_clock::now();
     LabeledSet set = loadLabeledSet((fs::path(dataDir) / category).string(), options.maxShapes);
+    if (auto m = scheme.find(category); m != scheme.end()) {
+      const std::vector<std::string> missing = mergeParts(set, m->second);
+      if (!missing.empty() && options.maxShapes == 0)
+        throw IoError(options.labelScheme + ": category " + category + " has no part '" + missing.front() + "'");
+    }
     const int n = static_cast<int>(set.meshes.size());
     // Scores a per-triangle labeling of the set (each iteration's accuracy).
     auto score = [&](const std::vector<Eigen::VectorXi>& triangleLabels) {

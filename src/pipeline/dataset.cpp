@@ -3,8 +3,11 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <set>
+#include <sstream>
 
 #include "coseg/errors.hpp"
 #include "coseg/labels.hpp"
@@ -57,6 +60,72 @@ SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<
   EvaluateOptions options;
   options.cutDiscrepancy = cutDiscrepancy;
   return evaluateSet(shapes, options);
+}
+
+std::map<std::string, PartMerge> readLabelScheme(const std::string& csvPath) {
+  std::ifstream in(csvPath);
+  if (!in) throw IoError(csvPath + ": cannot open the labeling scheme");
+  std::map<std::string, PartMerge> scheme;
+  std::string line;
+  int lineNo = 0;
+  auto fail = [&](const std::string& what) {
+    throw IoError(csvPath + ": line " + std::to_string(lineNo) + ": " + what);
+  };
+  while (std::getline(in, line)) {
+    ++lineNo;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    std::istringstream s(line);
+    std::string category, part, into, rest;
+    if (!std::getline(s, category, ',') || !std::getline(s, part, ',') || !std::getline(s, into, ',') ||
+        std::getline(s, rest))
+      fail("expected category,part,merged_into");
+    if (lineNo == 1) {
+      if (category != "category" || part != "part" || into != "merged_into")
+        fail("the header must be category,part,merged_into");
+      continue;
+    }
+    if (category.empty() || part.empty() || into.empty()) fail("an empty field");
+    if (part == into) fail("part '" + part + "' is merged into itself");
+    PartMerge& merge = scheme[category];
+    if (!merge.emplace(part, into).second) fail(category + " part '" + part + "' is merged twice");
+  }
+  if (lineNo == 0) throw IoError(csvPath + ": empty; expected the header category,part,merged_into");
+  for (const auto& [category, merge] : scheme)
+    for (const auto& [part, into] : merge)
+      if (merge.count(into))
+        throw IoError(csvPath + ": " + category + " part '" + part + "' is merged into '" + into +
+                      "', which is itself merged away");
+  return scheme;
+}
+
+std::vector<std::string> mergeParts(LabeledSet& set, const PartMerge& merge) {
+  if (merge.empty()) return {};
+  if (set.partNames.empty())
+    throw InvalidInput("a labeling scheme merges parts by name, and this ground truth has no part names");
+  std::vector<std::string> missing;
+  for (const auto& [part, into] : merge)
+    if (std::find(set.partNames.begin(), set.partNames.end(), part) == set.partNames.end()) missing.push_back(part);
+  // Old label -> new label, new labels numbered by first surviving name.
+  std::vector<std::string> names;
+  std::vector<int> relabel(set.partNames.size());
+  for (size_t l = 0; l < set.partNames.size(); ++l) {
+    auto m = merge.find(set.partNames[l]);
+    const std::string& target = m == merge.end() ? set.partNames[l] : m->second;
+    auto it = std::find(names.begin(), names.end(), target);
+    relabel[l] = static_cast<int>(it - names.begin());
+    if (it == names.end()) names.push_back(target);
+  }
+  std::set<int> present;
+  for (auto& t : set.truth)
+    for (Eigen::Index f = 0; f < t.size(); ++f)
+      if (t[f] >= 0) {
+        t[f] = relabel.at(t[f]);
+        present.insert(t[f]);
+      }
+  set.partNames = std::move(names);
+  set.labelCount = static_cast<int>(present.size());
+  return missing;
 }
 
 LabeledSet loadLabeledSet(const std::string& dir, int maxShapes) {

@@ -109,6 +109,35 @@ TEST_F(Cli, RunWritesEveryOutputAndEvalScoresIt) {
   EXPECT_NE(last.find("\"rand_index_error\""), std::string::npos);
 }
 
+TEST_F(Cli, BenchMergesPartsByALabelingScheme) {
+  // The demo family's parts, from its first label file (name line, then faces).
+  std::vector<std::string> parts;
+  {
+    std::ifstream in(dir / "family" / "goblet_00_labels.txt");
+    std::string name, faces;
+    while (std::getline(in, name) && std::getline(in, faces)) parts.push_back(name);
+  }
+  ASSERT_GE(parts.size(), 3u);
+  writeText(dir / "scheme.csv", "category,part,merged_into\nfamily," + parts[0] + "," + parts[1] + "\n");
+  Result r = runCoseg("-q bench " + dir.string() + " --categories family --label-scheme " + (dir / "scheme.csv").string() +
+                          " --json " + (dir / "bench.jsonl").string(),
+                      dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string json = slurp(dir / "bench.jsonl");
+  EXPECT_NE(json.find("\"clusters\":" + std::to_string(parts.size() - 1) + ","), std::string::npos) << json;
+  // A part the category does not have, and a broken scheme: one line naming the file.
+  writeText(dir / "typo.csv", "category,part,merged_into\nfamily,no_such_part," + parts[1] + "\n");
+  r = runCoseg("-q bench " + dir.string() + " --categories family --label-scheme " + (dir / "typo.csv").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("typo.csv: category family has no part 'no_such_part'"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  writeText(dir / "broken.csv", "category,part\n");
+  r = runCoseg("-q bench " + dir.string() + " --categories family --label-scheme " + (dir / "broken.csv").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("broken.csv: line 1"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+}
+
 TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   // --split-merge 0 --context 0 is the paper's iteration alone: at most
   // --iterations records; the options are written to coseg.json; a negative

@@ -68,3 +68,79 @@ TEST(Dataset, MissingGroundTruthNamesTheShape) {
     EXPECT_NE(std::string(e.what()).find(family[1].name), std::string::npos) << e.what();
   }
 }
+
+namespace {
+fs::path writeScheme(const std::string& name, const std::string& text) {
+  const fs::path p = coseg::testing::tempDir("dataset_scheme") / name;
+  std::ofstream(p, std::ios::binary) << text;
+  return p;
+}
+
+// The IoError message of readLabelScheme on `text`, "" if it reads.
+std::string schemeError(const std::string& text) {
+  try {
+    readLabelScheme(writeScheme("bad.csv", text).string());
+  } catch (const IoError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Dataset, ReadsALabelingScheme) {
+  const auto scheme = readLabelScheme(
+      writeScheme("ok.csv", "category,part,merged_into\r\nHand,finger1,finger\nHand,finger2,finger\n\nCup,handle,body\n")
+          .string());
+  ASSERT_EQ(scheme.size(), 2u);
+  EXPECT_EQ(scheme.at("Hand"), (PartMerge{{"finger1", "finger"}, {"finger2", "finger"}}));
+  EXPECT_EQ(scheme.at("Cup"), (PartMerge{{"handle", "body"}}));
+}
+
+TEST(Dataset, BadLabelingSchemeNamesFileAndLine) {
+  EXPECT_NE(schemeError("category,part\n").find("bad.csv: line 1"), std::string::npos);
+  EXPECT_NE(schemeError("cat,part,into\n").find("header"), std::string::npos);
+  EXPECT_NE(schemeError("category,part,merged_into\nHand,finger1\n").find("line 2"), std::string::npos);
+  EXPECT_NE(schemeError("category,part,merged_into\nHand,a,b,c\n").find("line 2"), std::string::npos);
+  EXPECT_NE(schemeError("category,part,merged_into\nHand,a,a\n").find("into itself"), std::string::npos);
+  EXPECT_NE(schemeError("category,part,merged_into\nHand,a,b\nHand,a,c\n").find("line 3: Hand part 'a' is merged twice"),
+            std::string::npos);
+  EXPECT_NE(schemeError("category,part,merged_into\nHand,a,b\nHand,b,c\n").find("itself merged away"), std::string::npos);
+  EXPECT_NE(schemeError("").find("empty"), std::string::npos);
+  EXPECT_EQ(schemeError("category,part,merged_into\nHand,a,b\nCup,b,c\n"), "");  // chains only within a category
+  EXPECT_THROW(readLabelScheme("/nonexistent/scheme.csv"), IoError);
+}
+
+TEST(Dataset, MergingPartsRelabelsTheTruth) {
+  const fs::path dir = coseg::testing::tempDir("dataset_merge");
+  const auto family = smallFamily();
+  writeFamily(family, dir.string());
+  LabeledSet set = loadLabeledSet(dir.string());
+  const LabeledSet original = set;
+  const std::vector<std::string>& names = original.partNames;
+  ASSERT_GE(names.size(), 3u);
+  // Part 0 into part 2, part 1 into a new name, plus one part no shape has.
+  const PartMerge merge{{names[0], names[2]}, {names[1], "joined"}, {"absent", names[2]}};
+  EXPECT_EQ(mergeParts(set, merge), (std::vector<std::string>{"absent"}));
+  EXPECT_EQ(set.labelCount, original.labelCount - 1);
+  ASSERT_EQ(set.partNames.size(), names.size() - 1);
+  EXPECT_EQ(set.partNames[0], names[2]);
+  EXPECT_EQ(set.partNames[1], "joined");
+  for (size_t s = 0; s < set.truth.size(); ++s)
+    for (Eigen::Index f = 0; f < set.truth[s].size(); ++f) {
+      const std::string before = names[original.truth[s][f]];
+      const std::string after = set.partNames[set.truth[s][f]];
+      const std::string expected = before == names[0] ? names[2] : before == names[1] ? "joined" : before;
+      ASSERT_EQ(after, expected) << "shape " << s << " face " << f;
+    }
+  // An empty merge changes nothing.
+  LabeledSet same = original;
+  EXPECT_TRUE(mergeParts(same, {}).empty());
+  EXPECT_EQ(same.truth, original.truth);
+}
+
+TEST(Dataset, MergingNeedsPartNames) {
+  LabeledSet set;
+  set.truth = {Eigen::VectorXi::Zero(3)};
+  set.labelCount = 1;
+  EXPECT_THROW(mergeParts(set, {{"a", "b"}}), InvalidInput);
+}
