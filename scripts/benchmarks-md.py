@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
-usage: benchmarks-md.py BENCH.jsonl PAPER.csv COMMAND > BENCHMARKS.md
+usage: benchmarks-md.py BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
+
+MERGED.jsonl, optional, is a run of `coseg bench --label-scheme` on the
+categories whose labels the scheme merges; its table shows those categories
+beside the first run, with the mean over all categories recomputed.
 
 The table is made from the measured JSON only, never typed by hand, with the
 paper's Table 1 beside it and the machine it ran on.
@@ -35,7 +39,7 @@ def machine():
 
 
 def main():
-    if len(sys.argv) != 4:
+    if len(sys.argv) not in (4, 6):
         sys.exit(__doc__)
     rows = [json.loads(line) for line in open(sys.argv[1]) if line.strip()]
     paper = {}
@@ -74,6 +78,26 @@ def main():
         out.append("")
         out.append(f"{n} categories. The paper reports 90.5% mean accuracy over these 15 categories "
                    "(91.6% over its 23) and about 8 minutes per 20-shape category on a 2010 dual-core CPU.")
+    if len(sys.argv) == 6 and rows:
+        merged = {r["category"]: r for line in open(sys.argv[4]) if line.strip() for r in [json.loads(line)]}
+        base = {r["category"]: r for r in rows}
+        out += ["", "## With the paper's label merges (a guess)", "",
+                "The paper (section 6) merged \"the labels for the categories with too detailed labels, e.g. airplane,",
+                "armadillo and hand categories, according to a specific labeling scheme\", and used 15 of the 20",
+                "Human models; it gives neither the scheme nor the models. `bench/paper-label-scheme.csv` is a guess",
+                "(Airplane: engine into wing; Armadillo: ear into head, hand into lowerArm, foot into lowerLeg;",
+                "Hand: the four fingers into one), and k becomes the number of merged parts.", "",
+                f"- command: `{sys.argv[5]}`", "",
+                "| category | k | accuracy % | initial % | k (own labels) | accuracy % (own labels) | paper % |",
+                "|---|---:|---:|---:|---:|---:|---:|"]
+        for c, m in merged.items():
+            b = base.get(c)
+            p = paper.get(c)
+            out.append(f"| {c} | {m['clusters']} | {pct(m['accuracy'])} | {pct(m['initial_accuracy'])} | "
+                       f"{b['clusters'] if b else '-'} | {pct(b['accuracy']) if b else '-'} | {'-' if p is None else f'{p:.1f}'} |")
+        acc = [merged[c]["accuracy"] if c in merged else r["accuracy"] for c, r in base.items()]
+        out += ["", f"Mean over the {len(acc)} categories with these merged (the others as above): "
+                f"**{pct(sum(acc) / len(acc))}%**."]
     print("\n".join(out))
 
 

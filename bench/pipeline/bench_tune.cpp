@@ -7,6 +7,9 @@
 // usage: bench_tune PSB_DIR CATEGORIES(comma) VARIANT[,VARIANT...] [MAX_SHAPES]
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
+#include <Eigen/Eigenvalues>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -85,6 +88,9 @@ struct Variant {
   // split-and-merge moves' guard counts it) and its exclusivity (over part
   // pairs, the shapes where the rarer is present without the other).
   bool truthPresence = false;
+  // Session 11: print, per Extra column, its area-weighted mean and standard
+  // deviation on each truth part (pooled over the shapes).
+  bool columnStats = false;
 };
 
 // Per patch, the label of most area among its faces (negative labels are
@@ -209,6 +215,45 @@ std::function<void(const DualGraph&, const FaceDescriptors&, OverSegmentation&)>
 // centroid distance), M the face areas and t = (c sqrt(A))^2: the
 // descriptor's mean over a geodesic neighbourhood of radius ~ c sqrt(A).
 // Appended as Extra columns "d<name><c*100>".
+// Appends named columns of the Extra kind to the descriptors.
+void appendExtraColumns(FaceDescriptors& d, const std::vector<std::pair<std::string, Eigen::VectorXd>>& added) {
+  const int n = static_cast<int>(d.values.rows());
+  Eigen::MatrixXd values(n, d.columns() + static_cast<int>(added.size()));
+  values.leftCols(d.columns()) = d.values;
+  for (size_t j = 0; j < added.size(); ++j) {
+    values.col(d.columns() + static_cast<int>(j)) = added[j].second;
+    d.names.push_back(added[j].first);
+    d.kinds.push_back(DescriptorKind::Extra);
+  }
+  d.values = std::move(values);
+}
+
+// The face centroids of a dual graph bucketed in cubes of a given side; each
+// query visits the 27 cubes around a point, so it finds every centroid within
+// one side of it.
+struct CentroidGrid {
+  CentroidGrid(const DualGraph& g, double side) : side(side) {
+    for (int t = 0; t < g.nodeCount(); ++t) cells[cell(g.centroid.row(t))].push_back(t);
+  }
+  std::tuple<long, long, long> cell(const Eigen::RowVector3d& x) const {
+    return std::make_tuple(static_cast<long>(std::floor(x[0] / side)), static_cast<long>(std::floor(x[1] / side)),
+                           static_cast<long>(std::floor(x[2] / side)));
+  }
+  template <class F>
+  void around(const Eigen::RowVector3d& x, F&& visit) const {
+    const auto [cx, cy, cz] = cell(x);
+    for (long i = cx - 1; i <= cx + 1; ++i)
+      for (long j = cy - 1; j <= cy + 1; ++j)
+        for (long k = cz - 1; k <= cz + 1; ++k) {
+          auto it = cells.find(std::make_tuple(i, j, k));
+          if (it != cells.end())
+            for (int u : it->second) visit(u);
+        }
+  }
+  double side;
+  std::map<std::tuple<long, long, long>, std::vector<int>> cells;
+};
+
 std::function<void(const DualGraph&, FaceDescriptors&)> diffuseColumns(std::vector<std::string> names,
                                                                        std::vector<double> scales) {
   return [=](const DualGraph& g, FaceDescriptors& d) {
@@ -238,14 +283,110 @@ std::function<void(const DualGraph&, FaceDescriptors&)> diffuseColumns(std::vect
             added.emplace_back("d" + name + std::to_string(static_cast<int>(std::lround(100 * c))), solver.solve(rhs));
           }
     }
-    Eigen::MatrixXd values(n, d.columns() + static_cast<int>(added.size()));
-    values.leftCols(d.columns()) = d.values;
-    for (size_t j = 0; j < added.size(); ++j) {
-      values.col(d.columns() + static_cast<int>(j)) = added[j].second;
-      d.names.push_back(added[j].first);
-      d.kinds.push_back(DescriptorKind::Extra);
+    appendExtraColumns(d, added);
+  };
+}
+
+// Session 11: local shape by PCA. For every face, the area-weighted
+// covariance of the centroids of the faces within Euclidean distance
+// c sqrt(A) of its centroid (A the shape's area), at each scale c; its
+// eigenvalues l1 >= l2 >= l3 give the linearity (l1 - l2) / l1 (a finger, a
+// leg) and the planarity (l2 - l3) / l1 (a palm, a seat). The scattering
+// l3 / l1 = 1 - both is left out (it would make the columns dependent).
+std::function<void(const DualGraph&, FaceDescriptors&)> pcaColumns(std::vector<double> scales) {
+  return [=](const DualGraph& g, FaceDescriptors& d) {
+    const int n = g.nodeCount();
+    std::vector<std::pair<std::string, Eigen::VectorXd>> added;
+    for (double c : scales) {
+      const double r = c * std::sqrt(std::max(g.totalArea, 1e-300));
+      const CentroidGrid grid(g, r);
+      Eigen::VectorXd lin(n), pla(n);
+      tbb::parallel_for(0, n, [&](int t) {
+        const Eigen::RowVector3d x = g.centroid.row(t);
+        double w = 0;
+        Eigen::Vector3d m = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+        grid.around(x, [&](int u) {
+          const Eigen::Vector3d y = (g.centroid.row(u) - x).transpose();
+          if (y.squaredNorm() > r * r) return;
+          const double a = std::max(g.area[u], 0.0);
+          w += a;
+          m += a * y;
+          S += a * y * y.transpose();
+        });
+        lin[t] = pla[t] = 0;
+        if (w <= 0) return;
+        m /= w;
+        const Eigen::Matrix3d C = S / w - m * m.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+        es.computeDirect(C, Eigen::EigenvaluesOnly);
+        const Eigen::Vector3d l = es.eigenvalues().cwiseMax(0.0);  // ascending
+        if (l[2] <= 0) return;
+        lin[t] = (l[2] - l[1]) / l[2];
+        pla[t] = (l[1] - l[0]) / l[2];
+      });
+      const std::string tag = std::to_string(static_cast<int>(std::lround(100 * c)));
+      added.emplace_back("lin" + tag, lin);
+      added.emplace_back("pla" + tag, pla);
     }
-    d.values = std::move(values);
+    appendExtraColumns(d, added);
+  };
+}
+
+// Session 11: branches. For every face, the faces whose centroids lie in the
+// spherical shell r (1 +- 0.25) around its centroid (r = c sqrt(A)), grouped
+// into connected pieces along the dual graph; the column is the effective
+// number of pieces (sum a)^2 / sum a^2 over their areas a: about 1 at a tip
+// or on a plate, 2 along a limb, 3-4 where limbs meet (a plier's pivot).
+std::function<void(const DualGraph&, FaceDescriptors&)> branchColumns(std::vector<double> scales) {
+  return [=](const DualGraph& g, FaceDescriptors& d) {
+    const int n = g.nodeCount();
+    std::vector<std::pair<std::string, Eigen::VectorXd>> added;
+    for (double c : scales) {
+      const double r = c * std::sqrt(std::max(g.totalArea, 1e-300));
+      const double lo = 0.75 * r, hi = 1.25 * r;
+      const CentroidGrid grid(g, hi);
+      Eigen::VectorXd out(n);
+      tbb::enumerable_thread_specific<std::vector<int>> marks([n] { return std::vector<int>(n, -1); });
+      tbb::parallel_for(0, n, [&](int t) {
+        std::vector<int>& mark = marks.local();  // -1 outside, -2 in the shell unvisited, >= 0 visited
+        const Eigen::RowVector3d x = g.centroid.row(t);
+        std::vector<int> shell;
+        grid.around(x, [&](int u) {
+          const double dist = (g.centroid.row(u) - x).norm();
+          if (dist >= lo && dist <= hi) {
+            shell.push_back(u);
+            mark[u] = -2;
+          }
+        });
+        double sum = 0, sumSq = 0;
+        std::vector<int> stack;
+        for (int u : shell) {
+          if (mark[u] != -2) continue;
+          double a = 0;
+          stack.push_back(u);
+          mark[u] = 0;
+          while (!stack.empty()) {
+            const int v = stack.back();
+            stack.pop_back();
+            a += std::max(g.area[v], 0.0);
+            for (int e = g.offset[v]; e < g.offset[v + 1]; ++e) {
+              const int w = g.neighbor[e];
+              if (mark[w] == -2) {
+                mark[w] = 0;
+                stack.push_back(w);
+              }
+            }
+          }
+          sum += a;
+          sumSq += a * a;
+        }
+        for (int u : shell) mark[u] = -1;
+        out[t] = sumSq > 0 ? sum * sum / sumSq : 0.0;
+      });
+      added.emplace_back("br" + std::to_string(static_cast<int>(std::lround(100 * c))), out);
+    }
+    appendExtraColumns(d, added);
   };
 }
 
@@ -553,6 +694,31 @@ std::map<std::string, Variant> variants() {
     };
     v[vname + "r"] = r;
   }
+  // Session 11: local-shape columns (PCA, branches), in both stages (Extra
+  // kind), in the refinement only ("r"), from the truth ("or"), and with each
+  // column's statistics per truth part ("s").
+  auto columnVariants = [&](const std::string& vname,
+                            const std::function<void(const DualGraph&, FaceDescriptors&)>& columns) {
+    Variant d{false, [](RunOptions& o) { o.restarts = 1; }};
+    d.graphColumns = columns;
+    v[vname] = d;
+    v["or" + vname] = d;
+    v["or" + vname].fromTruth = true;
+    v[vname + "r"] = d;
+    v[vname + "r"].apply = [](RunOptions& o) {
+      o.restarts = 1;
+      o.initial.weights[static_cast<int>(DescriptorKind::Extra)] = 0.0;
+    };
+    v[vname + "s"] = d;
+    v[vname + "s"].columnStats = true;
+  };
+  for (const auto& [vname, scales] : std::vector<std::pair<std::string, std::vector<double>>>{
+           {"pca1", {0.1}}, {"pca2", {0.2}}, {"pca05", {0.05}}, {"pca12", {0.1, 0.2}}, {"pca512", {0.05, 0.1, 0.2}}})
+    columnVariants(vname, pcaColumns(scales));
+  for (const auto& [vname, scales] : std::vector<std::pair<std::string, std::vector<double>>>{
+           {"br1", {0.1}}, {"br2", {0.2}}, {"br12", {0.1, 0.2}}, {"br123", {0.1, 0.2, 0.3}}, {"br3", {0.3}},
+           {"br34", {0.3, 0.45}}, {"br234", {0.2, 0.3, 0.45}}})
+    columnVariants(vname, branchColumns(scales));
   // Session 8: the local-scaling neighbour of the initial stage (7 by default).
   for (int nb : {3, 15, 30})
     v["sn" + std::to_string(nb)] = {false, [=](RunOptions& o) {
@@ -560,6 +726,50 @@ std::map<std::string, Variant> variants() {
       o.initial.scaleNeighbor = nb;
     }};
   v["rs1"] = {false, [](RunOptions& o) { o.restarts = 1; }};
+  // Session 11: the refinement on the SDF alone and on the HKS alone; omega;
+  // the plain iteration (no moves, no context), also from the truth.
+  v["rsdf"] = {false, [](RunOptions& o) { o.restarts = 1; o.refine.weights = {0, 0, 0.7, 0, 0, 0}; }};
+  for (int w : {4, 8, 16, 64})
+    v["om" + std::to_string(w)] = {false, [w](RunOptions& o) { o.restarts = 1; o.refine.smoothness = w; }};
+  v["plain"] = {false, [](RunOptions& o) {
+                  o.restarts = 1;
+                  o.refine.splitMergeCandidates = 0;
+                  o.refine.contextWeight = 0;
+                }};
+  v["orplain"] = v["plain"];
+  v["orplain"].fromTruth = true;
+  v["orplain1"] = {false, [](RunOptions& o) {
+                     o.restarts = 1;
+                     o.iterations = 1;
+                     o.refine.splitMergeCandidates = 0;
+                     o.refine.contextWeight = 0;
+                   }};
+  v["orplain1"].fromTruth = true;
+  v["orsdf1"] = {false, [](RunOptions& o) {
+                   o.restarts = 1;
+                   o.iterations = 1;
+                   o.refine.splitMergeCandidates = 0;
+                   o.refine.contextWeight = 0;
+                   o.refine.weights = {0, 0, 0.7, 0, 0, 0};
+                 }};
+  v["orsdf1"].fromTruth = true;
+  v["orplain1u"] = v["orplain1"];
+  v["orplain1u"].apply = [](RunOptions& o) {
+    o.restarts = 1;
+    o.iterations = 1;
+    o.refine.splitMergeCandidates = 0;
+    o.refine.contextWeight = 0;
+    o.refine.prior = ClusterPrior::Uniform;
+  };
+  v["orplain1g3"] = v["orplain1"];
+  v["orplain1g3"].apply = [](RunOptions& o) {
+    o.restarts = 1;
+    o.iterations = 1;
+    o.refine.splitMergeCandidates = 0;
+    o.refine.contextWeight = 0;
+    o.refine.gmm.components = 3;
+  };
+  v["rhks"] = {false, [](RunOptions& o) { o.restarts = 1; o.refine.weights = {0, 0, 0, 0, 0.7, 0}; }};
   v["rs3"] = {false, [](RunOptions& o) { o.restarts = 3; }};
   for (int w : {2, 3, 5, 10})
     for (int sc : {5, 10, 20}) {
@@ -868,6 +1078,31 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, " | different");
         for (int x : ddiff) std::fprintf(stderr, " %d", x);
         std::fprintf(stderr, "\n");
+      }
+      if (variant.columnStats) {
+        const int parts = static_cast<int>(set.partNames.size());
+        const FaceDescriptors& d0 = (*prepared)[0].descriptors;
+        for (int col = 0; col < d0.columns(); ++col) {
+          if (d0.kinds[col] != DescriptorKind::Extra) continue;
+          std::vector<double> w(parts, 0), m(parts, 0), q(parts, 0);
+          for (int i = 0; i < n; ++i) {
+            const PreparedShape& p = (*prepared)[i];
+            for (Eigen::Index t = 0; t < p.graph.area.size(); ++t) {
+              const int g = set.truth[i][set.meshes[i].inputFace[t]];
+              if (g < 0 || g >= parts) continue;
+              const double a = p.graph.area[t], x = p.descriptors.values(t, col);
+              w[g] += a, m[g] += a * x, q[g] += a * x * x;
+            }
+          }
+          std::string line = c + " " + d0.names[col] + ":";
+          for (int g = 0; g < parts; ++g) {
+            const double mean = w[g] > 0 ? m[g] / w[g] : 0, var = w[g] > 0 ? q[g] / w[g] - mean * mean : 0;
+            char buf[96];
+            std::snprintf(buf, sizeof buf, " %s %.2f+-%.2f", set.partNames[g].c_str(), mean, std::sqrt(std::max(var, 0.0)));
+            line += buf;
+          }
+          std::fprintf(stderr, "%s\n", line.c_str());
+        }
       }
       if (variant.truthPresence) {
         const int parts = static_cast<int>(set.partNames.size());
