@@ -22,8 +22,9 @@ struct BenchOptions {
   std::string paperCsv;
   /// A coarser labeling scheme (`readLabelScheme`'s CSV) applied to the
   /// ground truth before k is counted and the results scored; "" = the data's
-  /// own labels. A part it names that no shape of its category has is an error
-  /// (unless `maxShapes` leaves shapes out).
+  /// own labels. A category it names that is not a folder of the data, or a
+  /// part that no shape of its category has (unless `maxShapes` leaves shapes
+  /// out), is an error.
   std::string labelScheme;
   /// The method's options; clusters is set per category.
   RunOptions run;

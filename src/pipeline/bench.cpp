@@ -60,6 +60,9 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
   if (!options.paperCsv.empty()) paper = readPaperTable(options.paperCsv);
   std::map<std::string, PartMerge> scheme;
   if (!options.labelScheme.empty()) scheme = readLabelScheme(options.labelScheme);
+  for (const auto& entry : scheme)  // a misspelt category would merge nothing, silently
+    if (!fs::is_directory(fs::path(dataDir) / entry.first))
+      throw IoError(options.labelScheme + ": category " + entry.first + " is not a folder of " + dataDir);
 
   std::vector<BenchResult> results;
   for (const auto& category : categories) {

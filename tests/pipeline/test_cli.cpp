@@ -131,6 +131,10 @@ TEST_F(Cli, BenchMergesPartsByALabelingScheme) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find("typo.csv: category family has no part 'no_such_part'"), std::string::npos) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
+  writeText(dir / "nocat.csv", "category,part,merged_into\nfamly," + parts[0] + "," + parts[1] + "\n");
+  r = runCoseg("-q bench " + dir.string() + " --categories family --label-scheme " + (dir / "nocat.csv").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("nocat.csv: category famly is not a folder of"), std::string::npos) << r.err;
   writeText(dir / "broken.csv", "category,part\n");
   r = runCoseg("-q bench " + dir.string() + " --categories family --label-scheme " + (dir / "broken.csv").string(), dir);
   EXPECT_NE(r.status, 0);
