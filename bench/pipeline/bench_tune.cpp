@@ -695,8 +695,8 @@ std::map<std::string, Variant> variants() {
     v[vname + "r"] = r;
   }
   // Session 11: local-shape columns (PCA, branches), in both stages (Extra
-  // kind), in the refinement only ("r"), from the truth ("or"), and with each
-  // column's statistics per truth part ("s").
+  // kind), in the refinement only ("r") or the initial stage only ("i"), from
+  // the truth ("or"), and with each column's statistics per truth part ("s").
   auto columnVariants = [&](const std::string& vname,
                             const std::function<void(const DualGraph&, FaceDescriptors&)>& columns) {
     Variant d{false, [](RunOptions& o) { o.restarts = 1; }};
@@ -711,6 +711,11 @@ std::map<std::string, Variant> variants() {
     };
     v[vname + "s"] = d;
     v[vname + "s"].columnStats = true;
+    v[vname + "i"] = d;  // the initial stage only
+    v[vname + "i"].apply = [](RunOptions& o) {
+      o.restarts = 1;
+      o.refine.weights[static_cast<int>(DescriptorKind::Extra)] = 0.0;
+    };
   };
   for (const auto& [vname, scales] : std::vector<std::pair<std::string, std::vector<double>>>{
            {"pca1", {0.1}}, {"pca2", {0.2}}, {"pca05", {0.05}}, {"pca12", {0.1, 0.2}}, {"pca512", {0.05, 0.1, 0.2}}})
