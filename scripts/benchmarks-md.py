@@ -79,7 +79,7 @@ def main():
         out.append(f"{n} categories. The paper reports 90.5% mean accuracy over these 15 categories "
                    "(91.6% over its 23) and about 8 minutes per 20-shape category on a 2010 dual-core CPU.")
     if len(sys.argv) == 6 and rows:
-        merged = {r["category"]: r for line in open(sys.argv[4]) if line.strip() for r in [json.loads(line)]}
+        merged = {r["category"]: r for r in (json.loads(line) for line in open(sys.argv[4]) if line.strip())}
         base = {r["category"]: r for r in rows}
         out += ["", "## With the paper's label merges (a guess)", "",
                 "The paper (section 6) merged \"the labels for the categories with too detailed labels, e.g. airplane,",

@@ -62,6 +62,17 @@ SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<
   return evaluateSet(shapes, options);
 }
 
+namespace {
+// Number of distinct non-negative labels over every shape's truth.
+int presentLabelCount(const std::vector<Eigen::VectorXi>& truth) {
+  std::set<int> present;
+  for (const auto& t : truth)
+    for (Eigen::Index f = 0; f < t.size(); ++f)
+      if (t[f] >= 0) present.insert(t[f]);
+  return static_cast<int>(present.size());
+}
+}  // namespace
+
 std::map<std::string, PartMerge> readLabelScheme(const std::string& csvPath) {
   std::ifstream in(csvPath);
   if (!in) throw IoError(csvPath + ": cannot open the labeling scheme");
@@ -116,15 +127,11 @@ std::vector<std::string> mergeParts(LabeledSet& set, const PartMerge& merge) {
     relabel[l] = static_cast<int>(it - names.begin());
     if (it == names.end()) names.push_back(target);
   }
-  std::set<int> present;
   for (auto& t : set.truth)
     for (Eigen::Index f = 0; f < t.size(); ++f)
-      if (t[f] >= 0) {
-        t[f] = relabel.at(t[f]);
-        present.insert(t[f]);
-      }
+      if (t[f] >= 0) t[f] = relabel.at(t[f]);
   set.partNames = std::move(names);
-  set.labelCount = static_cast<int>(present.size());
+  set.labelCount = presentLabelCount(set.truth);
   return missing;
 }
 
@@ -139,11 +146,7 @@ LabeledSet loadLabeledSet(const std::string& dir, int maxShapes) {
   set.meshes.resize(set.meshFiles.size());
   tbb::parallel_for(size_t(0), set.meshFiles.size(), [&](size_t i) { set.meshes[i] = loadMesh(set.meshFiles[i]); });
   set.truth = loadGroundTruthFor(fs::path(dir).string(), set.names, set.meshes, &set.partNames);
-  std::set<int> present;
-  for (const auto& t : set.truth)
-    for (Eigen::Index f = 0; f < t.size(); ++f)
-      if (t[f] >= 0) present.insert(t[f]);
-  set.labelCount = static_cast<int>(present.size());
+  set.labelCount = presentLabelCount(set.truth);
   return set;
 }
 
