@@ -818,6 +818,17 @@ std::map<std::string, Variant> variants() {
   v["fin3m"] = {false, [](RunOptions& o) { o.restarts = 1; }, {}, false, [=](RunOptions& o) { fuller(o); }};
   v["full3"] = {false, [=](RunOptions& o) { o.restarts = 1; fuller(o); }};
   v["orfull3"] = {false, [=](RunOptions& o) { o.restarts = 1; fuller(o); }, {}, true};
+  // Session 12: the paper's four descriptors and the HKS in the refinement,
+  // K = 1, with the spread prior beta (full1bB) or from the truth (orfull1bB).
+  for (int b : {0, 7, 14}) {
+    auto full1 = [=](RunOptions& o) {
+      o.restarts = 1;
+      o.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.7, 0};
+      o.refine.spreadPrior = b;
+    };
+    v["full1b" + std::to_string(b)] = {false, full1};
+    v["orfull1b" + std::to_string(b)] = {false, full1, {}, true};
+  }
   // Session 8: how far the truth's basin reaches: N% of the patches start
   // with a random label, then the defaults (orcnN) or the context in every
   // pass (orxnN), one restart.
@@ -877,6 +888,28 @@ std::map<std::string, Variant> variants() {
     Variant sx = sp;
     sx.apply = [](RunOptions& o) { o.restarts = 1; o.refine.contextThroughout = true; };
     v[name + "x"] = sx;
+  }
+  // Session 12: the unused columns left out of the models (dropConstantColumns).
+  {
+    v["nz"] = {false, [](RunOptions& o) { o.restarts = 1; o.refine.dropConstantColumns = true; }};
+    Variant oz = v.at("orc1");
+    oz.apply = [](RunOptions& o) { o.restarts = 1; o.refine.dropConstantColumns = true; };
+    v["ornz"] = oz;
+    for (int b : {4, 7, 10, 14, 20, 28}) {
+      v["nzb" + std::to_string(b)] = {false, [=](RunOptions& o) {
+        o.restarts = 1;
+        o.refine.dropConstantColumns = true;
+        o.refine.spreadPrior = b;
+      }};
+      v["rsb" + std::to_string(b)] = {false, [=](RunOptions& o) { o.restarts = 1; o.refine.spreadPrior = b; }};
+      Variant ob = v.at("orc1");
+      ob.apply = [=](RunOptions& o) {
+        o.restarts = 1;
+        o.refine.dropConstantColumns = true;
+        o.refine.spreadPrior = b;
+      };
+      v["ornzb" + std::to_string(b)] = ob;
+    }
   }
   // Session 9: from the truth with one merged pair and one split part.
   {

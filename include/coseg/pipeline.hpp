@@ -55,7 +55,19 @@ struct RunOptions {
   /// Its `clusters` and `seed` are overwritten from the fields above.
   InitialOptions initial;
   /// Its `clusters`, `seed` and `maxIterations` are overwritten from above.
-  RefineOptions refine;
+  /// Its spreadPrior is 7 here (RefineOptions' own default is 0). Measured on
+  /// PSB at one restart (docs/tuning.md round 18): beta = 0 -> 74.3%,
+  /// 4 -> 78.0%, 7 -> 79.9%, 10 -> 78.3%, 14 -> 76.6%, 28 -> 75.4%. Until
+  /// round 18 the same prior came, hidden, from the 7 unused descriptor
+  /// columns (RefineOptions::dropConstantColumns). On clean synthetic
+  /// problems it hurts: the planted three-region test of test_refine.cpp
+  /// falls from >= 95% to 35-55% per shape, so it is the pipeline's default,
+  /// tuned on real meshes, not the refinement's.
+  RefineOptions refine = [] {
+    RefineOptions r;
+    r.spreadPrior = 7;
+    return r;
+  }();
 };
 
 /// Wall seconds per stage.

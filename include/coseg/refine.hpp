@@ -207,6 +207,20 @@ struct RefineOptions {
   CreaseReferee splitMergeCrease = CreaseReferee::Pick;
   int splitMergeRounds = 2;
   int splitMergeIterations = 3;
+  /// Leave out the feature columns that carry nothing (weight 0, or constant
+  /// over the set) instead of passing them to the models as columns of
+  /// zeros. A zero column's variance is the GMM's ridge, which is relative to
+  /// the cluster's spread, so each one added -ln(ridge_c) / 2 to cluster c's
+  /// log-density: a hidden spreadPrior of one per unused column (7 with the
+  /// default weights), which changed whenever a descriptor gained or lost
+  /// columns. false = that old behaviour (docs/tuning.md round 18).
+  bool dropConstantColumns = true;
+  /// beta: each cluster's log prior gets -beta / 2 ln(v_c), v_c the
+  /// area-weighted mean per-column variance of its faces' features, so where
+  /// a tight and a wide cluster meet the tight one is favoured. 0 here (Eq. 6
+  /// as it is); the whole method (RunOptions::refine, pipeline.hpp) uses 7,
+  /// measured on PSB (docs/tuning.md round 18). >= 0.
+  double spreadPrior = 0;
   /// Label context (beyond the paper): after the split-and-merge moves, a
   /// last pass of up to maxIterations iterations in which each cluster's
   /// model also sees, for every other cluster c', the proximity

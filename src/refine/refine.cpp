@@ -42,6 +42,8 @@ void validateOptions(const RefineOptions& o) {
     throw InvalidInput("RefineOptions.splitMergeMinShare must be in [0, 1]");
   if (!(o.contextWeight >= 0) || !(o.contextScale > 0) || !(o.contextFloor >= 0))
     throw InvalidInput("RefineOptions: contextWeight and contextFloor must be >= 0, contextScale > 0");
+  if (!(o.spreadPrior >= 0) || !std::isfinite(o.spreadPrior))
+    throw InvalidInput("RefineOptions.spreadPrior must be finite and >= 0");
   if (!(o.splitMergeMinGain >= 0 && o.splitMergeMinGain < 1))
     throw InvalidInput("RefineOptions.splitMergeMinGain must be in [0, 1)");
 }
@@ -183,6 +185,14 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
       own[c] = scale[c] == 0 ? 0.0 : (sd > 1e-12 * std::max(1.0, std::abs(m[c])) ? scale[c] * std::sqrt(variance[c]) / sd : 0.0);
     }
     out.push_back(((shapes[i].features->rowwise() - m).array().rowwise() * own.array()).matrix());
+  }
+  if (options.dropConstantColumns) {
+    std::vector<Eigen::Index> kept;
+    for (Eigen::Index c = 0; c < d; ++c)
+      if (scale[c] != 0) kept.push_back(c);
+    if (kept.empty()) kept.push_back(0);  // keep the shapes' matrices non-empty
+    if (static_cast<Eigen::Index>(kept.size()) < d)
+      for (Eigen::MatrixXd& f : out) f = f(Eigen::all, kept).eval();
   }
   return out;
 }
@@ -523,9 +533,17 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       if (active.empty()) throw SolverError("refine: no cluster has a face of positive area");
       const int k = static_cast<int>(active.size());
       std::vector<std::optional<GaussianMixture>> models(k);
+      std::vector<double> spread(k, 1.0);  // mean feature variance (RefineOptions::spreadPrior)
       tbb::parallel_for(0, k, [&](int j) {
         const int c = active[j];
         const ClusterRows rows = gatherCluster(pass.labels, c, clusterRows[c], context);
+        if (options.spreadPrior != 0) {
+          const double ws = rows.w.sum();
+          const Eigen::RowVectorXd mu = (rows.w.transpose() * rows.X.leftCols(d)) / ws;
+          const double v = rows.w.dot((rows.X.leftCols(d).rowwise() - mu).rowwise().squaredNorm()) / ws /
+                           static_cast<double>(d);
+          spread[j] = std::max(v, 1e-12);
+        }
         GmmOptions gmm = options.gmm;
         if (!context.empty()) gmm.columnFloor = contextFloor;
         gmm.seed = detail::deriveSeed(detail::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
@@ -536,7 +554,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       double activeArea = 0;
       for (int j = 0; j < k; ++j) activeArea += clusterArea[active[j]];
       for (int j = 0; j < k; ++j)
-        logPrior[j] = options.prior == ClusterPrior::Area ? std::log(clusterArea[active[j]] / activeArea) : 0.0;
+        logPrior[j] = (options.prior == ClusterPrior::Area ? std::log(clusterArea[active[j]] / activeArea) : 0.0) -
+                      0.5 * options.spreadPrior * std::log(spread[j]);
       std::vector<int> indexOf(clusters, -1);
       for (int j = 0; j < k; ++j) indexOf[active[j]] = j;
 

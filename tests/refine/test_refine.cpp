@@ -576,4 +576,100 @@ TEST(Refine, CreaseScoreIsTheMeanConcaveBendAlongTheBoundaries) {
   EXPECT_THROW(coseg::creaseScore(graphs, shortLabels), coseg::InvalidInput);
 }
 
+// The planted set's three feature columns (kind Extra) plus `extra` columns
+// of the conformal factor's kind, which the refinement weights 0 by default.
+std::vector<Eigen::MatrixXd> withUnusedColumns(const PlantedSet& set, int extra, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  std::vector<Eigen::MatrixXd> out;
+  for (const Eigen::MatrixXd& f : set.features) {
+    Eigen::MatrixXd g(f.rows(), f.cols() + extra);
+    g.leftCols(f.cols()) = f;
+    for (Eigen::Index t = 0; t < f.rows(); ++t)
+      for (int c = 0; c < extra; ++c) g(t, f.cols() + c) = 100 * normal(rng);
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+
+std::vector<coseg::DescriptorKind> extraThenCf(int extra) {
+  std::vector<coseg::DescriptorKind> kinds(3, coseg::DescriptorKind::Extra);
+  kinds.insert(kinds.end(), extra, coseg::DescriptorKind::ConformalFactor);
+  return kinds;
+}
+
+TEST(Refine, UnusedColumnsAreLeftOutOfTheModels) {
+  const PlantedSet set = plantedSet({12, 14}, 2, 21, 2.0);
+  const std::vector<Eigen::MatrixXd> features = withUnusedColumns(set, 4, 22);
+  std::vector<RefineShape> shapes = {{&set.graphs[0], &features[0]}, {&set.graphs[1], &features[1]}};
+  RefineOptions o;
+  o.columnKinds = extraThenCf(4);
+  const auto dropped = coseg::refineFeatures(shapes, o);
+  o.dropConstantColumns = false;
+  const auto kept = coseg::refineFeatures(shapes, o);
+  for (int s = 0; s < 2; ++s) {
+    ASSERT_EQ(dropped[s].cols(), 3);
+    ASSERT_EQ(kept[s].cols(), 7);
+    EXPECT_EQ(kept[s].rightCols(4).cwiseAbs().maxCoeff(), 0.0);  // weight 0: zero columns
+    EXPECT_TRUE(dropped[s] == kept[s].leftCols(3));
+  }
+}
+
+TEST(Refine, LabelsDoNotDependOnUnusedColumns) {
+  // However many columns of weight 0 come with the features, the models see
+  // the same data and give the same labels.
+  const PlantedSet set = plantedSet({30, 34}, 3, 23, 2.0);
+  RefineOptions options = flatGridOptions();
+  options.maxIterations = 3;
+  const coseg::RefineResult plain = coseg::refine(set.shapes(), set.initial, options);
+  for (int extra : {1, 7}) {
+    const std::vector<Eigen::MatrixXd> features = withUnusedColumns(set, extra, 24);
+    std::vector<RefineShape> shapes = {{&set.graphs[0], &features[0]}, {&set.graphs[1], &features[1]}};
+    RefineOptions o = options;
+    o.columnKinds = extraThenCf(extra);
+    const coseg::RefineResult r = coseg::refine(shapes, set.initial, o);
+    ASSERT_EQ(r.iterations.size(), plain.iterations.size()) << extra << " unused columns";
+    for (size_t i = 0; i < r.iterations.size(); ++i)
+      EXPECT_DOUBLE_EQ(r.iterations[i].energy, plain.iterations[i].energy) << extra << " unused columns";
+    for (int s = 0; s < 2; ++s) EXPECT_TRUE(r.labels[s] == plain.labels[s]) << extra << " unused columns";
+  }
+}
+
+TEST(Refine, SpreadPriorFavoursTheTighterCluster) {
+  // Region 0's features are 6 times tighter than region 1's, and the two
+  // overlap; one data-only iteration from the truth. The spread prior moves
+  // the contested faces to the tight cluster, more with a larger beta.
+  std::vector<DualGraph> graphs = {gridDualGraph(30), gridDualGraph(30)};
+  std::vector<Eigen::MatrixXd> features(2);
+  std::vector<Eigen::VectorXi> truth(2);
+  std::mt19937_64 rng(25);
+  std::normal_distribution<double> normal;
+  for (int s = 0; s < 2; ++s) {
+    const int n = graphs[s].nodeCount();
+    features[s].resize(n, 1);
+    truth[s].resize(n);
+    for (int t = 0; t < n; ++t) {
+      truth[s][t] = graphs[s].centroid(t, 0) < 15 ? 0 : 1;
+      features[s](t, 0) = truth[s][t] == 0 ? 0.5 * normal(rng) : 1.0 + 3.0 * normal(rng);
+    }
+  }
+  std::vector<RefineShape> shapes = {{&graphs[0], &features[0]}, {&graphs[1], &features[1]}};
+  auto tightCount = [&](double beta) {
+    RefineOptions o;
+    o.smoothness = 0;
+    o.maxIterations = 1;
+    o.splitMergeCandidates = 0;
+    o.contextWeight = 0;
+    o.spreadPrior = beta;
+    const coseg::RefineResult r = coseg::refine(shapes, truth, o);
+    return (r.labels[0].array() == 0).count() + (r.labels[1].array() == 0).count();
+  };
+  const auto none = tightCount(0), some = tightCount(7), more = tightCount(20);
+  EXPECT_LT(none, some);
+  EXPECT_LT(some, more);
+  RefineOptions bad;
+  bad.spreadPrior = -1;
+  EXPECT_THROW(coseg::refine(shapes, truth, bad), coseg::InvalidInput);
+}
+
 }  // namespace
