@@ -55,17 +55,17 @@ struct RunOptions {
   /// Its `clusters` and `seed` are overwritten from the fields above.
   InitialOptions initial;
   /// Its `clusters`, `seed` and `maxIterations` are overwritten from above.
-  /// Its spreadPrior is 7 here (RefineOptions' own default is 0). Measured on
-  /// PSB at one restart (docs/tuning.md round 18): beta = 0 -> 74.3%,
-  /// 4 -> 78.0%, 7 -> 79.9%, 10 -> 78.3%, 14 -> 76.6%, 28 -> 75.4%. Until
-  /// round 18 the same prior came, hidden, from the 7 unused descriptor
-  /// columns (RefineOptions::dropConstantColumns). On clean synthetic
-  /// problems it hurts: the planted three-region test of test_refine.cpp
-  /// falls from >= 95% to 35-55% per shape, so it is the pipeline's default,
-  /// tuned on real meshes, not the refinement's.
+  /// Here dropConstantColumns is false (RefineOptions' own default is true):
+  /// the unused descriptor columns (7 of 13) reach the GMMs as columns of
+  /// zeros, whose ridge gives every cluster a prior for tightness, about
+  /// spreadPrior = 7 (refine.hpp). That exact form measured best on PSB
+  /// (docs/tuning.md round 18): 80.4% / 79.0% at seeds 1 / 2, against
+  /// 80.0% / 76.2% for the explicit spreadPrior = 7 with the columns left
+  /// out (Bearing and Vase lose 16-24 points at seed 2), and 74.3% (one
+  /// restart) with no prior at all.
   RefineOptions refine = [] {
     RefineOptions r;
-    r.spreadPrior = 7;
+    r.dropConstantColumns = false;
     return r;
   }();
 };

@@ -81,7 +81,8 @@ struct RefineOptions {
   /// The AGD is dropped here too (round 8): its level sets cut limbs across
   /// (plier handles, airplane wings and noses), and without it, with per-shape
   /// standardization, the mean rose to 76.1% (two seeds). The AGD stays in
-  /// the initial stage. A column of weight 0 is constant and carries nothing.
+  /// the initial stage. A column of weight 0 is constant; it carries no
+  /// information, but see dropConstantColumns for what it does to the models.
   std::array<double, kDescriptorKinds> weights = {0.0, 0.0, 0.7, 0.0, 0.7, 0.7};
   /// GMM per cluster (Eq. 4). Its seed is replaced by one derived from
   /// `seed`, the iteration and the cluster. The paper uses K = 3
@@ -213,13 +214,18 @@ struct RefineOptions {
   /// the cluster's spread, so each one added -ln(ridge_c) / 2 to cluster c's
   /// log-density: a hidden spreadPrior of one per unused column (7 with the
   /// default weights), which changed whenever a descriptor gained or lost
-  /// columns. false = that old behaviour (docs/tuning.md round 18).
+  /// columns. false = that behaviour, which the whole method keeps
+  /// (RunOptions::refine, pipeline.hpp: it measured better than spreadPrior
+  /// = 7 with the columns left out; docs/tuning.md round 18).
   bool dropConstantColumns = true;
   /// beta: each cluster's log prior gets -beta / 2 ln(v_c), v_c the
   /// area-weighted mean per-column variance of its faces' features, so where
-  /// a tight and a wide cluster meet the tight one is favoured. 0 here (Eq. 6
-  /// as it is); the whole method (RunOptions::refine, pipeline.hpp) uses 7,
-  /// measured on PSB (docs/tuning.md round 18). >= 0.
+  /// a tight and a wide cluster meet the tight one is favoured. 0 = Eq. 6 as
+  /// it is. With the columns left out, 7 is best on PSB (docs/tuning.md round
+  /// 18, one restart: 0 -> 74.3%, 4 -> 78.0%, 7 -> 79.9%, 10 -> 78.3%, 14 ->
+  /// 76.6%, 28 -> 75.4%), but the zero columns' own prior (the whole
+  /// method's default, pipeline.hpp) measured better still. It breaks clean
+  /// problems (tests/refine: one cluster swallows the others). >= 0.
   double spreadPrior = 0;
   /// Label context (beyond the paper): after the split-and-merge moves, a
   /// last pass of up to maxIterations iterations in which each cluster's

@@ -153,7 +153,7 @@ TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   const std::string json = slurp(dir / "out" / "coseg.json");
   EXPECT_NE(json.find("\"split_merge\": 0"), std::string::npos) << json.substr(0, 400);
   EXPECT_NE(json.find("\"context\": 0.0"), std::string::npos) << json.substr(0, 400);
-  EXPECT_NE(json.find("\"spread_prior\": 7.0"), std::string::npos) << json.substr(0, 400);
+  EXPECT_NE(json.find("\"spread_prior\": 0.0"), std::string::npos) << json.substr(0, 400);
   const int records = occurrences(json, "\"changed_area\"");
   EXPECT_GE(records, 1);
   EXPECT_LE(records, 2);
