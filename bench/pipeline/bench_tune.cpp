@@ -889,7 +889,9 @@ std::map<std::string, Variant> variants() {
     sx.apply = [](RunOptions& o) { o.restarts = 1; o.refine.contextThroughout = true; };
     v[name + "x"] = sx;
   }
-  // Session 12: the unused columns left out of the models (dropConstantColumns).
+  // Session 12: the unused columns left out of the models (dropConstantColumns):
+  // `nz`, and `ornz` from the truth; `nzbB` adds the explicit spreadPrior B
+  // (`ornzbB` from the truth); `rsbB` adds it on top of the zero columns.
   {
     v["nz"] = {false, [](RunOptions& o) { o.restarts = 1; o.refine.dropConstantColumns = true; }};
     Variant oz = v.at("orc1");
