@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "coseg/bench.hpp"
 #include "coseg/dataset.hpp"
@@ -156,6 +157,11 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
     std::cout << fmt::format(", accuracy {:.1f}%", 100 * result.initialAccuracy);
   std::cout << "\ncoseg run: wrote " << out << "/ (" << meshes.size() << " .seg + .ply, coseg.json"
             << (render || report ? ", PNG renders" : "") << (report ? ", report.html" : "") << ")\n";
+  const std::vector<int> unused = unusedLabels(result.labels, o.clusters);
+  if (!unused.empty())
+    std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold faces; the refinement emptied {} {}\n",
+                             o.clusters - static_cast<int>(unused.size()), o.clusters,
+                             unused.size() == 1 ? "cluster" : "clusters", fmt::join(unused, ", "));
   return 0;
 }
 

@@ -57,21 +57,22 @@ def main():
            f"- commit: {commit or 'unknown'}", "",
            "Accuracy is the paper's Eq. 8 (area-weighted fraction of correctly labeled faces) with one",
            "label mapping for the whole category, averaged over its shapes; 'per shape' maps each shape",
-           "separately. k is the number of ground-truth labels in the category; one fixed set of defaults.", "",
-           "| category | shapes | faces | k | accuracy % | per shape % | Rand index error % | initial % | seconds | peak MiB | paper % |",
-           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+           "separately. k is the number of ground-truth labels in the category; one fixed set of defaults;",
+           "'used' is the number of clusters that hold faces at the end (the refinement can empty one).", "",
+           "| category | shapes | faces | k | used | accuracy % | per shape % | Rand index error % | initial % | seconds | peak MiB | paper % |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     def pct(v):
         return "-" if v is None else f"{100 * v:.1f}"
     for r in rows:
         p = paper.get(r["category"])
-        out.append(f"| {r['category']} | {r['shapes']} | {r['faces']:.0f} | {r['clusters']} | {pct(r['accuracy'])} | "
-                   f"{pct(r['accuracy_per_shape'])} | {pct(r['rand_index_error'])} | {pct(r['initial_accuracy'])} | "
+        out.append(f"| {r['category']} | {r['shapes']} | {r['faces']:.0f} | {r['clusters']} | {r.get('clusters_used', '-')} | "
+                   f"{pct(r['accuracy'])} | {pct(r['accuracy_per_shape'])} | {pct(r['rand_index_error'])} | {pct(r['initial_accuracy'])} | "
                    f"{r['seconds']:.1f} | {r['peak_rss_mib']:.0f} | {'-' if p is None else f'{p:.1f}'} |")
     if rows:
         n = len(rows)
         mean = lambda key: sum(r[key] for r in rows if r[key] is not None) / max(1, sum(r[key] is not None for r in rows))
         ps = [paper[r["category"]] for r in rows if r["category"] in paper]
-        out.append(f"| **mean** | {sum(r['shapes'] for r in rows)} | {mean('faces'):.0f} | | **{pct(mean('accuracy'))}** | "
+        out.append(f"| **mean** | {sum(r['shapes'] for r in rows)} | {mean('faces'):.0f} | | | **{pct(mean('accuracy'))}** | "
                    f"{pct(mean('accuracy_per_shape'))} | {pct(mean('rand_index_error'))} | {pct(mean('initial_accuracy'))} | "
                    f"{mean('seconds'):.1f} | {max(r['peak_rss_mib'] for r in rows):.0f} | "
                    f"{(sum(ps) / len(ps)) if ps else 0:.1f} |")

@@ -36,6 +36,8 @@ struct BenchResult {
   int shapes = 0;
   double faces = 0;  ///< mean input faces per shape
   int clusters = 0;
+  /// Clusters that hold faces at the end (the refinement can empty one).
+  int clustersUsed = 0;
   double accuracy = 0, accuracyPerShape = 0, randIndexError = 0, initialAccuracy = 0;
   double seconds = 0, peakRssMib = 0;
   /// The paper's accuracy (fraction) for this category, NaN if unknown.
@@ -53,7 +55,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
                                   const ProgressCallback& progress = {});
 
 /// One JSON object with exactly the keys category, shapes, faces, clusters,
-/// accuracy, accuracy_per_shape, rand_index_error, initial_accuracy, seconds,
+/// clusters_used, accuracy, accuracy_per_shape, rand_index_error, initial_accuracy, seconds,
 /// peak_rss_mib (accuracies as fractions in [0, 1]).
 std::string benchJsonLine(const BenchResult& r);
 

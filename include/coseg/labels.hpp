@@ -59,6 +59,11 @@ void writeSeg(const std::string& path, const Eigen::VectorXi& inputFaceLabels);
 /// Negative labels are grey.
 std::array<unsigned char, 3> labelColor(int label);
 
+/// The labels in [0, count) that no face of any shape carries, in increasing
+/// order. The refinement can empty a cluster (docs/refine.md), so a run asked
+/// for k parts may end with fewer; `coseg run` and `coseg bench` report it.
+std::vector<int> unusedLabels(const std::vector<Eigen::VectorXi>& labels, int count);
+
 /// Writes a binary PLY of the mesh with each triangle coloured by the label of
 /// its input face. \pre inputFaceLabels.size() == mesh.inputFaceCount. \throw IoError.
 void writeLabeledPly(const std::string& path, const Mesh& mesh, const Eigen::VectorXi& inputFaceLabels);

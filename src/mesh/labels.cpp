@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "coseg/labels.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cstring>
 #include <filesystem>
@@ -149,6 +150,17 @@ void writeSeg(const std::string& path, const Eigen::VectorXi& labels) {
     out.push_back('\n');
   }
   writeFileAtomically(path, out);
+}
+
+std::vector<int> unusedLabels(const std::vector<Eigen::VectorXi>& labels, int count) {
+  std::vector<char> used(static_cast<size_t>(std::max(count, 0)), 0);
+  for (const auto& l : labels)
+    for (Eigen::Index t = 0; t < l.size(); ++t)
+      if (l[t] >= 0 && l[t] < count) used[static_cast<size_t>(l[t])] = 1;
+  std::vector<int> out;
+  for (int c = 0; c < count; ++c)
+    if (!used[static_cast<size_t>(c)]) out.push_back(c);
+  return out;
 }
 
 std::array<unsigned char, 3> labelColor(int label) {

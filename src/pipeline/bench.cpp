@@ -14,6 +14,7 @@
 #include "coseg/dataset.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/eval.hpp"
+#include "coseg/labels.hpp"
 #include "coseg/outputs.hpp"
 
 namespace coseg {
@@ -92,6 +93,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     for (const auto& m : set.meshes) faces += m.inputFaceCount;
     r.faces = faces / std::max(n, 1);
     r.clusters = run.clusters;
+    r.clustersUsed = run.clusters - static_cast<int>(unusedLabels(result.labels, run.clusters).size());
     r.accuracy = final.accuracy;
     r.accuracyPerShape = final.accuracyPerShape;
     r.randIndexError = final.randIndexError;
@@ -112,6 +114,7 @@ std::string benchJsonLine(const BenchResult& r) {
   j["shapes"] = r.shapes;
   j["faces"] = r.faces;
   j["clusters"] = r.clusters;
+  j["clusters_used"] = r.clustersUsed;
   j["accuracy"] = r.accuracy;
   j["accuracy_per_shape"] = r.accuracyPerShape;
   j["rand_index_error"] = r.randIndexError;
@@ -126,15 +129,16 @@ std::string pct(double v) { return std::isfinite(v) ? fmt::format("{:.1f}", 100 
 }  // namespace
 
 std::string benchTableHeader(bool withPaper) {
-  std::string h = fmt::format("{:<10} {:>6} {:>8} {:>3} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8}", "category", "shapes",
-                              "faces", "k", "acc%", "acc/sh%", "RIerr%", "init%", "seconds", "MiB");
+  std::string h = fmt::format("{:<10} {:>6} {:>8} {:>3} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8}", "category", "shapes",
+                              "faces", "k", "used", "acc%", "acc/sh%", "RIerr%", "init%", "seconds", "MiB");
   if (withPaper) h += fmt::format(" {:>7}", "paper%");
   return h;
 }
 
 std::string benchTableRow(const BenchResult& r, bool withPaper) {
-  std::string s = fmt::format("{:<10} {:>6} {:>8.0f} {:>3} {:>7} {:>9} {:>7} {:>7} {:>8.1f} {:>8.0f}", r.category, r.shapes,
-                              r.faces, r.clusters > 0 ? std::to_string(r.clusters) : std::string("-"), pct(r.accuracy), pct(r.accuracyPerShape), pct(r.randIndexError),
+  std::string s = fmt::format("{:<10} {:>6} {:>8.0f} {:>3} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8.1f} {:>8.0f}", r.category, r.shapes,
+                              r.faces, r.clusters > 0 ? std::to_string(r.clusters) : std::string("-"),
+                              r.clusters > 0 ? std::to_string(r.clustersUsed) : std::string("-"), pct(r.accuracy), pct(r.accuracyPerShape), pct(r.randIndexError),
                               pct(r.initialAccuracy), r.seconds, r.peakRssMib);
   if (withPaper) s += fmt::format(" {:>7}", pct(r.paperAccuracy));
   return s;

@@ -65,12 +65,16 @@ void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& 
                            {"patches", i < static_cast<int>(result.patchCounts.size()) ? result.patchCounts[i] : 0},
                            {"label_area", labelArea}});
   }
+  const std::vector<int> unused = unusedLabels(result.labels, k);
+  j["clusters_used"] = k - static_cast<int>(unused.size());
+  j["unused_clusters"] = unused;
   j["initial_accuracy"] = numberOrNull(result.initialAccuracy);
   j["iterations"] = nlohmann::json::array();
   for (const auto& it : result.iterations)
     j["iterations"].push_back({{"energy", numberOrNull(it.energy)},
                                {"changed_area", numberOrNull(it.changedArea)},
-                               {"accuracy", numberOrNull(it.accuracy)}});
+                               {"accuracy", numberOrNull(it.accuracy)},
+                               {"active_clusters", it.activeClusters}});
   j["restarts"] = nlohmann::json::array();
   for (const auto& r : result.restarts)
     j["restarts"].push_back({{"seed", r.seed}, {"agd_weight", r.agdWeight}, {"crease", numberOrNull(r.crease)}, {"energy", numberOrNull(r.energy)}});

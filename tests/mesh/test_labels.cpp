@@ -56,6 +56,16 @@ TEST(Labels, SegRoundTripAndErrors) {
   EXPECT_THROW(readLabels((dir / "none.seg").string(), LabelFormat::Psb, 3), IoError);
 }
 
+TEST(Labels, UnusedLabelsAreTheOnesNoShapeCarries) {
+  const std::vector<Eigen::VectorXi> labels = {(Eigen::VectorXi(3) << 0, 0, 2).finished(),
+                                               (Eigen::VectorXi(3) << 2, -1, 5).finished()};
+  EXPECT_EQ(unusedLabels(labels, 4), (std::vector<int>{1, 3}));  // -1 and 5 are outside [0, 4)
+  EXPECT_EQ(unusedLabels(labels, 6), (std::vector<int>{1, 3, 4}));
+  EXPECT_EQ(unusedLabels(labels, 1), std::vector<int>{});
+  EXPECT_EQ(unusedLabels({}, 2), (std::vector<int>{0, 1}));
+  EXPECT_EQ(unusedLabels(labels, 0), std::vector<int>{});
+}
+
 TEST(Labels, PaletteIsFixedAndDistinct) {
   for (int a = 0; a < 12; ++a)
     for (int b = a + 1; b < 12; ++b) EXPECT_NE(labelColor(a), labelColor(b));

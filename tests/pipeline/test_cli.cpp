@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "common/test_data.hpp"
@@ -100,8 +101,19 @@ TEST_F(Cli, RunWritesEveryOutputAndEvalScoresIt) {
     EXPECT_TRUE(fs::exists(dir / "out" / (stem + ".ply"))) << stem;
   }
   const std::string json = slurp(dir / "out" / "coseg.json");
-  for (const char* key : {"\"options\"", "\"shapes\"", "\"iterations\"", "\"seconds\"", "\"peak_rss_mib\"", "\"label_area\""})
+  for (const char* key : {"\"options\"", "\"shapes\"", "\"iterations\"", "\"seconds\"", "\"peak_rss_mib\"", "\"label_area\"",
+                          "\"active_clusters\"", "\"unused_clusters\""})
     EXPECT_NE(json.find(key), std::string::npos) << key;
+  // clusters_used counts the distinct labels of the written .seg files.
+  std::set<int> used;
+  for (int i = 0; i < 4; ++i) {
+    std::ifstream seg(dir / "out" / ("goblet_0" + std::to_string(i) + ".seg"));
+    for (int l; seg >> l;) used.insert(l);
+  }
+  ASSERT_FALSE(used.empty());
+  EXPECT_GE(*used.begin(), 0);
+  EXPECT_LT(*used.rbegin(), 3);
+  EXPECT_NE(json.find("\"clusters_used\": " + std::to_string(used.size())), std::string::npos) << json.substr(0, 600);
   const Result e = runCoseg("eval --gt " + (dir / "family").string() + " --pred " + (dir / "out").string() + " --json", dir);
   ASSERT_EQ(e.status, 0) << e.err;
   const std::string last = e.out.substr(e.out.rfind('{'));
@@ -124,7 +136,7 @@ TEST_F(Cli, BenchMergesPartsByALabelingScheme) {
                       dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const std::string json = slurp(dir / "bench.jsonl");
-  EXPECT_NE(json.find("\"clusters\":" + std::to_string(parts.size() - 1) + ","), std::string::npos) << json;
+  EXPECT_NE(json.find("\"clusters\":" + std::to_string(parts.size() - 1) + ",\"clusters_used\":"), std::string::npos) << json;
   // A part the category does not have, and a broken scheme: one line naming the file.
   writeText(dir / "typo.csv", "category,part,merged_into\nfamily,no_such_part," + parts[1] + "\n");
   r = runCoseg("-q bench " + dir.string() + " --categories family --label-scheme " + (dir / "typo.csv").string(), dir);

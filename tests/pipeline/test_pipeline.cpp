@@ -3,9 +3,14 @@
 // on a small subset of a real category.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "coseg/dataset.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/eval.hpp"
+#include "coseg/outputs.hpp"
 #include "coseg/pipeline.hpp"
 #include "coseg/synthetic.hpp"
 #include "common/test_data.hpp"
@@ -177,4 +182,30 @@ TEST(Pipeline, RealCupSubset) {
   // Measured 0.989 with the defaults of 2026-12-16, session 3 (0.815 with
   // those of the session before, 0.955 with those of 2026-12-14).
   EXPECT_GE(acc, 0.93);
+}
+
+TEST(RunOutputs, CosegJsonNamesTheClustersNoFaceCarries) {
+  // A run asked for k = 4 whose labels use only 0 and 2 (the refinement can
+  // empty clusters): coseg.json says 2 of them are used, and which are not.
+  SyntheticOptions so;
+  so.shapes = 2;
+  so.maxFaces = 3000;
+  const auto family = syntheticFamily(so);
+  std::vector<Mesh> meshes;
+  CoSegmentation r;
+  for (const auto& m : family) {
+    meshes.push_back(m.mesh);
+    Eigen::VectorXi l = Eigen::VectorXi::Zero(m.mesh.triangleCount());
+    l.tail(l.size() / 2).setConstant(2);
+    r.labels.push_back(l);
+  }
+  const std::filesystem::path dir = coseg::testing::tempDir("run_outputs_unused");
+  writeRunOutputs(dir.string(), {"a", "b"}, meshes, r, nlohmann::json{{"clusters", 4}});
+  std::ifstream in(dir / "coseg.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j.at("clusters_used").get<int>(), 2);
+  EXPECT_EQ(j.at("unused_clusters").get<std::vector<int>>(), (std::vector<int>{1, 3}));
+  ASSERT_EQ(j.at("shapes").size(), 2u);
+  EXPECT_EQ(j.at("shapes")[0].at("label_area").size(), 4u);
+  EXPECT_EQ(j.at("shapes")[0].at("label_area")[1].get<double>(), 0.0);
 }
