@@ -157,11 +157,12 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
     std::cout << fmt::format(", accuracy {:.1f}%", 100 * result.initialAccuracy);
   std::cout << "\ncoseg run: wrote " << out << "/ (" << meshes.size() << " .seg + .ply, coseg.json"
             << (render || report ? ", PNG renders" : "") << (report ? ", report.html" : "") << ")\n";
-  const std::vector<int> unused = unusedLabels(result.labels, o.clusters);
-  if (!unused.empty())
-    std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold faces; the refinement emptied {} {}\n",
-                             o.clusters - static_cast<int>(unused.size()), o.clusters,
-                             unused.size() == 1 ? "cluster" : "clusters", fmt::join(unused, ", "));
+  const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, o.clusters));
+  if (!vanished.empty())
+    std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold at least {}% of the area; {} {} "
+                             "ended (nearly) empty (coseg.json: cluster_share)\n",
+                             o.clusters - static_cast<int>(vanished.size()), o.clusters, 100 * kVanishedShare,
+                             vanished.size() == 1 ? "cluster" : "clusters", fmt::join(vanished, ", "));
   return 0;
 }
 

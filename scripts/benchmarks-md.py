@@ -58,7 +58,7 @@ def main():
            "Accuracy is the paper's Eq. 8 (area-weighted fraction of correctly labeled faces) with one",
            "label mapping for the whole category, averaged over its shapes; 'per shape' maps each shape",
            "separately. k is the number of ground-truth labels in the category; one fixed set of defaults;",
-           "'used' is the number of clusters that hold faces at the end (the refinement can empty one).", "",
+           "'used' is the number of clusters that hold at least 0.1% of the area at the end (the refinement can empty one).", "",
            "| category | shapes | faces | k | used | accuracy % | per shape % | Rand index error % | initial % | seconds | peak MiB | paper % |",
            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     def pct(v):

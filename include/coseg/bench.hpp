@@ -36,7 +36,8 @@ struct BenchResult {
   int shapes = 0;
   double faces = 0;  ///< mean input faces per shape
   int clusters = 0;
-  /// Clusters that hold faces at the end (the refinement can empty one).
+  /// Clusters that hold at least kVanishedShare of the area at the end (the
+  /// refinement can empty one).
   int clustersUsed = 0;
   double accuracy = 0, accuracyPerShape = 0, randIndexError = 0, initialAccuracy = 0;
   double seconds = 0, peakRssMib = 0;

@@ -59,10 +59,21 @@ void writeSeg(const std::string& path, const Eigen::VectorXi& inputFaceLabels);
 /// Negative labels are grey.
 std::array<unsigned char, 3> labelColor(int label);
 
-/// The labels in [0, count) that no face of any shape carries, in increasing
-/// order. The refinement can empty a cluster (docs/refine.md), so a run asked
-/// for k parts may end with fewer; `coseg run` and `coseg bench` report it.
-std::vector<int> unusedLabels(const std::vector<Eigen::VectorXi>& labels, int count);
+/// Per cluster in [0, count): its share of each shape's area, averaged over
+/// the shapes. `triangleLabels[i]` has one label per triangle of meshes[i];
+/// labels outside [0, count) count for no cluster.
+/// \throw InvalidInput if the sizes do not match.
+std::vector<double> clusterAreaShares(const std::vector<Mesh>& meshes,
+                                      const std::vector<Eigen::VectorXi>& triangleLabels, int count);
+
+/// The share below which a cluster counts as vanished (0.1% of the area).
+inline constexpr double kVanishedShare = 1e-3;
+
+/// The clusters whose share (clusterAreaShares) is below `minShare`, in
+/// increasing order. The refinement can empty a cluster or leave it a few
+/// faces (docs/refine.md), so a run asked for k parts may end with fewer;
+/// `coseg run` and `coseg bench` report it.
+std::vector<int> vanishedClusters(const std::vector<double>& shares, double minShare = kVanishedShare);
 
 /// Writes a binary PLY of the mesh with each triangle coloured by the label of
 /// its input face. \pre inputFaceLabels.size() == mesh.inputFaceCount. \throw IoError.

@@ -152,14 +152,31 @@ void writeSeg(const std::string& path, const Eigen::VectorXi& labels) {
   writeFileAtomically(path, out);
 }
 
-std::vector<int> unusedLabels(const std::vector<Eigen::VectorXi>& labels, int count) {
-  std::vector<char> used(static_cast<size_t>(std::max(count, 0)), 0);
-  for (const auto& l : labels)
-    for (Eigen::Index t = 0; t < l.size(); ++t)
-      if (l[t] >= 0 && l[t] < count) used[static_cast<size_t>(l[t])] = 1;
+std::vector<double> clusterAreaShares(const std::vector<Mesh>& meshes,
+                                      const std::vector<Eigen::VectorXi>& triangleLabels, int count) {
+  if (meshes.size() != triangleLabels.size())
+    throw InvalidInput("clusterAreaShares: " + std::to_string(meshes.size()) + " meshes but " +
+                       std::to_string(triangleLabels.size()) + " labelings");
+  std::vector<double> shares(static_cast<size_t>(std::max(count, 0)), 0.0);
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    if (triangleLabels[i].size() != meshes[i].triangleCount())
+      throw InvalidInput("clusterAreaShares: " + meshes[i].source + ": " + std::to_string(triangleLabels[i].size()) +
+                         " labels for " + std::to_string(meshes[i].triangleCount()) + " triangles");
+    const Eigen::VectorXd area = triangleAreas(meshes[i]);
+    const double total = area.sum();
+    if (!(total > 0)) continue;
+    for (Eigen::Index t = 0; t < area.size(); ++t) {
+      const int l = triangleLabels[i][t];
+      if (l >= 0 && l < count) shares[static_cast<size_t>(l)] += area[t] / total / static_cast<double>(meshes.size());
+    }
+  }
+  return shares;
+}
+
+std::vector<int> vanishedClusters(const std::vector<double>& shares, double minShare) {
   std::vector<int> out;
-  for (int c = 0; c < count; ++c)
-    if (!used[static_cast<size_t>(c)]) out.push_back(c);
+  for (size_t c = 0; c < shares.size(); ++c)
+    if (!(shares[c] >= minShare)) out.push_back(static_cast<int>(c));
   return out;
 }
 

@@ -93,7 +93,8 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     for (const auto& m : set.meshes) faces += m.inputFaceCount;
     r.faces = faces / std::max(n, 1);
     r.clusters = run.clusters;
-    r.clustersUsed = run.clusters - static_cast<int>(unusedLabels(result.labels, run.clusters).size());
+    r.clustersUsed =
+        run.clusters - static_cast<int>(vanishedClusters(clusterAreaShares(set.meshes, result.labels, run.clusters)).size());
     r.accuracy = final.accuracy;
     r.accuracyPerShape = final.accuracyPerShape;
     r.randIndexError = final.randIndexError;

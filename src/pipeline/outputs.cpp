@@ -65,9 +65,11 @@ void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& 
                            {"patches", i < static_cast<int>(result.patchCounts.size()) ? result.patchCounts[i] : 0},
                            {"label_area", labelArea}});
   }
-  const std::vector<int> unused = unusedLabels(result.labels, k);
-  j["clusters_used"] = k - static_cast<int>(unused.size());
-  j["unused_clusters"] = unused;
+  const std::vector<double> shares = clusterAreaShares(meshes, result.labels, k);
+  const std::vector<int> vanished = vanishedClusters(shares);
+  j["cluster_share"] = shares;
+  j["clusters_used"] = k - static_cast<int>(vanished.size());
+  j["vanished_clusters"] = vanished;
   j["initial_accuracy"] = numberOrNull(result.initialAccuracy);
   j["iterations"] = nlohmann::json::array();
   for (const auto& it : result.iterations)

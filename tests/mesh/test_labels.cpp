@@ -56,14 +56,27 @@ TEST(Labels, SegRoundTripAndErrors) {
   EXPECT_THROW(readLabels((dir / "none.seg").string(), LabelFormat::Psb, 3), IoError);
 }
 
-TEST(Labels, UnusedLabelsAreTheOnesNoShapeCarries) {
-  const std::vector<Eigen::VectorXi> labels = {(Eigen::VectorXi(3) << 0, 0, 2).finished(),
-                                               (Eigen::VectorXi(3) << 2, -1, 5).finished()};
-  EXPECT_EQ(unusedLabels(labels, 4), (std::vector<int>{1, 3}));  // -1 and 5 are outside [0, 4)
-  EXPECT_EQ(unusedLabels(labels, 6), (std::vector<int>{1, 3, 4}));
-  EXPECT_EQ(unusedLabels(labels, 1), std::vector<int>{});
-  EXPECT_EQ(unusedLabels({}, 2), (std::vector<int>{0, 1}));
-  EXPECT_EQ(unusedLabels(labels, 0), std::vector<int>{});
+TEST(Labels, ClusterSharesAverageEachShapesAreaFractions) {
+  // Two unit squares of two triangles each, the second scaled by 10: each
+  // shape counts the same whatever its size.
+  Eigen::MatrixXd V(4, 3);
+  V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  Eigen::MatrixXi F(2, 3);
+  F << 0, 1, 2, 0, 2, 3;
+  const std::vector<Mesh> meshes = {makeMesh(V, F, "a"), makeMesh(10 * V, F, "b")};
+  const std::vector<Eigen::VectorXi> labels = {(Eigen::VectorXi(2) << 0, 2).finished(),
+                                               (Eigen::VectorXi(2) << 2, -1).finished()};
+  const std::vector<double> s = clusterAreaShares(meshes, labels, 4);
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_NEAR(s[0], 0.25, 1e-12);  // half of shape a
+  EXPECT_NEAR(s[1], 0.0, 1e-12);
+  EXPECT_NEAR(s[2], 0.5, 1e-12);   // half of a, half of b
+  EXPECT_NEAR(s[3], 0.0, 1e-12);   // -1 counts for no cluster
+  EXPECT_EQ(vanishedClusters(s), (std::vector<int>{1, 3}));
+  EXPECT_EQ(vanishedClusters(s, 0.3), (std::vector<int>{0, 1, 3}));
+  EXPECT_EQ(vanishedClusters({1e-4, 2e-3}), std::vector<int>{0});  // below 0.1% of the area
+  EXPECT_THROW(clusterAreaShares(meshes, {labels[0]}, 4), InvalidInput);
+  EXPECT_THROW(clusterAreaShares(meshes, {labels[0], Eigen::VectorXi::Zero(3)}, 4), InvalidInput);
 }
 
 TEST(Labels, PaletteIsFixedAndDistinct) {

@@ -102,9 +102,10 @@ TEST_F(Cli, RunWritesEveryOutputAndEvalScoresIt) {
   }
   const std::string json = slurp(dir / "out" / "coseg.json");
   for (const char* key : {"\"options\"", "\"shapes\"", "\"iterations\"", "\"seconds\"", "\"peak_rss_mib\"", "\"label_area\"",
-                          "\"active_clusters\"", "\"unused_clusters\""})
+                          "\"active_clusters\"", "\"vanished_clusters\"", "\"cluster_share\""})
     EXPECT_NE(json.find(key), std::string::npos) << key;
-  // clusters_used counts the distinct labels of the written .seg files.
+  // The demo's three parts all survive: clusters_used is the number of
+  // distinct labels of the written .seg files.
   std::set<int> used;
   for (int i = 0; i < 4; ++i) {
     std::ifstream seg(dir / "out" / ("goblet_0" + std::to_string(i) + ".seg"));

@@ -184,9 +184,10 @@ TEST(Pipeline, RealCupSubset) {
   EXPECT_GE(acc, 0.93);
 }
 
-TEST(RunOutputs, CosegJsonNamesTheClustersNoFaceCarries) {
-  // A run asked for k = 4 whose labels use only 0 and 2 (the refinement can
-  // empty clusters): coseg.json says 2 of them are used, and which are not.
+TEST(RunOutputs, CosegJsonNamesTheClustersThatVanished) {
+  // A run asked for k = 4 whose labels use 0 and 2, and 3 on a single
+  // triangle (the refinement can empty clusters or leave them a few faces):
+  // coseg.json says 2 of them are used, and which vanished.
   SyntheticOptions so;
   so.shapes = 2;
   so.maxFaces = 3000;
@@ -197,6 +198,7 @@ TEST(RunOutputs, CosegJsonNamesTheClustersNoFaceCarries) {
     meshes.push_back(m.mesh);
     Eigen::VectorXi l = Eigen::VectorXi::Zero(m.mesh.triangleCount());
     l.tail(l.size() / 2).setConstant(2);
+    l[0] = 3;
     r.labels.push_back(l);
   }
   const std::filesystem::path dir = coseg::testing::tempDir("run_outputs_unused");
@@ -204,7 +206,12 @@ TEST(RunOutputs, CosegJsonNamesTheClustersNoFaceCarries) {
   std::ifstream in(dir / "coseg.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j.at("clusters_used").get<int>(), 2);
-  EXPECT_EQ(j.at("unused_clusters").get<std::vector<int>>(), (std::vector<int>{1, 3}));
+  EXPECT_EQ(j.at("vanished_clusters").get<std::vector<int>>(), (std::vector<int>{1, 3}));
+  const auto share = j.at("cluster_share").get<std::vector<double>>();
+  ASSERT_EQ(share.size(), 4u);
+  EXPECT_GT(share[3], 0.0);
+  EXPECT_LT(share[3], 1e-3);
+  EXPECT_NEAR(share[0] + share[1] + share[2] + share[3], 1.0, 1e-9);
   ASSERT_EQ(j.at("shapes").size(), 2u);
   EXPECT_EQ(j.at("shapes")[0].at("label_area").size(), 4u);
   EXPECT_EQ(j.at("shapes")[0].at("label_area")[1].get<double>(), 0.0);

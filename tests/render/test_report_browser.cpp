@@ -49,13 +49,14 @@ std::string threeJs() { return std::string(COSEG_BINARY_DIR) + "/report/node_mod
 // "--screenshot=<png>"); stdout to `out`, the browser log (console messages
 // included) to `log`. Software WebGL through SwiftShader.
 int runChromium(const std::string& chromium, const fs::path& work, const std::string& url, const std::string& mode,
-                const fs::path& out, const fs::path& log) {
+                const fs::path& out, const fs::path& log, int virtualTimeMs = 15000) {
   static int run = 0;
   const fs::path profile = work / ("profile" + std::to_string(run++));
   const std::string cmd = "timeout 120 '" + chromium + "' --headless --no-sandbox --disable-gpu --disable-quic" +
                           " --no-first-run --disable-background-networking --disable-component-update" +
                           " --disable-sync --use-angle=swiftshader --enable-unsafe-swiftshader" +
-                          " --enable-logging=stderr --v=0 --window-size=800,600 --virtual-time-budget=15000" +
+                          " --enable-logging=stderr --v=0 --window-size=800,600 --virtual-time-budget=" +
+                          std::to_string(virtualTimeMs) +
                           " --user-data-dir='" + profile.string() + "' " + mode + " '" + url + "' >'" +
                           out.string() + "' 2>'" + log.string() + "'";
   return std::system(cmd.c_str());
@@ -123,15 +124,15 @@ TEST(ReportBrowser, ViewerRendersTheLabelColoursWithoutConsoleErrors) {
   const fs::path shot = dir / "viewer.png";
   // SwiftShader draws in Chromium's GPU process, which can fall behind the
   // page's virtual clock on a loaded machine and leave a blank frame in the
-  // screenshot; a blank shot is taken again (up to 3 times) before the test
-  // calls the canvas blank.
+  // screenshot; a blank shot is taken again, with more virtual time each
+  // time (15 to 75 s, up to 5 times), before the test calls the canvas blank.
   int w = 0, h = 0, ch = 0;
   const int y0 = 60;  // below the tool bar
   double variance = 0;
   std::array<long, 2> n{0, 0};
-  for (int attempt = 0; attempt < 3 && variance <= 500.0; ++attempt) {
+  for (int attempt = 0; attempt < 5 && variance <= 500.0; ++attempt) {
     ASSERT_EQ(runChromium(chromium, dir, url + "#viewer", "--screenshot=" + shot.string(), dir / "shot.out",
-                          dir / "shot.log"),
+                          dir / "shot.log", 15000 * (attempt + 1)),
               0)
         << slurp(dir / "shot.log");
     for (const auto& line : consoleProblems(slurp(dir / "shot.log"))) ADD_FAILURE() << "console: " << line;
