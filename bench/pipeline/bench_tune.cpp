@@ -735,14 +735,17 @@ std::map<std::string, Variant> variants() {
   // boundaries on concave creases), from the initial labels and the truth;
   // and the paper's stopping rule, which reads the truth (accuracy >= 0.9).
   for (int c : {2, 10, 30}) {
-    v["cb" + std::to_string(c)] = {false, [c](RunOptions& o) { o.restarts = 1; o.refine.convexBendScale = c / 100.0; }};
-    v["orcb" + std::to_string(c)] = {false, [c](RunOptions& o) { o.restarts = 1; o.refine.convexBendScale = c / 100.0; }, {}, true};
+    const std::string name = "cb" + std::to_string(c);
+    v[name] = {false, [c](RunOptions& o) { o.restarts = 1; o.refine.convexBendScale = c / 100.0; }};
+    v["or" + name] = v[name];
+    v["or" + name].fromTruth = true;
   }
   // Session 13: the HKS's largest scales (limb position: noses, wing tips) left out.
   v["h4"] = {false, [](RunOptions& o) { o.restarts = 1; }, zeroColumns({"hks4"})};
   v["h34"] = {false, [](RunOptions& o) { o.restarts = 1; }, zeroColumns({"hks3", "hks4"})};
   v["h234"] = {false, [](RunOptions& o) { o.restarts = 1; }, zeroColumns({"hks2", "hks3", "hks4"})};
-  v["orh34"] = {false, [](RunOptions& o) { o.restarts = 1; }, zeroColumns({"hks3", "hks4"}), true};
+  v["orh34"] = v["h34"];
+  v["orh34"].fromTruth = true;
   v["gt90"] = {false, [](RunOptions& o) { o.restarts = 1; o.refine.accuracyTarget = 0.9; }};
   v["gt90r3"] = {false, [](RunOptions& o) { o.refine.accuracyTarget = 0.9; }};
   // Session 11: the refinement on the SDF alone and on the HKS alone; omega;
