@@ -34,6 +34,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "coseg/descriptors.hpp"
@@ -108,6 +109,11 @@ struct InitialOptions {
   /// 0, deviation 1) before the set-wide ranges and histograms, as the
   /// refinement does (RefineOptions::standardizePerShape).
   bool standardizePerShape = false;
+  /// Optional n x n affinity (n = the patches of all shapes, shape by shape
+  /// in input order, each shape's in patch-id order), symmetric, finite and
+  /// >= 0, added to Eq. 3's affinity (e.g. patch correspondences carried
+  /// by functional maps; bench/pipeline/bench_fmap.cpp). Null = none.
+  std::shared_ptr<const Eigen::MatrixXd> extraAffinity;
   uint64_t seed = 1;
 };
 

@@ -238,6 +238,15 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   std::vector<int> shapeOf(n);
   for (int s = 0; s < S; ++s)
     for (int p = firstPatch[s]; p < firstPatch[s + 1]; ++p) shapeOf[p] = s;
+  if (o.extraAffinity) {
+    const Eigen::MatrixXd& x = *o.extraAffinity;
+    if (x.rows() != n || x.cols() != n)
+      throw InvalidInput("initialCoSegmentation: options.extraAffinity is " + std::to_string(x.rows()) + " x " +
+                         std::to_string(x.cols()) + " for " + std::to_string(n) + " patches in all");
+    if (!x.allFinite() || (x.array() < 0).any() ||
+        (x - x.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(1.0, x.cwiseAbs().maxCoeff()))
+      throw InvalidInput("initialCoSegmentation: options.extraAffinity must be symmetric, finite and >= 0");
+  }
   const int K = o.clusters;
   if (K > n)
     throw InvalidInput("initialCoSegmentation: " + std::to_string(K) + " clusters asked for " + std::to_string(n) +
@@ -365,6 +374,7 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
       W(i, j) += a;
       W(j, i) += a;
     }
+    if (o.extraAffinity) W += *o.extraAffinity, W.diagonal().setZero();
     eig = normalizedLaplacianEigenpairs(W, wanted, eigenOptions);
     if (over > K) denseAffinity = std::move(W);
   } else {
@@ -402,6 +412,10 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
       trip.emplace_back(i, j, a);
       trip.emplace_back(j, i, a);
     }
+    if (o.extraAffinity)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          if (i != j && (*o.extraAffinity)(i, j) > 0) trip.emplace_back(i, j, (*o.extraAffinity)(i, j));
     Eigen::SparseMatrix<double> W(n, n);
     W.setFromTriplets(trip.begin(), trip.end());
     eigenOptions.shiftInvert = false;  // a k-nearest-neighbour graph fills in under Cholesky

@@ -2,6 +2,8 @@
 // Initial co-segmentation: the exact 1-D EMD on hand-made histograms, and
 // recovery of planted part clusters over a family of shapes.
 #include <gtest/gtest.h>
+
+#include <memory>
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -301,6 +303,56 @@ TEST(InitialCoSegmentation, EveryClusterNonEmptyAndDeterministicAtAnyThreadCount
     for (int p = 0; p < f.patches[s].patchCount; ++p) ++used[a.patchCluster[s][p]];
   }
   for (int c = 0; c < 7; ++c) EXPECT_GT(used[c], 0) << "cluster " << c;
+}
+
+// An extra affinity (e.g. correspondences between the shapes' patches) that
+// ties parts 0 and 3 together, and parts 1 and 2, overrides the descriptors'
+// own two-way grouping (parts 0 and 2 against 1 and 3, by the SDF), on the
+// dense and on the sparse path.
+TEST(InitialCoSegmentation, ExtraAffinityRegroupsThePatches) {
+  Family f = plantedFamily(8, 11);
+  std::vector<int> first(f.patches.size() + 1, 0), partOf;
+  for (std::size_t s = 0; s < f.patches.size(); ++s) {
+    first[s + 1] = first[s] + f.patches[s].patchCount;
+    std::vector<int> part(f.patches[s].patchCount, -1);
+    for (Eigen::Index t = 0; t < f.part[s].size(); ++t) part[f.patches[s].patchOfTriangle[t]] = f.part[s][t];
+    partOf.insert(partOf.end(), part.begin(), part.end());
+  }
+  const int n = first.back();
+  // Whether the k = 2 clustering is exactly {parts 0, 3} against {1, 2}.
+  auto pairsZeroThree = [&](const coseg::InitialResult& r) {
+    int side[4] = {-1, -1, -1, -1};
+    for (std::size_t s = 0; s < f.patches.size(); ++s)
+      for (int p = 0; p < f.patches[s].patchCount; ++p) {
+        const int q = partOf[first[s] + p], c = r.patchCluster[s][p];
+        if (side[q] < 0) side[q] = c;
+        if (side[q] != c) return false;
+      }
+    return side[0] == side[3] && side[1] == side[2] && side[0] != side[1];
+  };
+  coseg::InitialOptions o;
+  o.clusters = 2;
+  EXPECT_FALSE(pairsZeroThree(coseg::initialCoSegmentation(f.view(), o)));
+  Eigen::MatrixXd extra = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      if (i != j && (partOf[i] % 3 == 0) == (partOf[j] % 3 == 0)) extra(i, j) = 5.0;
+  o.extraAffinity = std::make_shared<const Eigen::MatrixXd>(extra);
+  EXPECT_TRUE(pairsZeroThree(coseg::initialCoSegmentation(f.view(), o)));
+  o.denseLimit = 1;  // the nearest-neighbour path adds it too
+  EXPECT_TRUE(pairsZeroThree(coseg::initialCoSegmentation(f.view(), o)));
+
+  coseg::InitialOptions bad = o;
+  bad.extraAffinity = std::make_shared<const Eigen::MatrixXd>(Eigen::MatrixXd::Zero(n - 1, n - 1));
+  EXPECT_THROW(coseg::initialCoSegmentation(f.view(), bad), coseg::InvalidInput);
+  Eigen::MatrixXd lopsided = extra;
+  lopsided(0, 1) = 7.0;
+  bad.extraAffinity = std::make_shared<const Eigen::MatrixXd>(lopsided);
+  EXPECT_THROW(coseg::initialCoSegmentation(f.view(), bad), coseg::InvalidInput);
+  Eigen::MatrixXd negative = extra;
+  negative(0, 1) = negative(1, 0) = -1.0;
+  bad.extraAffinity = std::make_shared<const Eigen::MatrixXd>(negative);
+  EXPECT_THROW(coseg::initialCoSegmentation(f.view(), bad), coseg::InvalidInput);
 }
 
 TEST(InitialCoSegmentation, RejectsBadInput) {
