@@ -22,7 +22,9 @@
 //            default refinement: initial -> final accuracy, and in brackets
 //            the final labelling's consistency under the maps; `pick` keeps
 //            the most consistent G. FMAP_GAMMAS lists the G (default
-//            0,3,10,30; 0 = the defaults).
+//            0,3,10,30; 0 = the defaults). FMAP_MIN > 0 keeps, per pair of
+//            shapes, only each patch's best match, when it takes at least
+//            that share of the patch.
 //
 // usage: bench_fmap PSB_DIR CATEGORIES(comma) [BASIS=30] [MU=0.01] [MAX_SHAPES=0]
 #include <Eigen/Cholesky>
@@ -247,6 +249,7 @@ int main(int argc, char** argv) {
       }
       pc[j] = basis[j].phi.transpose() * basis[j].mass.asDiagonal() * toVertices(set.meshes[j], prepared[j].graph.area, ind);
     }
+    const double minShare = std::getenv("FMAP_MIN") ? std::atof(std::getenv("FMAP_MIN")) : 0.0;
     Eigen::MatrixXd W = Eigen::MatrixXd::Zero(P, P);
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
@@ -256,7 +259,13 @@ int main(int argc, char** argv) {
         Eigen::MatrixXd O = pc[i].topRows(bb).transpose() * maps[j][i] * pc[j].topRows(bb);
         for (Eigen::Index p = 0; p < O.cols(); ++p)
           for (Eigen::Index q = 0; q < O.rows(); ++q) {
-            const double share = std::max(0.0, O(q, p)) / std::max(parea[j][p], 1e-12);
+            double share = std::max(0.0, O(q, p)) / std::max(parea[j][p], 1e-12);
+            // FMAP_MIN: keep only p's best match on shape i, when it takes at least this share.
+            if (minShare > 0) {
+              Eigen::Index top;
+              O.col(p).maxCoeff(&top);
+              if (q != top || share < minShare) share = 0;
+            }
             W(first[i] + q, first[j] + p) += 0.5 * share / (n - 1);
             W(first[j] + p, first[i] + q) += 0.5 * share / (n - 1);
           }
