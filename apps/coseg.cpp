@@ -142,7 +142,7 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   if (!gt.empty()) {
     truth = loadGroundTruthFor(gt, names, meshes);
     scorer = [&](const std::vector<Eigen::VectorXi>& labels) {
-      return scoreTriangleLabels(meshes, truth, labels, names).accuracy;
+      return setAccuracy(meshes, truth, labels);
     };
   }
   Progress progress(quiet);

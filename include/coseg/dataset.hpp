@@ -65,4 +65,10 @@ SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<
                              const std::vector<Eigen::VectorXi>& triangleLabels,
                              const std::vector<std::string>& names = {}, bool cutDiscrepancy = false);
 
+/// scoreTriangleLabels(meshes, truth, triangleLabels).accuracy (Eq. 8, one
+/// mapping for the set), computing nothing else: the scorer that `coseg run
+/// --gt` and `coseg bench` call at every refinement iteration.
+double setAccuracy(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
+                   const std::vector<Eigen::VectorXi>& triangleLabels);
+
 }  // namespace coseg

@@ -190,6 +190,11 @@ struct EvaluateOptions {
   /// time: about as long as loading the mesh).
   bool cutDiscrepancy = true;
   CutDiscrepancyOptions cut;
+  /// Only the set mapping and Eq. 8's accuracy (SetScore::accuracy and each
+  /// shape's accuracy); every other measure is NaN. What a scorer called at
+  /// every refinement iteration needs: on PSB Chair the full set of
+  /// measures took a fifth of `coseg run --gt`'s time.
+  bool accuracyOnly = false;
 };
 
 /// The scores of a set. Every measure is the plain mean over the scored

@@ -157,6 +157,12 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
     score.scoredArea = overlaps[s].totalArea;
     try {
       score.accuracy = accuracy(shape.area, shape.truth, shape.predicted, result.mapping);
+      if (options.accuracyOnly) {
+        score.accuracyPerShape = score.randIndexError = score.cutDiscrepancy = kNaN;
+        score.hammingRm = score.hammingRf = score.hamming = score.gce = score.lce = kNaN;
+        result.shapes[s] = score;
+        return;
+      }
       score.accuracyPerShape = accuracyPerShape(shape.area, shape.truth, shape.predicted);
       score.randIndexError = randIndexError(shape.area, shape.truth, shape.predicted);
       const HammingDistance h = hammingDistance(shape.area, shape.truth, shape.predicted);

@@ -83,8 +83,8 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     RunOptions run = options.run;
     run.clusters = set.labelCount;
     CoSegmentation result = coSegment(
-        set.meshes, run, [&](const std::vector<Eigen::VectorXi>& l) { return score(l).accuracy; }, progress,
-        set.meshFiles);
+        set.meshes, run, [&](const std::vector<Eigen::VectorXi>& l) { return setAccuracy(set.meshes, set.truth, l); },
+        progress, set.meshFiles);
     const SetScore final = score(result.labels);
     BenchResult r;
     r.category = category;

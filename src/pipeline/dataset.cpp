@@ -43,11 +43,14 @@ std::vector<Eigen::VectorXi> loadGroundTruthFor(const std::string& gtDir, const 
   return truth;
 }
 
-SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
-                             const std::vector<Eigen::VectorXi>& triangleLabels, const std::vector<std::string>& names,
-                             bool cutDiscrepancy) {
+namespace {
+// The per-input-face view of per-triangle labelings that evaluateSet scores.
+std::vector<ShapeLabels> shapeLabels(const char* caller, const std::vector<Mesh>& meshes,
+                                     const std::vector<Eigen::VectorXi>& truth,
+                                     const std::vector<Eigen::VectorXi>& triangleLabels,
+                                     const std::vector<std::string>& names) {
   if (truth.size() != meshes.size() || triangleLabels.size() != meshes.size())
-    throw InvalidInput("scoreTriangleLabels: " + std::to_string(meshes.size()) + " meshes, " +
+    throw InvalidInput(std::string(caller) + ": " + std::to_string(meshes.size()) + " meshes, " +
                        std::to_string(truth.size()) + " truths, " + std::to_string(triangleLabels.size()) + " labelings");
   std::vector<ShapeLabels> shapes(meshes.size());
   for (size_t i = 0; i < meshes.size(); ++i) {
@@ -57,9 +60,24 @@ SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<
     shapes[i].truth = truth[i];
     shapes[i].predicted = toInputFaces(meshes[i], triangleLabels[i]);
   }
+  return shapes;
+}
+}  // namespace
+
+SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
+                             const std::vector<Eigen::VectorXi>& triangleLabels, const std::vector<std::string>& names,
+                             bool cutDiscrepancy) {
   EvaluateOptions options;
   options.cutDiscrepancy = cutDiscrepancy;
-  return evaluateSet(shapes, options);
+  return evaluateSet(shapeLabels("scoreTriangleLabels", meshes, truth, triangleLabels, names), options);
+}
+
+double setAccuracy(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
+                   const std::vector<Eigen::VectorXi>& triangleLabels) {
+  EvaluateOptions options;
+  options.cutDiscrepancy = false;
+  options.accuracyOnly = true;
+  return evaluateSet(shapeLabels("setAccuracy", meshes, truth, triangleLabels, {}), options).accuracy;
 }
 
 namespace {

@@ -393,6 +393,27 @@ TEST(EvaluateSet, OneMappingForTheSet) {
   EXPECT_TRUE(std::isnan(s.shapes[0].cutDiscrepancy));
 }
 
+// The same set with accuracyOnly: the same mapping and Eq. 8 accuracies,
+// and nothing else computed.
+TEST(EvaluateSet, AccuracyOnlyKeepsTheMappingAndTheAccuracy) {
+  std::vector<ShapeLabels> set;
+  set.push_back(shape("A", vecd({1, 1, 1}), veci({0, 0, 1}), veci({0, 0, 1})));
+  set.push_back(shape("B", vecd({1, 1, 1}), veci({0, 1, 1}), veci({1, 1, 0})));
+  set.push_back(shape("C", vecd({1, 1}), veci({0, 1, 1}), veci({0, 1})));  // sizes differ
+  EvaluateOptions options;
+  options.accuracyOnly = true;
+  const SetScore s = evaluateSet(set, options);
+  EXPECT_EQ(s.mapping, (std::vector<int>{0, 1}));
+  EXPECT_NEAR(s.shapes[1].accuracy, 1.0 / 3.0, 1e-15);
+  EXPECT_NEAR(s.accuracy, 2.0 / 3.0, 1e-15);
+  EXPECT_EQ(s.scoredCount, 2);
+  EXPECT_EQ(s.failedCount, 1);
+  EXPECT_TRUE(std::isnan(s.accuracyPerShape));
+  EXPECT_TRUE(std::isnan(s.randIndexError));
+  EXPECT_TRUE(std::isnan(s.gce));
+  EXPECT_TRUE(std::isnan(s.hamming));
+}
+
 // Shape A of area 2000 prefers the swap (p = 1 - t); B and C of area 2 prefer
 // the identity. Normalized by each shape's area, identity wins 2 : 1 (raw
 // areas would pick the swap): A scores 0, B and C 1 -> set accuracy 2/3.

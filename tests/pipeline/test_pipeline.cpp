@@ -17,15 +17,6 @@
 
 using namespace coseg;
 
-namespace {
-
-double setAccuracy(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
-                   const std::vector<Eigen::VectorXi>& triangleLabels) {
-  return scoreTriangleLabels(meshes, truth, triangleLabels).accuracy;
-}
-
-}  // namespace
-
 class SyntheticFamily : public ::testing::TestWithParam<SyntheticKind> {};
 
 TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
@@ -179,6 +170,12 @@ TEST(Pipeline, RealCupSubset) {
   const auto r = coSegment(set.meshes, o);
   const double acc = setAccuracy(set.meshes, set.truth, r.labels);
   std::cout << "Cup x6: accuracy " << acc << "\n";
+  // The per-iteration scorer gives what the full scoring gives, for the
+  // final and the initial labels (which differ).
+  EXPECT_DOUBLE_EQ(acc, scoreTriangleLabels(set.meshes, set.truth, r.labels).accuracy);
+  EXPECT_DOUBLE_EQ(setAccuracy(set.meshes, set.truth, r.initialLabels),
+                   scoreTriangleLabels(set.meshes, set.truth, r.initialLabels).accuracy);
+  EXPECT_THROW(setAccuracy(set.meshes, {}, r.labels), InvalidInput);
   // Measured 0.989 with the defaults of 2026-12-16, session 3 (0.815 with
   // those of the session before, 0.955 with those of 2026-12-14).
   EXPECT_GE(acc, 0.93);
