@@ -219,17 +219,19 @@ int main(int argc, char** argv) {
       truth[i].resize(set.meshes[i].triangleCount());
       for (int t = 0; t < set.meshes[i].triangleCount(); ++t) truth[i][t] = set.truth[i][set.meshes[i].inputFace[t]];
     }
-    const double loo = scoreTriangleLabels(set.meshes, set.truth, carry(truth, set.labelCount)).accuracy;
+    const double loo = setAccuracy(set.meshes, set.truth, carry(truth, set.labelCount));
     const CoSegmentation def = coSegmentPrepared(set.meshes, prepared, o);
-    const double defAcc = scoreTriangleLabels(set.meshes, set.truth, def.labels).accuracy;
+    const double defAcc = setAccuracy(set.meshes, set.truth, def.labels);
+    // How far a labelling survives being carried by the maps: `carried`
+    // scored against `labels` itself.
+    auto consistency = [&](const std::vector<Eigen::VectorXi>& labels, const std::vector<Eigen::VectorXi>& carried) {
+      std::vector<Eigen::VectorXi> asTruth(n);
+      for (int i = 0; i < n; ++i) asTruth[i] = toInputFaces(set.meshes[i], labels[i]);
+      return setAccuracy(set.meshes, asTruth, carried);
+    };
     const std::vector<Eigen::VectorXi> fromR = carry(def.labels, o.clusters);
-    std::vector<Eigen::VectorXi> rAsTruth(n);
-    for (int i = 0; i < n; ++i) {
-      rAsTruth[i].resize(set.meshes[i].inputFaceCount);
-      for (int t = 0; t < set.meshes[i].triangleCount(); ++t) rAsTruth[i][set.meshes[i].inputFace[t]] = def.labels[i][t];
-    }
-    const double rr = scoreTriangleLabels(set.meshes, rAsTruth, fromR).accuracy;
-    const double rt = scoreTriangleLabels(set.meshes, set.truth, fromR).accuracy;
+    const double rr = consistency(def.labels, fromR);
+    const double rt = setAccuracy(set.meshes, set.truth, fromR);
     // Patch correspondences: across shapes, the share of patch p (shape j)
     // that the map carries onto patch q (shape i), symmetrized and averaged
     // over the other shapes; added, times gamma, to the initial stage's
@@ -270,15 +272,9 @@ int main(int argc, char** argv) {
             W(first[j] + p, first[i] + q) += 0.5 * share / (n - 1);
           }
       }
-    // How far a labelling survives being carried by the maps (against itself).
-    auto consistency = [&](const std::vector<Eigen::VectorXi>& labels) {
-      std::vector<Eigen::VectorXi> asTruth(n);
-      for (int i = 0; i < n; ++i) {
-        asTruth[i].resize(set.meshes[i].inputFaceCount);
-        for (int t = 0; t < set.meshes[i].triangleCount(); ++t) asTruth[i][set.meshes[i].inputFace[t]] = labels[i][t];
-      }
-      return scoreTriangleLabels(set.meshes, asTruth, carry(labels, o.clusters)).accuracy;
-    };
+    std::vector<InitialShape> is(n);
+    for (int i = 0; i < n; ++i)
+      is[i] = InitialShape{&prepared[i].graph.area, &prepared[i].descriptors, &prepared[i].patches, &prepared[i].graph};
     double bestCons = -1, bestAcc = 0;
     std::string line;
     const char* gammaEnv = std::getenv("FMAP_GAMMAS");
@@ -287,18 +283,15 @@ int main(int argc, char** argv) {
     int gi = 0;
     while (std::getline(gs, g, ',') && gi < static_cast<int>(sumG.size())) {
       const double gamma = std::atof(g.c_str());
-      std::vector<InitialShape> is(n);
-      for (int i = 0; i < n; ++i)
-        is[i] = InitialShape{&prepared[i].graph.area, &prepared[i].descriptors, &prepared[i].patches, &prepared[i].graph};
       InitialOptions io = o.initial;
       io.clusters = o.clusters;
       io.seed = o.seed;
       if (gamma > 0) io.extraAffinity = std::make_shared<const Eigen::MatrixXd>(gamma * W);
       const std::vector<Eigen::VectorXi> start = initialCoSegmentation(is, io).labels;
-      const double ji = scoreTriangleLabels(set.meshes, set.truth, start).accuracy;
+      const double ji = setAccuracy(set.meshes, set.truth, start);
       const RefineResult jr = refinePrepared(prepared, start, o);
-      const double jf = scoreTriangleLabels(set.meshes, set.truth, jr.labels).accuracy;
-      const double cons = consistency(jr.labels);
+      const double jf = setAccuracy(set.meshes, set.truth, jr.labels);
+      const double cons = consistency(jr.labels, carry(jr.labels, o.clusters));
       if (cons > bestCons) bestCons = cons, bestAcc = jf;
       char buf[80];
       std::snprintf(buf, sizeof buf, "  g%s %5.1f -> %5.1f (%4.1f)", g.c_str(), 100 * ji, 100 * jf, 100 * cons);

@@ -193,7 +193,7 @@ struct EvaluateOptions {
   /// Only the set mapping and Eq. 8's accuracy (SetScore::accuracy and each
   /// shape's accuracy); every other measure is NaN. What a scorer called at
   /// every refinement iteration needs: on PSB Chair the full set of
-  /// measures took a fifth of `coseg run --gt`'s time.
+  /// measures took a third of `coseg bench`'s time (30.9 s -> 20.6 s).
   bool accuracyOnly = false;
 };
 

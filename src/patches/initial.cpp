@@ -374,7 +374,10 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
       W(i, j) += a;
       W(j, i) += a;
     }
-    if (o.extraAffinity) W += *o.extraAffinity, W.diagonal().setZero();
+    if (o.extraAffinity) {
+      W += *o.extraAffinity;
+      W.diagonal().setZero();
+    }
     eig = normalizedLaplacianEigenpairs(W, wanted, eigenOptions);
     if (over > K) denseAffinity = std::move(W);
   } else {

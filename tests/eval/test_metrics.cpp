@@ -371,13 +371,17 @@ ShapeLabels shape(const std::string& name, Eigen::VectorXd a, Eigen::VectorXi t,
 // Under the identity, A scores 1 and B 1/3 (only face 2 right); B's own best
 // mapping is the swap (1 + 1 = 2 of 3). Set accuracy = (1 + 1/3)/2 = 2/3,
 // per-shape accuracy = (1 + 2/3)/2 = 5/6.
-TEST(EvaluateSet, OneMappingForTheSet) {
+std::vector<ShapeLabels> oneMappingSet() {
   std::vector<ShapeLabels> set;
   set.push_back(shape("A", vecd({1, 1, 1}), veci({0, 0, 1}), veci({0, 0, 1})));
   set.push_back(shape("B", vecd({1, 1, 1}), veci({0, 1, 1}), veci({1, 1, 0})));
   set.push_back(shape("C", vecd({1, 1}), veci({0, 1, 1}), veci({0, 1})));  // sizes differ
+  return set;
+}
+
+TEST(EvaluateSet, OneMappingForTheSet) {
   EvaluateOptions options;
-  const SetScore s = evaluateSet(set, options);
+  const SetScore s = evaluateSet(oneMappingSet(), options);
   EXPECT_EQ(s.mapping, (std::vector<int>{0, 1}));
   ASSERT_EQ(s.shapes.size(), 3u);
   EXPECT_NEAR(s.shapes[0].accuracy, 1.0, 1e-15);
@@ -396,13 +400,9 @@ TEST(EvaluateSet, OneMappingForTheSet) {
 // The same set with accuracyOnly: the same mapping and Eq. 8 accuracies,
 // and nothing else computed.
 TEST(EvaluateSet, AccuracyOnlyKeepsTheMappingAndTheAccuracy) {
-  std::vector<ShapeLabels> set;
-  set.push_back(shape("A", vecd({1, 1, 1}), veci({0, 0, 1}), veci({0, 0, 1})));
-  set.push_back(shape("B", vecd({1, 1, 1}), veci({0, 1, 1}), veci({1, 1, 0})));
-  set.push_back(shape("C", vecd({1, 1}), veci({0, 1, 1}), veci({0, 1})));  // sizes differ
   EvaluateOptions options;
   options.accuracyOnly = true;
-  const SetScore s = evaluateSet(set, options);
+  const SetScore s = evaluateSet(oneMappingSet(), options);
   EXPECT_EQ(s.mapping, (std::vector<int>{0, 1}));
   EXPECT_NEAR(s.shapes[1].accuracy, 1.0 / 3.0, 1e-15);
   EXPECT_NEAR(s.accuracy, 2.0 / 3.0, 1e-15);
