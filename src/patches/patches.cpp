@@ -16,7 +16,7 @@
 #include "coseg/errors.hpp"
 #include "coseg/spectral.hpp"
 #include "patches/fuzzy_cut.hpp"
-#include "patches/random.hpp"
+#include "coseg/random.hpp"
 
 namespace coseg {
 namespace {
@@ -105,7 +105,7 @@ int growSuperFaces(const DualGraph& g, const std::vector<int>& faces, int count,
     }
   };
 
-  SplitMix64 rng(seed);
+  random::SplitMix64 rng(seed);
   seeds.push_back(faces[rng.below(static_cast<uint64_t>(n))]);
   relax({seeds[0]}, {0});
   while (static_cast<int>(seeds.size()) < count) {
@@ -325,7 +325,7 @@ OverSegmentation overSegment(const Mesh& mesh, const DualGraph& g, const OverSeg
       continue;
     }
     const int superCount = std::max(k, static_cast<int>(std::lround(o.superFaces * compArea[c] / liveArea)));
-    const int regions = growSuperFaces(g, faces, superCount, step, deriveSeed(o.seed, 2 * c), superOf, dist);
+    const int regions = growSuperFaces(g, faces, superCount, step, random::SplitMix64::seedFor(o.seed, 2 * c), superOf, dist);
     std::vector<int> patchOfRegion(regions);
     if (regions <= k) {
       std::iota(patchOfRegion.begin(), patchOfRegion.end(), 0);
@@ -350,7 +350,7 @@ OverSegmentation overSegment(const Mesh& mesh, const DualGraph& g, const OverSeg
       NormalizedCutOptions nco;
       nco.kmeans.restarts = o.kmeansRestarts;
       nco.degreeWeightedKMeans = true;
-      nco.kmeans.seed = deriveSeed(o.seed, 2 * c + 1);
+      nco.kmeans.seed = random::SplitMix64::seedFor(o.seed, 2 * c + 1);
       Eigen::VectorXi cl = normalizedCutClusters(W, k, nco);
       for (int r = 0; r < regions; ++r) patchOfRegion[r] = cl[r];
     }

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "coseg/errors.hpp"
-#include "patches/random.hpp"
+#include "coseg/random.hpp"
 
 namespace coseg {
 namespace {
@@ -181,7 +181,7 @@ SpectralEigenpairs lanczosWithGuard(Op& op, Index n, int k, Index nev, const Spe
     const double bar = sorted[std::min<std::size_t>(k, sorted.size()) - 1] - 1e-9;
 
     MatrixXd V(n, m), MV(n, m);
-    SplitMix64 rng(0x5EEDull + static_cast<uint64_t>(round));
+    random::SplitMix64 rng(random::salt::kSpectralStart + static_cast<uint64_t>(round));
     VectorXd v(n);
     for (Index i = 0; i < n; ++i) v[i] = rng.uniform() - 0.5;
     Index built = 0;
@@ -303,7 +303,7 @@ double squaredDistance(const MatrixXd& points, Index row, const MatrixXd& center
 KMeansResult kMeansOnce(const MatrixXd& X, int k, const VectorXd& w, const KMeansOptions& options,
                         uint64_t seed) {
   const Index n = X.rows();
-  SplitMix64 rng(seed);
+  random::SplitMix64 rng(seed);
   MatrixXd centers(k, X.cols());
   // k-means++ seeding: each next centre drawn with probability ~ w * D^2.
   VectorXd best(n);
@@ -403,7 +403,7 @@ KMeansResult kMeans(const MatrixXd& points, int k, const VectorXd* weights, cons
   const int restarts = std::max(1, options.restarts);
   std::vector<KMeansResult> runs(restarts);
   tbb::parallel_for(0, restarts, [&](int r) {
-    runs[r] = kMeansOnce(points, k, w, options, deriveSeed(options.seed, static_cast<uint64_t>(r)));
+    runs[r] = kMeansOnce(points, k, w, options, random::SplitMix64::seedFor(options.seed, static_cast<uint64_t>(r)));
   });
   int bestRun = 0;
   for (int r = 1; r < restarts; ++r)

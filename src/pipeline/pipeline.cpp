@@ -16,7 +16,7 @@
 #include "coseg/describe_io.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
-#include "refine/random.hpp"
+#include "coseg/random.hpp"
 
 namespace coseg {
 namespace fs = std::filesystem;
@@ -251,7 +251,7 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
   const int runs = options.restarts;  // >= 1 (validate)
   double bestCrease = -1;
   for (int r = 0; r < runs; ++r) {
-    const uint64_t seed = r == 0 ? options.seed : detail::deriveSeed(options.seed, 0xC0DE0000ull + static_cast<uint64_t>(r));
+    const uint64_t seed = r == 0 ? options.seed : random::deriveSeed(options.seed, random::salt::kRestart + static_cast<uint64_t>(r));
     const std::string suffix = runs > 1 ? " " + std::to_string(r + 1) + "/" + std::to_string(runs) : "";
     auto a = std::chrono::steady_clock::now();
     if (progress) progress("initial" + suffix, 0, 1);

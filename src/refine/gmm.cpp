@@ -11,7 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "coseg/errors.hpp"
-#include "refine/random.hpp"
+#include "coseg/random.hpp"
 
 namespace coseg {
 namespace {
@@ -113,7 +113,7 @@ void rowLogSumExp(Eigen::Ref<Eigen::MatrixXd> logp, Eigen::Ref<Eigen::VectorXd> 
 /// nearest centre already chosen. Stops early when every point coincides with
 /// a centre (fewer distinct points than components).
 std::vector<Eigen::Index> kmeansPlusPlus(const Eigen::MatrixXd& X, const Eigen::VectorXd& w, int components,
-                                         detail::Random& random) {
+                                         random::Random& random) {
   const Eigen::Index n = X.rows();
   std::vector<Eigen::Index> centers;
   auto draw = [&](const Eigen::VectorXd& mass) -> Eigen::Index {
@@ -153,7 +153,7 @@ class EmFitter {
       : X_(X), w_(w), ridge_(ridge), options_(options), totalWeight_(w.sum()) {}
 
   FitResult run(std::uint64_t seed) const {
-    detail::Random random(seed);
+    random::Random random(random::mixSeed(seed));
     const std::vector<Eigen::Index> centers = kmeansPlusPlus(X_, w_, options_.components, random);
     const Eigen::Index k = static_cast<Eigen::Index>(centers.size());
     // Hard assignment to the nearest centre starts EM (the first M-step).
@@ -330,7 +330,7 @@ GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::Vect
   std::vector<Eigen::Index> sampleRow;
   const double total = w.sum();
   if (options.maxSamples > 0 && static_cast<Eigen::Index>(rows.size()) > options.maxSamples) {
-    detail::Random random(detail::deriveSeed(options.seed, 0x5A3B1E));
+    random::Random random(random::mixSeed(random::deriveSeed(options.seed, random::salt::kGmmSubsample)));
     const double step = total / options.maxSamples;
     double next = random.uniform() * step;
     double acc = 0.0;
@@ -375,7 +375,7 @@ GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::Vect
   EmFitter fitter(samples, weights, ridge, local);
   std::vector<FitResult> results(options.restarts);
   tbb::parallel_for(0, options.restarts,
-                    [&](int r) { results[r] = fitter.run(detail::deriveSeed(options.seed, 1 + r)); });
+                    [&](int r) { results[r] = fitter.run(random::deriveSeed(options.seed, random::salt::kGmmRestart + r)); });
   int best = 0;
   for (int r = 1; r < options.restarts; ++r)
     if (results[r].logLikelihood > results[best].logLikelihood) best = r;

@@ -11,7 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "coseg/errors.hpp"
-#include "refine/random.hpp"
+#include "coseg/random.hpp"
 
 namespace coseg {
 namespace {
@@ -431,7 +431,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
             if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) rows.X.row(row++) -= offset[j].row(s);
       }
       GmmOptions g = options.gmm;
-      g.seed = detail::deriveSeed(detail::deriveSeed(options.seed, 0x5B117ull + static_cast<std::uint64_t>(round)),
+      g.seed = random::deriveSeed(random::deriveSeed(options.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
                                   static_cast<std::uint64_t>(pass.active[j]));
       g.components = 1;
       const GaussianMixture one = GaussianMixture::fit(rows.X, rows.w, g);
@@ -509,7 +509,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   auto runPass = [&](std::vector<Eigen::VectorXi> start, int iterations, std::uint64_t salt, bool withContext = false) {
     Pass pass;
     pass.labels = std::move(start);
-    const std::uint64_t base = salt == 0 ? options.seed : detail::deriveSeed(options.seed, 0x5EED0000ull + salt);
+    const std::uint64_t base = salt == 0 ? options.seed : random::deriveSeed(options.seed, random::salt::kTrialPass + salt);
     std::vector<bool> dropped(clusters, false);
     for (int iteration = 0; iteration < iterations; ++iteration) {
       // 1. One GMM per cluster on its faces (of positive area) across the set,
@@ -546,7 +546,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
         }
         GmmOptions gmm = options.gmm;
         if (!context.empty()) gmm.columnFloor = contextFloor;
-        gmm.seed = detail::deriveSeed(detail::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
+        gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
                                       static_cast<std::uint64_t>(c));
         models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
       });
@@ -715,7 +715,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // The label-context pass (RefineOptions::contextWeight), from the settled labels.
   if (useContext && !current.records.empty() &&
       !(scorer && current.records.back().accuracy >= options.accuracyTarget)) {
-    current = runPass(current.labels, options.maxIterations, 0xC0417E87ull, true);
+    current = runPass(current.labels, options.maxIterations, random::salt::kContextPass, true);
     result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
   }
   result.labels = std::move(current.labels);

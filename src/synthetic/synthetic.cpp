@@ -13,6 +13,7 @@
 #include <random>
 
 #include "coseg/errors.hpp"
+#include "coseg/random.hpp"
 #include "synthetic/implicit_mesher.hpp"
 
 namespace coseg {
@@ -24,28 +25,7 @@ using synthetic_detail::IndexedMesh;
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Portable randomness: std::mt19937_64's output is fixed by the standard, and
-// the mapping to doubles is ours (the standard distributions are not
-// bit-identical across standard libraries).
-class Random {
- public:
-  explicit Random(uint64_t seed) : engine_(seed) {}
-  /// Uniform in [0, 1).
-  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  double logUniform(double lo, double hi) { return lo * std::exp(std::log(hi / lo) * uniform()); }
-  bool coin() { return (engine_() >> 63) != 0; }
-
- private:
-  std::mt19937_64 engine_;
-};
-
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using random::Random;
 
 // ---------------------------------------------------------------------------
 // Implicit primitives: (near-)signed distances, negative inside.
@@ -521,7 +501,7 @@ void validate(const SyntheticOptions& o) {
 
 LabeledMesh makeMember(const SyntheticOptions& options, int index) {
   const std::string name = syntheticKindName(options.kind) + "_" + (index < 10 ? "0" : "") + std::to_string(index);
-  Random rng(splitmix64(options.seed ^ splitmix64(static_cast<uint64_t>(index) + 1)));
+  Random rng(random::mixSeed(options.seed ^ random::mixSeed(static_cast<uint64_t>(index) + 1)));
   // Draw order is fixed: face target, scale, rotation, marching grid rotation, then the shape.
   int target = static_cast<int>(std::lround(rng.logUniform(options.minFaces, options.maxFaces)));
   target = std::clamp(target, options.minFaces, options.maxFaces);
