@@ -28,15 +28,13 @@
 ///
 /// Clustering: the k smallest eigenvectors of (D - W) v = lambda D v
 /// (spectral.hpp), rows normalized, k-means++ with `kmeansRestarts` restarts.
-/// With `areaWeighted`, W_ij = a_i a_j A_ij where a_i is the patch's share of
-/// its shape's area times the patch count of that shape (mean 1), so that a
-/// big patch weighs like the many small ones that would cover it.
+/// k and the seed come from CommonOptions.
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <vector>
 
+#include "coseg/common_options.hpp"
 #include "coseg/descriptors.hpp"
 #include "coseg/patches.hpp"
 
@@ -50,28 +48,13 @@ struct InitialShape {
   const FaceDescriptors* descriptors = nullptr;
   /// The shape's over-segmentation.
   const OverSegmentation* patches = nullptr;
-  /// The shape's dual graph, for InitialOptions::adjacency (a shape without
-  /// one gets no adjacency terms).
-  const DualGraph* graph = nullptr;
 };
 
 struct InitialOptions {
-  /// k, the number of clusters (about the number of semantic parts).
-  /// 0: chosen by the largest gap lambda_{k} - lambda_{k-1} among k = 2..10
-  /// (a heuristic that over-splits with local scaling: pass k where known).
-  int clusters = 0;
   /// Weights by DescriptorKind: AGD, CF, SDF, SC, HKS, Extra. The paper
-  /// (section 6) uses (0.7, 0.7, 0.3, 0.3) for its four; the defaults keep
-  /// its AGD and SDF weights, drop the conformal factor and the shape
-  /// contexts in both stages (RefineOptions::weights), and add the heat
-  /// kernel signature (beyond the paper) at 0.5. CF and SC tell the inside
-  /// of a thin wall from its outside (the two clusters of the Cup category
-  /// came out as inner vs outer surface), which no semantic part follows:
-  /// without them the PSB mean accuracy rose from 63.9% to 69.2% (round 5);
-  /// the HKS then lifts it to 73.3% (round 7 of docs/tuning.md).
-  /// Round 9 dropped the AGD here as well (PSB mean 75.6% -> 77.9%; Human
-  /// 66% -> 79%): with the HKS, whose large scales carry the same
-  /// centre-to-extremity information, the AGD's bands only split limbs.
+  /// (section 6) gives (0.7, 0.7, 0.3, 0.3) to its four; the defaults keep
+  /// the SDF, drop AGD, CF and SC, and add the heat kernel signature
+  /// (docs/defaults.md).
   std::array<double, kDescriptorKinds> weights = {0.0, 0.0, 0.3, 0.0, 0.5, 0.3};
   /// Histogram bins per descriptor column.
   int bins = 16;
@@ -83,38 +66,8 @@ struct InitialOptions {
   int denseLimit = 4000;
   /// Neighbours kept per patch in the sparse affinity.
   int neighbors = 30;
-  /// Local-scaling neighbour for sigma_i; 0 = one global sigma (median).
+  /// Local-scaling neighbour for sigma_i; 0 = one global sigma (the median, Eq. 3 as written).
   int scaleNeighbor = 7;
-  /// Weight patches by area in the normalized cut (see above).
-  bool areaWeighted = false;
-  /// Factor on the affinity of two patches of the same shape (in [0, 1]);
-  /// 1 = Eq. 3 as it is.
-  double sameShapeAffinity = 1.0;
-  /// Over-clustering: the spectral step makes round(overCluster * k)
-  /// clusters (>= k), then merges, greedily, the pair whose merge gives the
-  /// least k-way normalized cut (sum over clusters of cut / volume) until k
-  /// remain. 1 = plain normalized cuts into k.
-  double overCluster = 1.0;
-  /// Weight of the adjacency of two patches of the same shape, added to
-  /// their affinity: adjacency * b_pq^2, b_pq the length-weighted mean over
-  /// their shared boundary of 1 / (1 + D(e)) (patches.hpp's edge affinity
-  /// over the edge length): near 1 across smooth surface, near 0 along a
-  /// concave crease. It ties the patches of one part together where they
-  /// meet smoothly. 0 = Eq. 3 alone (the default). Measured on PSB
-  /// (docs/tuning.md round 8, with the round-8 refinement): at 2 the initial
-  /// accuracy rises from 60.3% to 64.6%, but the final one falls from 76.3%
-  /// to 75.8% (mean of seeds 1-3; Ant 76.5% -> 66.4% at every seed).
-  double adjacency = 0.0;
-  /// Standardize every descriptor column on each shape (area-weighted mean
-  /// 0, deviation 1) before the set-wide ranges and histograms, as the
-  /// refinement does (RefineOptions::standardizePerShape).
-  bool standardizePerShape = false;
-  /// Optional n x n affinity (n = the patches of all shapes, shape by shape
-  /// in input order, each shape's in patch-id order), symmetric, finite and
-  /// >= 0, added to Eq. 3's affinity (e.g. patch correspondences carried
-  /// by functional maps; bench/pipeline/bench_fmap.cpp). Null = none.
-  std::shared_ptr<const Eigen::MatrixXd> extraAffinity;
-  uint64_t seed = 1;
 };
 
 struct InitialResult {
@@ -122,14 +75,18 @@ struct InitialResult {
   std::vector<Eigen::VectorXi> labels;
   /// Per shape, per patch: the cluster in [0, k).
   std::vector<Eigen::VectorXi> patchCluster;
-  /// The k used (options.clusters or the eigengap choice).
+  /// The k used (CommonOptions::clusters, or the eigengap's choice where it is 0).
   int clusters = 0;
 };
 
-/// Clusters the patches of all shapes.
+/// Clusters the patches of all shapes into common.clusters clusters (0: the
+/// k of the largest eigengap among 2..10, a heuristic that over-splits with
+/// local scaling), seeded by common.seed.
 /// \throw InvalidInput on missing pointers, size mismatches, differing
-///        descriptor columns, non-finite values or bad options.
-InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, const InitialOptions& options = {});
+///        descriptor columns, non-finite values, bad options, or more
+///        clusters than patches.
+InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, const CommonOptions& common,
+                                    const InitialOptions& options = {});
 
 /// The exact 1-D earth mover's distance between two histograms on the same
 /// equal bins (each normalized to sum 1 first; ground distance 1 between

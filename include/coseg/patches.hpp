@@ -63,7 +63,6 @@ struct OverSegmentationOptions {
   double minPatchArea = 0.15;
   /// k-means restarts of the spectral step.
   int kmeansRestarts = 4;
-  uint64_t seed = 1;
 };
 
 struct OverSegmentation {
@@ -73,10 +72,12 @@ struct OverSegmentation {
   int patchCount = 0;
 };
 
-/// Over-segments `mesh` into connected patches.
+/// Over-segments `mesh` into connected patches; `seed` seeds its super-face
+/// growing and k-means (the pipeline gives shape i the run's seed + i).
 /// \pre graph == buildDualGraph(mesh).
 /// \throw InvalidInput if the graph does not match the mesh or an option is out of range.
-OverSegmentation overSegment(const Mesh& mesh, const DualGraph& graph, const OverSegmentationOptions& options = {});
+OverSegmentation overSegment(const Mesh& mesh, const DualGraph& graph, const OverSegmentationOptions& options = {},
+                             std::uint64_t seed = 1);
 
 /// The affinity w(e) of every dual edge (graph.edges order), as defined above.
 Eigen::VectorXd dualEdgeAffinity(const DualGraph& graph, const OverSegmentationOptions& options = {});

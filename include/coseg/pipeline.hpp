@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "coseg/common_options.hpp"
 #include "coseg/descriptors.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/initial.hpp"
@@ -21,48 +22,24 @@
 
 namespace coseg {
 
-struct RunOptions {
-  /// k, the number of parts (clusters) to find; required (>= 2).
-  int clusters = 0;
-  /// Seed of every randomized step (k-means restarts, GMM initialization);
-  /// the same inputs and seed give the same labels at any thread count.
-  uint64_t seed = 1;
-  /// Maximum refinement iterations (paper: 5); 0 stops after the initial
-  /// co-segmentation.
-  int iterations = 5;
+/// Everything `coseg run` can set. k, the seed and the iteration count are
+/// the CommonOptions fields; each stage's own knobs are in its options
+/// struct. `coseg run --print-defaults` prints them all (docs/cli.md).
+struct RunOptions : CommonOptions {
   /// Runs of the initial co-segmentation and the refinement, each with its
-  /// own seed (the first with `seed`), of which the one whose final labels
-  /// have the highest crease score (refine.hpp's creaseScore: boundaries on
-  /// concave creases) is kept. 1 = one run. 3 by default (docs/tuning.md
-  /// round 11): PSB mean over seeds 1-3 78.8% (78.8 / 79.0 / 78.6) against
-  /// 78.4% (79.6 / 78.2 / 77.3) with one run, the seed's spread down from
-  /// 2.3 to 0.4 points, and the synthetic animal family 0.86 -> 0.92; the
-  /// initial and refinement stages take 3 times as long.
+  /// own seed (the first with `seed`); the one whose final labels have the
+  /// highest crease score (creaseScore, refine.hpp: boundaries on concave
+  /// creases) is kept. 1 = one run.
   int restarts = 3;
-  /// The initial stage's AGD weight of each restart, in turn (restart r
-  /// takes entry r mod size, in place of initial.weights[Agd]); empty (the
-  /// default) = the same weights for every restart, which then differ by
-  /// their seeds only. {0, 0.7, 0.3} measured (docs/tuning.md round 12, with
-  /// the label context): PSB Chair 85.5% -> 96.4%, but Bust 46.5% -> 44.1%,
-  /// Armadillo 59.1% -> 57.4%, a little lower on 5 more categories, and the
-  /// synthetic animal family 0.92 -> 0.87: not the default.
-  std::vector<double> restartAgdWeights;
   /// Folder for cached descriptors ("" = no cache). A cached file is reused
   /// when the mesh's contents and the descriptor options are unchanged.
   std::string descriptorCache;
   DescriptorOptions descriptors;
   OverSegmentationOptions patches;
-  /// Its `clusters` and `seed` are overwritten from the fields above.
   InitialOptions initial;
-  /// Its `clusters`, `seed` and `maxIterations` are overwritten from above.
-  /// Here dropConstantColumns is false (RefineOptions' own default is true):
-  /// the unused descriptor columns (7 of 13) reach the GMMs as columns of
-  /// zeros, whose ridge gives every cluster a prior for tightness, about
-  /// spreadPrior = 7 (refine.hpp). That exact form measured best on PSB
-  /// (docs/tuning.md round 18): 80.4% / 79.0% at seeds 1 / 2, against
-  /// 80.0% / 76.2% for the explicit spreadPrior = 7 with the columns left
-  /// out (Bearing and Vase lose 16-24 points at seed 2), and 74.3% (one
-  /// restart) with no prior at all.
+  /// The unused descriptor columns reach the GMMs as columns of zeros
+  /// (dropConstantColumns = false), which gives every cluster a prior for
+  /// tightness (docs/defaults.md).
   RefineOptions refine = [] {
     RefineOptions r;
     r.dropConstantColumns = false;
@@ -90,8 +67,6 @@ struct CoSegmentation {
   /// One record per run (RunOptions::restarts), in order.
   struct Restart {
     uint64_t seed = 0;
-    /// The initial stage's AGD weight in this run (RunOptions::restartAgdWeights).
-    double agdWeight = 0;
     /// creaseScore of the run's final labels.
     double crease = 0;
     /// Its last iteration's energy (NaN without iterations).
@@ -116,6 +91,11 @@ struct PreparedShape {
   OverSegmentation patches;
 };
 
+/// Checks a run's options against its meshes, once, before any work: at
+/// least 2 shapes, k >= 2 and no more than the patches and triangles allow,
+/// iterations and restarts in range. \throw InvalidInput naming the flag.
+void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& options);
+
 /// Runs the per-shape stages on every mesh (in parallel, deterministically).
 /// `seconds`, when given, receives the wall time of the graph, descriptor
 /// and patch stages.
@@ -126,8 +106,8 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
 
 /// The iterative refinement alone (paper, section 5) of prepared shapes from
 /// the per-triangle labels `start` (-1 = unlabeled), with options.refine and
-/// options' clusters, seed and iterations (>= 1); what coSegmentPrepared runs
-/// after the initial co-segmentation.
+/// the CommonOptions of `options`; what coSegmentPrepared runs after the
+/// initial co-segmentation.
 RefineResult refinePrepared(const std::vector<PreparedShape>& shapes, const std::vector<Eigen::VectorXi>& start,
                             const RunOptions& options, const SetScorer& scorer = {});
 

@@ -265,7 +265,8 @@ std::vector<PatchBoundary> patchBoundaries(const DualGraph& g, const OverSegment
   return out;
 }
 
-OverSegmentation overSegment(const Mesh& mesh, const DualGraph& g, const OverSegmentationOptions& o) {
+OverSegmentation overSegment(const Mesh& mesh, const DualGraph& g, const OverSegmentationOptions& o,
+                             std::uint64_t seed) {
   validate(mesh, g, o);
   const int nt = g.nodeCount();
   const EdgeTerms terms = edgeTerms(g, o);
@@ -325,7 +326,7 @@ OverSegmentation overSegment(const Mesh& mesh, const DualGraph& g, const OverSeg
       continue;
     }
     const int superCount = std::max(k, static_cast<int>(std::lround(o.superFaces * compArea[c] / liveArea)));
-    const int regions = growSuperFaces(g, faces, superCount, step, random::SplitMix64::seedFor(o.seed, 2 * c), superOf, dist);
+    const int regions = growSuperFaces(g, faces, superCount, step, random::SplitMix64::seedFor(seed, 2 * c), superOf, dist);
     std::vector<int> patchOfRegion(regions);
     if (regions <= k) {
       std::iota(patchOfRegion.begin(), patchOfRegion.end(), 0);
@@ -350,7 +351,7 @@ OverSegmentation overSegment(const Mesh& mesh, const DualGraph& g, const OverSeg
       NormalizedCutOptions nco;
       nco.kmeans.restarts = o.kmeansRestarts;
       nco.degreeWeightedKMeans = true;
-      nco.kmeans.seed = random::SplitMix64::seedFor(o.seed, 2 * c + 1);
+      nco.kmeans.seed = random::SplitMix64::seedFor(seed, 2 * c + 1);
       Eigen::VectorXi cl = normalizedCutClusters(W, k, nco);
       for (int r = 0; r < regions; ++r) patchOfRegion[r] = cl[r];
     }

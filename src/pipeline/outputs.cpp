@@ -79,7 +79,7 @@ void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& 
                                {"active_clusters", it.activeClusters}});
   j["restarts"] = nlohmann::json::array();
   for (const auto& r : result.restarts)
-    j["restarts"].push_back({{"seed", r.seed}, {"agd_weight", r.agdWeight}, {"crease", numberOrNull(r.crease)}, {"energy", numberOrNull(r.energy)}});
+    j["restarts"].push_back({{"seed", r.seed}, {"crease", numberOrNull(r.crease)}, {"energy", numberOrNull(r.energy)}});
   j["chosen_restart"] = result.chosenRestart;
   j["seconds"] = {{"graph", result.seconds.graph},     {"descriptors", result.seconds.descriptors},
                   {"patches", result.seconds.patches}, {"initial", result.seconds.initial},

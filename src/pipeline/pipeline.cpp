@@ -16,7 +16,7 @@
 #include "coseg/describe_io.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
-#include "coseg/random.hpp"
+#include "pipeline/restarts.hpp"
 
 namespace coseg {
 namespace fs = std::filesystem;
@@ -140,17 +140,11 @@ FaceDescriptors cachedDescriptors(const Mesh& mesh, const DualGraph& graph, cons
   return d;
 }
 
-namespace {
-
-void validate(const std::vector<Mesh>& meshes, const RunOptions& options) {
+void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& options) {
   const int n = static_cast<int>(meshes.size());
   if (n < 2) throw InvalidInput("co-segmentation needs at least 2 shapes, got " + std::to_string(n));
-  if (options.clusters < 2)
-    throw InvalidInput("the number of parts k (--clusters) must be at least 2, got " + std::to_string(options.clusters));
-  if (options.iterations < 0) throw InvalidInput("--iterations must be >= 0");
+  validateCommonOptions(options, 2, "coseg run");
   if (options.restarts < 1) throw InvalidInput("--restarts must be >= 1, got " + std::to_string(options.restarts));
-  for (double w : options.restartAgdWeights)
-    if (!(w >= 0) || !std::isfinite(w)) throw InvalidInput("RunOptions.restartAgdWeights: every weight must be finite and >= 0");
   if (options.clusters > options.patches.patches * n)
     throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but " + std::to_string(n) + " shapes of " +
                        std::to_string(options.patches.patches) + " patches give only " +
@@ -160,8 +154,6 @@ void validate(const std::vector<Mesh>& meshes, const RunOptions& options) {
       throw InvalidInput(m.source + ": has " + std::to_string(m.triangleCount()) + " triangles, fewer than k = " +
                          std::to_string(options.clusters));
 }
-
-}  // namespace
 
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
@@ -184,9 +176,7 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
                                               meshFiles.empty() ? std::string() : meshFiles[i], options.descriptorCache);
     td[i] = secondsSince(a);
     a = std::chrono::steady_clock::now();
-    OverSegmentationOptions po = options.patches;
-    po.seed = options.seed + static_cast<uint64_t>(i);
-    shapes[i].patches = overSegment(meshes[i], shapes[i].graph, po);
+    shapes[i].patches = overSegment(meshes[i], shapes[i].graph, options.patches, options.seed + static_cast<uint64_t>(i));
     tp[i] = secondsSince(a);
     if (progress) progress("shapes", ++done, n);
   });
@@ -215,96 +205,23 @@ RefineResult refinePrepared(const std::vector<PreparedShape>& prepared, const st
   for (size_t i = 0; i < prepared.size(); ++i)
     shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
   RefineOptions ro = options.refine;
-  ro.clusters = options.clusters;
-  ro.seed = options.seed;
-  ro.maxIterations = options.iterations;
   ro.columnKinds = prepared[0].descriptors.kinds;
-  return refine(shapes, start, ro, scorer);
+  return refine(shapes, start, options, ro, scorer);
 }
 
 CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                                  const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress) {
-  validate(meshes, options);
-  const int n = static_cast<int>(meshes.size());
-  if (static_cast<int>(prepared.size()) != n)
-    throw InvalidInput("coSegmentPrepared: " + std::to_string(prepared.size()) + " prepared shapes for " +
-                       std::to_string(n) + " meshes");
-  CoSegmentation out;
-  int totalPatches = 0;
-  for (int i = 0; i < n; ++i) {
-    out.patchCounts.push_back(prepared[i].patches.patchCount);
-    totalPatches += prepared[i].patches.patchCount;
-  }
-  if (totalPatches < options.clusters)
-    throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but the shapes have only " +
-                       std::to_string(totalPatches) + " primitive patches in all");
-
-  std::vector<InitialShape> initialShapes(n);
-  std::vector<const DualGraph*> graphs(n);
-  for (int i = 0; i < n; ++i) {
-    initialShapes[i] = InitialShape{&prepared[i].graph.area, &prepared[i].descriptors, &prepared[i].patches, &prepared[i].graph};
-    graphs[i] = &prepared[i].graph;
-  }
-  // Each run: the initial co-segmentation (paper, section 4), then the
-  // iterative multi-label optimization (section 5). With restarts, the run
-  // whose boundaries follow the creases best is kept.
-  const int runs = options.restarts;  // >= 1 (validate)
-  double bestCrease = -1;
-  for (int r = 0; r < runs; ++r) {
-    const uint64_t seed = r == 0 ? options.seed : random::deriveSeed(options.seed, random::salt::kRestart + static_cast<uint64_t>(r));
-    const std::string suffix = runs > 1 ? " " + std::to_string(r + 1) + "/" + std::to_string(runs) : "";
-    auto a = std::chrono::steady_clock::now();
-    if (progress) progress("initial" + suffix, 0, 1);
-    InitialOptions io = options.initial;
-    io.clusters = options.clusters;
-    io.seed = seed;
-    if (!options.restartAgdWeights.empty())
-      io.weights[static_cast<int>(DescriptorKind::Agd)] =
-          options.restartAgdWeights[static_cast<size_t>(r) % options.restartAgdWeights.size()];
-    std::vector<Eigen::VectorXi> initialLabels = initialCoSegmentation(initialShapes, io).labels;
-    out.seconds.initial += secondsSince(a);
-    if (progress) progress("initial" + suffix, 1, 1);
-
-    a = std::chrono::steady_clock::now();
-    std::vector<Eigen::VectorXi> labels;
-    std::vector<IterationRecord> iterations;
-    if (options.iterations > 0) {
-      if (progress) progress("refine" + suffix, 0, 1);
-      RunOptions ro = options;
-      ro.seed = seed;
-      RefineResult refined = refinePrepared(prepared, initialLabels, ro, scorer);
-      if (progress) progress("refine" + suffix, 1, 1);
-      labels = std::move(refined.labels);
-      iterations = std::move(refined.iterations);
-    } else {
-      labels = initialLabels;
-    }
-    out.seconds.refine += secondsSince(a);
-    CoSegmentation::Restart record;
-    record.seed = seed;
-    record.agdWeight = io.weights[static_cast<int>(DescriptorKind::Agd)];
-    record.crease = creaseScore(graphs, labels);
-    record.energy = iterations.empty() ? std::numeric_limits<double>::quiet_NaN() : iterations.back().energy;
-    out.restarts.push_back(record);
-    if (record.crease > bestCrease) {
-      bestCrease = record.crease;
-      out.chosenRestart = r;
-      out.initialLabels = std::move(initialLabels);
-      out.labels = std::move(labels);
-      out.iterations = std::move(iterations);
-    }
-  }
-  out.initialAccuracy = scorer ? scorer(out.initialLabels) : std::numeric_limits<double>::quiet_NaN();
-  return out;
+  validateRunOptions(meshes, options);
+  return runRestarts(meshes, prepared, options, scorer, progress);
 }
 
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options, const SetScorer& scorer,
                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles) {
   const auto t0 = std::chrono::steady_clock::now();
-  validate(meshes, options);
+  validateRunOptions(meshes, options);
   StageSeconds perShape;
   const std::vector<PreparedShape> prepared = prepareShapes(meshes, options, progress, meshFiles, &perShape);
-  CoSegmentation out = coSegmentPrepared(meshes, prepared, options, scorer, progress);
+  CoSegmentation out = runRestarts(meshes, prepared, options, scorer, progress);
   out.seconds.graph = perShape.graph;
   out.seconds.descriptors = perShape.descriptors;
   out.seconds.patches = perShape.patches;

@@ -134,21 +134,6 @@ TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
   for (const auto& g : owned) graphs.push_back(&g);
   EXPECT_NEAR(creaseScore(graphs, multi.labels), multi.restarts[chosen].crease, 1e-12);
 
-  // Restarts that take the AGD weights in turn: recorded per run, and the
-  // first run (weight 0, the default's own) is again the single run.
-  for (const auto& r : multi.restarts) EXPECT_EQ(r.agdWeight, 0.0);
-  RunOptions agd = o;
-  agd.restarts = 3;
-  agd.restartAgdWeights = {0.0, 0.7};
-  const CoSegmentation turns = coSegment(meshes, agd);
-  ASSERT_EQ(turns.restarts.size(), 3u);
-  EXPECT_EQ(turns.restarts[0].agdWeight, 0.0);
-  EXPECT_EQ(turns.restarts[1].agdWeight, 0.7);
-  EXPECT_EQ(turns.restarts[2].agdWeight, 0.0);
-  EXPECT_NEAR(turns.restarts[0].crease, single.restarts[0].crease, 1e-12);
-  agd.restartAgdWeights = {0.3, -1.0};
-  EXPECT_THROW(coSegment(meshes, agd), InvalidInput);
-
   o.restarts = 0;
   EXPECT_THROW(coSegment(meshes, o), InvalidInput);
 }

@@ -1,0 +1,102 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "pipeline/restarts.hpp"
+
+#include <chrono>
+#include <limits>
+#include <string>
+
+#include "coseg/errors.hpp"
+#include "coseg/random.hpp"
+
+namespace coseg {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// One run's labels and records.
+struct Run {
+  std::vector<Eigen::VectorXi> initialLabels, labels;
+  std::vector<IterationRecord> iterations;
+};
+
+/// One run at `seed`: the initial co-segmentation, then the refinement.
+Run runOnce(const std::vector<InitialShape>& initialShapes, const std::vector<PreparedShape>& prepared,
+            const RunOptions& options, std::uint64_t seed, const SetScorer& scorer, const ProgressCallback& progress,
+            const std::string& suffix, StageSeconds& seconds) {
+  Run run;
+  auto a = std::chrono::steady_clock::now();
+  if (progress) progress("initial" + suffix, 0, 1);
+  CommonOptions common = options;
+  common.seed = seed;
+  run.initialLabels = initialCoSegmentation(initialShapes, common, options.initial).labels;
+  seconds.initial += secondsSince(a);
+  if (progress) progress("initial" + suffix, 1, 1);
+
+  a = std::chrono::steady_clock::now();
+  if (options.iterations > 0) {
+    if (progress) progress("refine" + suffix, 0, 1);
+    RunOptions ro = options;
+    ro.seed = seed;
+    RefineResult refined = refinePrepared(prepared, run.initialLabels, ro, scorer);
+    if (progress) progress("refine" + suffix, 1, 1);
+    run.labels = std::move(refined.labels);
+    run.iterations = std::move(refined.iterations);
+  } else {
+    run.labels = run.initialLabels;
+  }
+  seconds.refine += secondsSince(a);
+  return run;
+}
+
+}  // namespace
+
+CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
+                           const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress) {
+  const int n = static_cast<int>(meshes.size());
+  if (static_cast<int>(prepared.size()) != n)
+    throw InvalidInput("coSegmentPrepared: " + std::to_string(prepared.size()) + " prepared shapes for " +
+                       std::to_string(n) + " meshes");
+  CoSegmentation out;
+  int totalPatches = 0;
+  for (int i = 0; i < n; ++i) {
+    out.patchCounts.push_back(prepared[i].patches.patchCount);
+    totalPatches += prepared[i].patches.patchCount;
+  }
+  if (totalPatches < options.clusters)
+    throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but the shapes have only " +
+                       std::to_string(totalPatches) + " primitive patches in all");
+
+  std::vector<InitialShape> initialShapes(n);
+  std::vector<const DualGraph*> graphs(n);
+  for (int i = 0; i < n; ++i) {
+    initialShapes[i] = InitialShape{&prepared[i].graph.area, &prepared[i].descriptors, &prepared[i].patches};
+    graphs[i] = &prepared[i].graph;
+  }
+  // The referee: the run whose boundaries follow the creases best is kept.
+  const int runs = options.restarts;
+  double bestCrease = -1;
+  for (int r = 0; r < runs; ++r) {
+    const std::uint64_t seed =
+        r == 0 ? options.seed : random::deriveSeed(options.seed, random::salt::kRestart + static_cast<std::uint64_t>(r));
+    const std::string suffix = runs > 1 ? " " + std::to_string(r + 1) + "/" + std::to_string(runs) : "";
+    Run run = runOnce(initialShapes, prepared, options, seed, scorer, progress, suffix, out.seconds);
+    CoSegmentation::Restart record;
+    record.seed = seed;
+    record.crease = creaseScore(graphs, run.labels);
+    record.energy = run.iterations.empty() ? std::numeric_limits<double>::quiet_NaN() : run.iterations.back().energy;
+    out.restarts.push_back(record);
+    if (record.crease > bestCrease) {
+      bestCrease = record.crease;
+      out.chosenRestart = r;
+      out.initialLabels = std::move(run.initialLabels);
+      out.labels = std::move(run.labels);
+      out.iterations = std::move(run.iterations);
+    }
+  }
+  out.initialAccuracy = scorer ? scorer(out.initialLabels) : std::numeric_limits<double>::quiet_NaN();
+  return out;
+}
+
+}  // namespace coseg
