@@ -36,9 +36,8 @@ foreach(stage ${_stages})
   endif()
 endforeach()
 
-# The smoke benchmark on real data (issue: CI fails when quality drops).
-# The floor is set a few points under what the defaults measure (98.3% with
-# the defaults of 2026-12-16, session 3: Cup 98.9%, Teddy 97.7%; 89.8% before).
+# The smoke benchmark on real data: CI fails when quality drops. The floor is
+# a few points under what the defaults measure (about 98%: Cup and Teddy).
 set(COSEG_SMOKE_FLOOR "0.94" CACHE STRING "Minimum mean accuracy of the CI smoke benchmark")
 add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $<TARGET_FILE:coseg> ${COSEG_PSB_DIR} ${COSEG_SMOKE_FLOOR})
 set_tests_properties(smoke_bench PROPERTIES FIXTURES_REQUIRED psb SKIP_RETURN_CODE 77 TIMEOUT 1800)

@@ -8,6 +8,7 @@
 /// one gathers them into one #T x d matrix whose columns are grouped by
 /// descriptor, which is what the later stages consume.
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -45,11 +46,18 @@ struct DescriptorOptions {
   ShapeContextOptions sc;
   /// Heat kernel signature (beyond the paper; hks.hpp); scales = 0 leaves it out.
   HeatKernelSignatureOptions hks;
+  /// Which families to compute, by DescriptorKind (Extra is not computed
+  /// here). A run computes only the families its stages give a weight
+  /// (neededDescriptors, pipeline.hpp); `coseg describe` computes them all.
+  std::array<bool, kDescriptorKinds> compute = {true, true, true, true, true, false};
 };
 
-/// All descriptors of one mesh: columns "agd", "cf", "sdf", "sc0" ..
-/// "sc{B}" (B = options.sc.bands) with kinds Agd, ConformalFactor, Sdf,
-/// ShapeContext; one row per triangle, finite everywhere.
+/// The descriptors of one mesh, in this column order, each family only if
+/// options.compute asks for it: "agd", "cf", "sdf", "sc0" .. "sc{B-1}" (B =
+/// options.sc.bands), "hks0" .. (options.hks.scales columns), with kinds
+/// Agd, ConformalFactor, Sdf, ShapeContext, Hks; one row per triangle,
+/// finite everywhere. Each family's values do not depend on which others
+/// are computed.
 ///
 /// One HeatGeodesics and, when options.agd and options.sc ask for the same
 /// heat time and sampling, one set of geodesic samples serve both the AGD and
@@ -57,8 +65,8 @@ struct DescriptorOptions {
 /// descriptors run as concurrent tasks; each is deterministic, so the result
 /// is bit-identical at any thread count.
 /// \pre dual = buildDualGraph(mesh).
-/// 	hrow InvalidInput on invalid options, a dual graph of another size, or a
-///        mesh without non-degenerate triangles. 	hrow SolverError.
+/// \throw InvalidInput on invalid options, a dual graph of another size, or a
+///        mesh without non-degenerate triangles. \throw SolverError.
 FaceDescriptors computeDescriptors(const Mesh& mesh, const DualGraph& dual, const DescriptorOptions& options = {});
 
 }  // namespace coseg

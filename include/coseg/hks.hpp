@@ -51,23 +51,11 @@ enum class HksTimes {
   FixedOnUnitArea,
 };
 
-/// The defaults, measured on the PSB Human, Ant, Teddy, Octopus, Fish, Hand,
-/// Airplane and Armadillo sets (160 meshes, 2.7k-51k faces), scaled to unit
-/// area. lambda_48 is nearly the same on most shapes (median 583, 90% within
-/// 486-620; Weyl's law: ~4 pi 47 = 591), so 4 ln 10 / lambda_48 is
-/// 0.015-0.018 on 90% of them; lambda_1 is not (1.7-11.9; Human 4.0-10.0,
-/// Octopus 1.7-8.9), so Sun et al.'s tMax spans
-/// 0.9-2.3 within Human and 1.0-5.3 within Octopus. Even so, the per-shape
-/// range gives the more consistent values across a family: at large t the
-/// normalized HKS is 1 + O(exp(-lambda_1 t)), so with one fixed t its spread
-/// differs by orders of magnitude between a compact and a long-limbed shape,
-/// while 4 ln 10 / lambda_1 pins it to ~1e-4 on each. Leave-one-shape-out
-/// part classification from the 5 columns (a diagonal Gaussian per part on
-/// the other 19 shapes, columns standardized over the set, area-weighted),
-/// mean over the 8 sets: FromSpectrum 73.9%; fixed [0.016, tMax] with tMax =
-/// 1.6 (Sun's median) 72.5%, 0.8 73.0%, 0.4 72.6%, 0.25 71.3%. FromSpectrum
-/// is best or within 1 point on 6 of the 8 sets (Hand +3.7 over the best
-/// fixed range; Armadillo -2.4 and Octopus -1.2 behind [0.016, 0.25]).
+/// The time range comes from each shape's own spectrum by default: at large t
+/// the normalized HKS is 1 + O(exp(-lambda_1 t)), so with one fixed t its
+/// spread differs by orders of magnitude between a compact and a long-limbed
+/// shape, while 4 ln 10 / lambda_1 pins it to ~1e-4 on each
+/// (docs/defaults.md has the measurement).
 struct HeatKernelSignatureOptions {
   /// Number of eigenpairs, counting the constant one: the constant
   /// eigenfunction of each component plus the eigenpairs - 1 smallest

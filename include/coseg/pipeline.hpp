@@ -91,6 +91,11 @@ struct PreparedShape {
   OverSegmentation patches;
 };
 
+/// options.descriptors with only the families that the initial stage or the
+/// refinement gives a weight > 0 left to compute: a family of weight 0 would
+/// carry nothing.
+DescriptorOptions neededDescriptors(const RunOptions& options);
+
 /// Checks a run's options against its meshes, once, before any work: at
 /// least 2 shapes, k >= 2 and no more than the patches and triangles allow,
 /// iterations and restarts in range. \throw InvalidInput naming the flag.

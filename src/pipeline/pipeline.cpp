@@ -110,6 +110,8 @@ std::string descriptorOptionsText(const DescriptorOptions& o) {
     << " sc.near=" << o.sc.nearCutoff;
   s << " hks.pairs=" << o.hks.eigenpairs << " hks.scales=" << o.hks.scales << " hks.times=" << static_cast<int>(o.hks.times)
     << " hks.tmin=" << o.hks.tMin << " hks.tmax=" << o.hks.tMax;
+  s << " compute=";
+  for (bool c : o.compute) s << (c ? '1' : '0');
   return s.str();
 }
 
@@ -153,6 +155,13 @@ void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& optio
     if (m.triangleCount() < options.clusters)
       throw InvalidInput(m.source + ": has " + std::to_string(m.triangleCount()) + " triangles, fewer than k = " +
                          std::to_string(options.clusters));
+}
+
+DescriptorOptions neededDescriptors(const RunOptions& options) {
+  DescriptorOptions d = options.descriptors;
+  for (int k = 0; k < kDescriptorKinds; ++k)
+    d.compute[k] = d.compute[k] && (options.initial.weights[k] > 0 || options.refine.weights[k] > 0);
+  return d;
 }
 
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,

@@ -36,6 +36,29 @@ TEST(ComputeDescriptors, ColumnsInOrderWithKinds) {
   EXPECT_EQ(d.values.rightCols(5), heatKernelSignature(shape, dual, o.hks));
 }
 
+// Only the families asked for are computed, each with the values it has
+// among all of them; asking for none is refused.
+TEST(ComputeDescriptors, ComputesOnlyTheFamiliesAskedFor) {
+  const Mesh shape = shapes::bumpy(3);
+  const DualGraph dual = buildDualGraph(shape);
+  const FaceDescriptors all = computeDescriptors(shape, dual);
+  DescriptorOptions o;
+  o.compute = {false, false, true, false, true, false};  // SDF and HKS
+  const FaceDescriptors some = computeDescriptors(shape, dual, o);
+  EXPECT_EQ(some.names, (std::vector<std::string>{"sdf", "hks0", "hks1", "hks2", "hks3", "hks4"}));
+  ASSERT_EQ(some.columns(), 6);
+  EXPECT_EQ(some.values.col(0), all.values.col(2));
+  EXPECT_EQ(some.values.rightCols(5), all.values.rightCols(5));
+  o.compute = {false, true, false, true, false, false};  // CF and SC, without the AGD
+  const FaceDescriptors geodesic = computeDescriptors(shape, dual, o);
+  ASSERT_EQ(geodesic.columns(), 6);
+  EXPECT_EQ(geodesic.kinds.front(), DescriptorKind::ConformalFactor);
+  EXPECT_EQ(geodesic.values.col(0), all.values.col(1));
+  EXPECT_EQ(geodesic.values.rightCols(5), all.values.middleCols(3, 5));
+  o.compute = {false, false, false, false, false, true};
+  EXPECT_THROW(computeDescriptors(shape, dual, o), InvalidInput);
+}
+
 TEST(ComputeDescriptors, BitIdenticalAtAnyThreadCount) {
   const Mesh shape = shapes::combine(shapes::bumpy(3), shapes::tube(0.4, 1.5, 24, 12), Eigen::Vector3d(4, 0, 0));
   const DualGraph dual = buildDualGraph(shape);

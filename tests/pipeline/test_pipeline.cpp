@@ -44,16 +44,12 @@ TEST_P(SyntheticFamily, WholeMethodReaches95PercentSetAccuracy) {
   const double acc = setAccuracy(meshes, truth, r.labels);
   const double initial = setAccuracy(meshes, truth, r.initialLabels);
   std::cout << syntheticKindName(GetParam()) << ": initial " << initial << ", final " << acc << "\n";
-  // The issue's target is 95% on a synthetic family: the table family holds
-  // it. The other floors record what the defaults reach today (seed 11,
-  // 2026-12-16, session 6, with the label context: goblet 0.90, table 0.98,
-  // animal 0.92; session 5, 3 restarts: 0.87, 0.98, 0.92; session 4: 0.87,
-  // 0.98, 0.86; session 3: 0.66, 0.98, 0.86), so that a change that loses
-  // quality fails.
+  // Floors a little under what the defaults reach at seed 11 (goblet 0.90,
+  // table 0.98, animal 0.92), so that a change that loses quality fails.
   const double floor = GetParam() == SyntheticKind::Table ? 0.95 : GetParam() == SyntheticKind::Animal ? 0.88 : 0.86;
   EXPECT_GE(acc, floor);
-  // The initial co-segmentation alone (issue 4), measured the same day:
-  // goblet 0.71, table 0.98, animal 0.71.
+  // The initial co-segmentation alone reaches goblet 0.71, table 0.98,
+  // animal 0.71.
   const double initialFloor = GetParam() == SyntheticKind::Table ? 0.93 : 0.65;
   EXPECT_GE(initial, initialFloor);
 }
@@ -161,8 +157,7 @@ TEST(Pipeline, RealCupSubset) {
   EXPECT_DOUBLE_EQ(setAccuracy(set.meshes, set.truth, r.initialLabels),
                    scoreTriangleLabels(set.meshes, set.truth, r.initialLabels).accuracy);
   EXPECT_THROW(setAccuracy(set.meshes, {}, r.labels), InvalidInput);
-  // Measured 0.989 with the defaults of 2026-12-16, session 3 (0.815 with
-  // those of the session before, 0.955 with those of 2026-12-14).
+  // The defaults reach 0.989 here.
   EXPECT_GE(acc, 0.93);
 }
 
