@@ -84,25 +84,19 @@ Eigen::VectorXd shapeDiameter(const Mesh& mesh, const DualGraph& dual, const Sdf
   return shapeDiameter(mesh, dual, caster, options);
 }
 
-Eigen::VectorXd shapeDiameter(const Mesh& mesh, const DualGraph& dual, const RayCaster& caster,
-                              const SdfOptions& options) {
-  const SdfConeRays cone = sdfConeRays(options);
-  const int nt = mesh.triangleCount();
-  if (nt == 0) throw InvalidInput("sdf: mesh '" + mesh.source + "' has no triangles");
-  if (dual.nodeCount() != nt || dual.normal.rows() != nt || dual.centroid.rows() != nt)
-    throw InvalidInput("sdf: dual graph has " + std::to_string(dual.nodeCount()) + " nodes, mesh '" + mesh.source +
-                       "' has " + std::to_string(nt) + " triangles");
-  if (caster.triangleCount() != nt)
-    throw InvalidInput("sdf: ray caster has " + std::to_string(caster.triangleCount()) + " triangles, mesh '" +
-                       mesh.source + "' has " + std::to_string(nt));
+namespace {
 
+// The robust mean length of the rays of every face's inward cone (Shapira
+// et al.'s SDF before smoothing), in batches of faces; `valued` marks the
+// faces that got one (a degenerate face casts nothing, a ray may miss).
+void castCones(const Mesh& mesh, const DualGraph& dual, const RayCaster& caster, const SdfOptions& options,
+               const SdfConeRays& cone, double diagonal, Eigen::VectorXd& raw, std::vector<char>& valued) {
+  const int nt = mesh.triangleCount();
   const int nr = options.rayCount;
-  const double diagonal = boundingBoxDiagonal(mesh);
   const Eigen::VectorXd tnear = Eigen::VectorXd::Constant(1, options.relativeTnear * diagonal);
   const bool keepAll = !std::isfinite(options.outlierDeviations);
-
-  Eigen::VectorXd raw = Eigen::VectorXd::Zero(nt);
-  std::vector<char> valued(static_cast<size_t>(nt), 0);
+  raw = Eigen::VectorXd::Zero(nt);
+  valued.assign(static_cast<size_t>(nt), 0);
 
   Eigen::MatrixXd origins, directions;
   std::vector<char> casts;
@@ -186,11 +180,15 @@ Eigen::VectorXd shapeDiameter(const Mesh& mesh, const DualGraph& dual, const Ray
       }
     });
   }
+}
 
+void fillUnvalued(const Mesh& mesh, double diagonal, Eigen::VectorXd& raw, std::vector<char>& valued) {
+  const int nt = mesh.triangleCount();
   // Faces without a value (every ray missed or was rejected, or degenerate):
   // spread values from faces sharing a vertex, one ring per round (Jacobi, so
   // the result does not depend on the face order).
-  if (std::find(valued.begin(), valued.end(), 0) != valued.end()) {
+  if (std::find(valued.begin(), valued.end(), 0) == valued.end()) return;
+  {
     const int nv = mesh.vertexCount();
     std::vector<int> vertexOffset(static_cast<size_t>(nv) + 1, 0), vertexFaces(static_cast<size_t>(nt) * 3);
     for (int t = 0; t < nt; ++t)
@@ -235,7 +233,10 @@ Eigen::VectorXd shapeDiameter(const Mesh& mesh, const DualGraph& dual, const Ray
     for (int t = 0; t < nt; ++t)
       if (!valued[t]) raw(t) = fallback;
   }
+}
 
+void smoothBilateral(const DualGraph& dual, const SdfOptions& options, Eigen::VectorXd& raw) {
+  const int nt = dual.nodeCount();
   // Bilateral smoothing over edge-neighbours (Jacobi; see SdfOptions).
   for (int iteration = 0; iteration < options.smoothingIterations; ++iteration) {
     Eigen::VectorXd smoothed(nt);
@@ -258,7 +259,12 @@ Eigen::VectorXd shapeDiameter(const Mesh& mesh, const DualGraph& dual, const Ray
     });
     raw.swap(smoothed);
   }
+}
 
+// The scale normalization and Shapira's log normalization (SdfOptions).
+Eigen::VectorXd normalizeSdf(const Mesh& mesh, const DualGraph& dual, const SdfOptions& options, double diagonal,
+                             const Eigen::VectorXd& raw) {
+  const int nt = mesh.triangleCount();
   double scale = 1;
   switch (options.scale) {
     case SdfScale::None: scale = 1; break;
@@ -281,6 +287,29 @@ Eigen::VectorXd shapeDiameter(const Mesh& mesh, const DualGraph& dual, const Ray
     }
   }
   return sdf;
+}
+
+}  // namespace
+
+Eigen::VectorXd shapeDiameter(const Mesh& mesh, const DualGraph& dual, const RayCaster& caster,
+                              const SdfOptions& options) {
+  const SdfConeRays cone = sdfConeRays(options);
+  const int nt = mesh.triangleCount();
+  if (nt == 0) throw InvalidInput("sdf: mesh '" + mesh.source + "' has no triangles");
+  if (dual.nodeCount() != nt || dual.normal.rows() != nt || dual.centroid.rows() != nt)
+    throw InvalidInput("sdf: dual graph has " + std::to_string(dual.nodeCount()) + " nodes, mesh '" + mesh.source +
+                       "' has " + std::to_string(nt) + " triangles");
+  if (caster.triangleCount() != nt)
+    throw InvalidInput("sdf: ray caster has " + std::to_string(caster.triangleCount()) + " triangles, mesh '" +
+                       mesh.source + "' has " + std::to_string(nt));
+
+  const double diagonal = boundingBoxDiagonal(mesh);
+  Eigen::VectorXd raw;
+  std::vector<char> valued;
+  castCones(mesh, dual, caster, options, cone, diagonal, raw, valued);
+  fillUnvalued(mesh, diagonal, raw, valued);
+  smoothBilateral(dual, options, raw);
+  return normalizeSdf(mesh, dual, options, diagonal, raw);
 }
 
 }  // namespace coseg
