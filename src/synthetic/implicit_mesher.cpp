@@ -244,22 +244,91 @@ Vector3d projectToSurface(const ScalarField& field, Vector3d p, double gradientS
   return p;
 }
 
-int collapseToTarget(IndexedMesh& mesh, int targetTriangles, const ScalarField& field, double gradientStep) {
-  auto& P = mesh.vertices;
-  auto& F = mesh.triangles;
-  const int nv = static_cast<int>(P.size()), nf = static_cast<int>(F.size());
-  std::vector<char> faceAlive(nf, 1), vertexAlive(nv, 1);
-  std::vector<uint32_t> version(nv, 0);
-  std::vector<std::vector<int>> vertexFaces(nv);
+namespace {
+
+// Quadric-error edge collapses on one mesh (see collapseToTarget): the state
+// shared by the collapses, with the mesh's positions and triangles edited in
+// place and compacted at the end.
+class EdgeCollapser {
+ public:
+  EdgeCollapser(IndexedMesh& mesh, const ScalarField& field, double gradientStep);
+  // Collapses cheapest first until at most targetTriangles remain, or no
+  // collapse is allowed any more.
+  void run(int targetTriangles);
+  // The surviving vertices and triangles, in index order.
+  IndexedMesh compacted() const;
+
+ private:
+  struct Entry {
+    double cost;
+    int a, b;
+    uint32_t versionA, versionB;
+  };
+  // Cheapest first; ties by vertex ids, so the order never depends on the heap's internals.
+  struct Later {
+    bool operator()(const Entry& x, const Entry& y) const {
+      if (x.cost != y.cost) return x.cost > y.cost;
+      if (x.a != y.a) return x.a > y.a;
+      return x.b > y.b;
+    }
+  };
+  // Needles: triangles of quality below this.
+  static constexpr double kNeedle = 0.1;
+  static constexpr double kLengthWeight = 0.02;
+
+  void setupQuadrics();
+  static double quadricError(const Eigen::Matrix4d& k, const Vector3d& p);
+  static double candidateCost(const Eigen::Matrix4d& k, const Vector3d& p, double length2, int candidate);
+  void push(int a, int b);
+  void pushAllEdges();
+  void neighbours(int v, std::vector<int>& out) const;
+  bool findSharedFaces(int a, int b);
+  bool linkConditionHolds(int a, int b);
+  void needlesBefore(int a, int b, double& worst, int& needles) const;
+  double normalAgreement(int a, int b, const Vector3d& p, double& worstAfter, int& needlesAfter) const;
+  bool tryCollapse(int a, int b);
+  void applyCollapse(int a, int b, const Vector3d& p, const Eigen::Matrix4d& merged);
+
+  std::vector<Vector3d>& P;
+  std::vector<std::array<int, 3>>& F;
+  const ScalarField& field;
+  const double gradientStep;
+  const int nv, nf;
+  std::vector<char> faceAlive, vertexAlive;
+  std::vector<uint32_t> version;
+  std::vector<std::vector<int>> vertexFaces;
+  int aliveFaces;
+  std::vector<Eigen::Matrix4d> quadric;
+  std::priority_queue<Entry, std::vector<Entry>, Later> heap;
+  double minNormalCosine = 0;
+  // Scratch: neighbours of the edge's ends and their intersection, the two
+  // triangles on the edge.
+  std::vector<int> na, nb, common, shared;
+};
+
+EdgeCollapser::EdgeCollapser(IndexedMesh& mesh, const ScalarField& field, double gradientStep)
+    : P(mesh.vertices),
+      F(mesh.triangles),
+      field(field),
+      gradientStep(gradientStep),
+      nv(static_cast<int>(P.size())),
+      nf(static_cast<int>(F.size())),
+      faceAlive(nf, 1),
+      vertexAlive(nv, 1),
+      version(nv, 0),
+      vertexFaces(nv),
+      aliveFaces(nf) {
   for (int f = 0; f < nf; ++f)
     for (int v : F[f]) vertexFaces[v].push_back(f);
-  int aliveFaces = nf;
+  setupQuadrics();
+}
 
-  // Garland-Heckbert quadrics: the area-weighted squared distances to the
-  // planes of the triangles a vertex has absorbed. A collapse costs the
-  // quadric error of the new position plus lengthWeight * length^4, the
-  // second term keeping flat regions from turning into a few huge triangles.
-  std::vector<Eigen::Matrix4d> quadric(nv, Eigen::Matrix4d::Zero());
+// Garland-Heckbert quadrics: the area-weighted squared distances to the
+// planes of the triangles a vertex has absorbed. A collapse costs the
+// quadric error of the new position plus lengthWeight * length^4, the
+// second term keeping flat regions from turning into a few huge triangles.
+void EdgeCollapser::setupQuadrics() {
+  quadric.assign(nv, Eigen::Matrix4d::Zero());
   for (int f = 0; f < nf; ++f) {
     const Vector3d n = (P[F[f][1]] - P[F[f][0]]).cross(P[F[f][2]] - P[F[f][0]]);
     const double twiceArea = n.norm();
@@ -269,163 +338,172 @@ int collapseToTarget(IndexedMesh& mesh, int targetTriangles, const ScalarField& 
     const Eigen::Matrix4d k = (0.5 * twiceArea) * plane * plane.transpose();
     for (int v : F[f]) quadric[v] += k;
   }
-  const double lengthWeight = 0.02;
-  auto quadricError = [](const Eigen::Matrix4d& k, const Vector3d& p) {
-    const Eigen::Vector4d h(p.x(), p.y(), p.z(), 1.0);
-    return std::max(0.0, h.dot(k * h));
-  };
-  // Cost of each candidate position: 0 the midpoint, 1 end a, 2 end b; the
-  // ends pay a little more, so that the mesh stays even where nothing is lost.
-  auto candidateCost = [&](const Eigen::Matrix4d& k, const Vector3d& p, double length2, int candidate) {
-    return quadricError(k, p) + lengthWeight * length2 * length2 * (candidate == 0 ? 1.0 : 1.5);
-  };
+}
 
-  struct Entry {
-    double cost;
-    int a, b;
-    uint32_t versionA, versionB;
-  };
-  // Cheapest first; ties by vertex ids, so the order never depends on the heap's internals.
-  auto later = [](const Entry& x, const Entry& y) {
-    if (x.cost != y.cost) return x.cost > y.cost;
-    if (x.a != y.a) return x.a > y.a;
-    return x.b > y.b;
-  };
-  std::priority_queue<Entry, std::vector<Entry>, decltype(later)> heap(later);
-  auto push = [&](int a, int b) {
-    if (a > b) std::swap(a, b);
-    const Eigen::Matrix4d k = quadric[a] + quadric[b];
-    const double length2 = (P[a] - P[b]).squaredNorm();
-    const double cost = std::min({candidateCost(k, 0.5 * (P[a] + P[b]), length2, 0), candidateCost(k, P[a], length2, 1),
-                                  candidateCost(k, P[b], length2, 2)});
-    heap.push({cost, a, b, version[a], version[b]});
-  };
-  auto pushAllEdges = [&] {
-    for (int f = 0; f < nf; ++f)
-      if (faceAlive[f])
-        for (int k = 0; k < 3; ++k)
-          if (F[f][k] < F[f][(k + 1) % 3]) push(F[f][k], F[f][(k + 1) % 3]);  // each edge once in a closed mesh
-  };
-  auto neighbours = [&](int v, std::vector<int>& out) {
-    out.clear();
+double EdgeCollapser::quadricError(const Eigen::Matrix4d& k, const Vector3d& p) {
+  const Eigen::Vector4d h(p.x(), p.y(), p.z(), 1.0);
+  return std::max(0.0, h.dot(k * h));
+}
+
+// Cost of each candidate position: 0 the midpoint, 1 end a, 2 end b; the
+// ends pay a little more, so that the mesh stays even where nothing is lost.
+double EdgeCollapser::candidateCost(const Eigen::Matrix4d& k, const Vector3d& p, double length2, int candidate) {
+  return quadricError(k, p) + kLengthWeight * length2 * length2 * (candidate == 0 ? 1.0 : 1.5);
+}
+
+void EdgeCollapser::push(int a, int b) {
+  if (a > b) std::swap(a, b);
+  const Eigen::Matrix4d k = quadric[a] + quadric[b];
+  const double length2 = (P[a] - P[b]).squaredNorm();
+  const double cost = std::min({candidateCost(k, 0.5 * (P[a] + P[b]), length2, 0), candidateCost(k, P[a], length2, 1),
+                                candidateCost(k, P[b], length2, 2)});
+  heap.push({cost, a, b, version[a], version[b]});
+}
+
+void EdgeCollapser::pushAllEdges() {
+  for (int f = 0; f < nf; ++f)
+    if (faceAlive[f])
+      for (int k = 0; k < 3; ++k)
+        if (F[f][k] < F[f][(k + 1) % 3]) push(F[f][k], F[f][(k + 1) % 3]);  // each edge once in a closed mesh
+}
+
+// The alive neighbours of v, sorted, each once.
+void EdgeCollapser::neighbours(int v, std::vector<int>& out) const {
+  out.clear();
+  for (int f : vertexFaces[v])
+    if (faceAlive[f])
+      for (int w : F[f])
+        if (w != v) out.push_back(w);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
+// The two triangles on edge ab (into shared); false unless there are exactly
+// two with distinct opposite vertices.
+bool EdgeCollapser::findSharedFaces(int a, int b) {
+  shared.clear();
+  std::array<int, 2> opposite{-1, -1};
+  for (int f : vertexFaces[a]) {
+    if (!faceAlive[f]) continue;
+    const auto& t = F[f];
+    if (t[0] != b && t[1] != b && t[2] != b) continue;
+    if (shared.size() < 2) opposite[shared.size()] = t[0] != a && t[0] != b ? t[0] : t[1] != a && t[1] != b ? t[1] : t[2];
+    shared.push_back(f);
+  }
+  return shared.size() == 2 && opposite[0] != opposite[1];
+}
+
+// Link condition: a and b may have no common neighbour but the two opposite vertices.
+bool EdgeCollapser::linkConditionHolds(int a, int b) {
+  neighbours(a, na);
+  neighbours(b, nb);
+  common.clear();
+  std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
+  if (common.size() != 2) return false;
+  if (na.size() <= 3 && nb.size() <= 3) return false;  // would fold a tetrahedron flat
+  return true;
+}
+
+// Needles (quality < 0.1) in the neighbourhood, counted before the collapse.
+void EdgeCollapser::needlesBefore(int a, int b, double& worst, int& needles) const {
+  worst = 1;
+  needles = 0;
+  for (int v : {a, b})
     for (int f : vertexFaces[v])
-      if (faceAlive[f])
-        for (int w : F[f])
-          if (w != v) out.push_back(w);
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-  };
-  std::vector<int> na, nb, common;
-
-  std::vector<int> shared;
-  double minNormalCosine = 0;
-  auto tryCollapse = [&](int a, int b) {
-    // The two triangles on edge ab and their opposite vertices.
-    shared.clear();
-    std::array<int, 2> opposite{-1, -1};
-    for (int f : vertexFaces[a]) {
-      if (!faceAlive[f]) continue;
-      const auto& t = F[f];
-      if (t[0] != b && t[1] != b && t[2] != b) continue;
-      if (shared.size() < 2) opposite[shared.size()] = t[0] != a && t[0] != b ? t[0] : t[1] != a && t[1] != b ? t[1] : t[2];
-      shared.push_back(f);
-    }
-    if (shared.size() != 2 || opposite[0] == opposite[1]) return false;
-    // Link condition: a and b may have no common neighbour but the two opposite vertices.
-    neighbours(a, na);
-    neighbours(b, nb);
-    common.clear();
-    std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
-    if (common.size() != 2) return false;
-    if (na.size() <= 3 && nb.size() <= 3) return false;  // would fold a tetrahedron flat
-
-    // Needles (quality < 0.1) in the neighbourhood, counted before the collapse.
-    constexpr double kNeedle = 0.1;
-    double worstBefore = 1;
-    int needlesBefore = 0;
-    for (int v : {a, b})
-      for (int f : vertexFaces[v])
-        if (faceAlive[f] && (v == a || (f != shared[0] && f != shared[1]))) {
-          const double q = triangleQuality(P[F[f][0]], P[F[f][1]], P[F[f][2]]);
-          worstBefore = std::min(worstBefore, q);
-          needlesBefore += q < kNeedle;
-        }
-    // Smallest cosine between a surviving triangle's normal before and after
-    // moving a and b to p (-2 where a triangle would degenerate).
-    auto normalAgreement = [&](const Vector3d& p, double& worstAfter, int& needlesAfter) {
-      double agreement = 1;
-      worstAfter = 1;
-      needlesAfter = 0;
-      for (int v : {a, b})
-        for (int f : vertexFaces[v]) {
-          if (!faceAlive[f] || f == shared[0] || f == shared[1]) continue;
-          std::array<Vector3d, 3> before, after;
-          for (int k = 0; k < 3; ++k) {
-            before[k] = P[F[f][k]];
-            after[k] = F[f][k] == a || F[f][k] == b ? p : before[k];
-          }
-          const Vector3d nAfter = (after[1] - after[0]).cross(after[2] - after[0]);
-          if (!(nAfter.norm() > 0)) return -2.0;
-          const double q = triangleQuality(after[0], after[1], after[2]);
-          worstAfter = std::min(worstAfter, q);
-          needlesAfter += q < kNeedle;
-          // Against the old normal, or the surface's where the old triangle was degenerate.
-          Vector3d reference;
-          if (triangleQuality(before[0], before[1], before[2]) > 0.01)
-            reference = (before[1] - before[0]).cross(before[2] - before[0]);
-          else
-            reference = numericalGradient(field, (after[0] + after[1] + after[2]) / 3, gradientStep);
-          agreement = std::min(agreement, nAfter.normalized().dot(reference.normalized()));
-        }
-      return agreement;
-    };
-    // Candidates: the midpoint projected onto the surface, or either end (an
-    // end on a crease the edge crosses keeps the crease); the cheapest allowed one.
-    const std::array<Vector3d, 3> candidates{projectToSurface(field, 0.5 * (P[a] + P[b]), gradientStep), P[a], P[b]};
-    const Eigen::Matrix4d merged = quadric[a] + quadric[b];
-    const double length2 = (P[a] - P[b]).squaredNorm();
-    int chosen = -1;
-    double bestCost = 0;
-    for (int c = 0; c < 3; ++c) {
-      double worstAfter = 1;
-      int needlesAfter = 0;
-      const double agreement = normalAgreement(candidates[c], worstAfter, needlesAfter);
-      if (!(agreement > minNormalCosine)) continue;
-      // Needles may only go away: none more of them, none worse than before.
-      if (worstAfter < kNeedle && (needlesAfter > needlesBefore || worstAfter < worstBefore)) continue;
-      const double cost = candidateCost(merged, candidates[c], length2, c);
-      if (chosen < 0 || cost < bestCost) {
-        bestCost = cost;
-        chosen = c;
+      if (faceAlive[f] && (v == a || (f != shared[0] && f != shared[1]))) {
+        const double q = triangleQuality(P[F[f][0]], P[F[f][1]], P[F[f][2]]);
+        worst = std::min(worst, q);
+        needles += q < kNeedle;
       }
-    }
-    if (chosen < 0) return false;
-    const Vector3d p = candidates[chosen];
+}
 
-    for (int f : vertexFaces[b]) {
-      if (!faceAlive[f]) continue;
-      if (f == shared[0] || f == shared[1]) {
-        faceAlive[f] = 0;
-        --aliveFaces;
-        continue;
+// Smallest cosine between a surviving triangle's normal before and after
+// moving a and b to p (-2 where a triangle would degenerate).
+double EdgeCollapser::normalAgreement(int a, int b, const Vector3d& p, double& worstAfter, int& needlesAfter) const {
+  double agreement = 1;
+  worstAfter = 1;
+  needlesAfter = 0;
+  for (int v : {a, b})
+    for (int f : vertexFaces[v]) {
+      if (!faceAlive[f] || f == shared[0] || f == shared[1]) continue;
+      std::array<Vector3d, 3> before, after;
+      for (int k = 0; k < 3; ++k) {
+        before[k] = P[F[f][k]];
+        after[k] = F[f][k] == a || F[f][k] == b ? p : before[k];
       }
-      for (int& w : F[f])
-        if (w == b) w = a;
-      vertexFaces[a].push_back(f);
+      const Vector3d nAfter = (after[1] - after[0]).cross(after[2] - after[0]);
+      if (!(nAfter.norm() > 0)) return -2.0;
+      const double q = triangleQuality(after[0], after[1], after[2]);
+      worstAfter = std::min(worstAfter, q);
+      needlesAfter += q < kNeedle;
+      // Against the old normal, or the surface's where the old triangle was degenerate.
+      Vector3d reference;
+      if (triangleQuality(before[0], before[1], before[2]) > 0.01)
+        reference = (before[1] - before[0]).cross(before[2] - before[0]);
+      else
+        reference = numericalGradient(field, (after[0] + after[1] + after[2]) / 3, gradientStep);
+      agreement = std::min(agreement, nAfter.normalized().dot(reference.normalized()));
     }
-    vertexFaces[b].clear();
-    vertexAlive[b] = 0;
-    auto& fa = vertexFaces[a];
-    fa.erase(std::remove_if(fa.begin(), fa.end(), [&](int f) { return !faceAlive[f]; }), fa.end());
-    std::sort(fa.begin(), fa.end());
-    P[a] = p;
-    quadric[a] = merged;
-    ++version[a];
-    neighbours(a, na);
-    for (int w : na) push(a, w);
-    return true;
-  };
+  return agreement;
+}
 
+bool EdgeCollapser::tryCollapse(int a, int b) {
+  if (!findSharedFaces(a, b) || !linkConditionHolds(a, b)) return false;
+  double worstBefore = 1;
+  int needleCountBefore = 0;
+  needlesBefore(a, b, worstBefore, needleCountBefore);
+  // Candidates: the midpoint projected onto the surface, or either end (an
+  // end on a crease the edge crosses keeps the crease); the cheapest allowed one.
+  const std::array<Vector3d, 3> candidates{projectToSurface(field, 0.5 * (P[a] + P[b]), gradientStep), P[a], P[b]};
+  const Eigen::Matrix4d merged = quadric[a] + quadric[b];
+  const double length2 = (P[a] - P[b]).squaredNorm();
+  int chosen = -1;
+  double bestCost = 0;
+  for (int c = 0; c < 3; ++c) {
+    double worstAfter = 1;
+    int needlesAfter = 0;
+    const double agreement = normalAgreement(a, b, candidates[c], worstAfter, needlesAfter);
+    if (!(agreement > minNormalCosine)) continue;
+    // Needles may only go away: none more of them, none worse than before.
+    if (worstAfter < kNeedle && (needlesAfter > needleCountBefore || worstAfter < worstBefore)) continue;
+    const double cost = candidateCost(merged, candidates[c], length2, c);
+    if (chosen < 0 || cost < bestCost) {
+      bestCost = cost;
+      chosen = c;
+    }
+  }
+  if (chosen < 0) return false;
+  applyCollapse(a, b, candidates[chosen], merged);
+  return true;
+}
+
+// Merges b into a at p: drops the two triangles on ab, hands b's others to a,
+// and queues a's edges again with the merged quadric.
+void EdgeCollapser::applyCollapse(int a, int b, const Vector3d& p, const Eigen::Matrix4d& merged) {
+  for (int f : vertexFaces[b]) {
+    if (!faceAlive[f]) continue;
+    if (f == shared[0] || f == shared[1]) {
+      faceAlive[f] = 0;
+      --aliveFaces;
+      continue;
+    }
+    for (int& w : F[f])
+      if (w == b) w = a;
+    vertexFaces[a].push_back(f);
+  }
+  vertexFaces[b].clear();
+  vertexAlive[b] = 0;
+  auto& fa = vertexFaces[a];
+  fa.erase(std::remove_if(fa.begin(), fa.end(), [&](int f) { return !faceAlive[f]; }), fa.end());
+  std::sort(fa.begin(), fa.end());
+  P[a] = p;
+  quadric[a] = merged;
+  ++version[a];
+  neighbours(a, na);
+  for (int w : na) push(a, w);
+}
+
+void EdgeCollapser::run(int targetTriangles) {
   // First no normal may turn by more than 60 degrees; only if that stalls
   // short of the target, up to 78 degrees.
   const std::array<double, 2> tiers{0.5, 0.2};
@@ -448,8 +526,10 @@ int collapseToTarget(IndexedMesh& mesh, int targetTriangles, const ScalarField& 
     if (!vertexAlive[e.a] || !vertexAlive[e.b] || version[e.a] != e.versionA || version[e.b] != e.versionB) continue;
     if (tryCollapse(e.a, e.b)) ++collapsesSinceRefill;
   }
+}
 
-  // Compact, keeping the surviving vertices and triangles in index order.
+// Compact, keeping the surviving vertices and triangles in index order.
+IndexedMesh EdgeCollapser::compacted() const {
   std::vector<int> remap(nv, -1);
   IndexedMesh out;
   for (int f = 0; f < nf; ++f) {
@@ -465,7 +545,15 @@ int collapseToTarget(IndexedMesh& mesh, int targetTriangles, const ScalarField& 
     }
     out.triangles.push_back(t);
   }
-  mesh = std::move(out);
+  return out;
+}
+
+}  // namespace
+
+int collapseToTarget(IndexedMesh& mesh, int targetTriangles, const ScalarField& field, double gradientStep) {
+  EdgeCollapser collapser(mesh, field, gradientStep);
+  collapser.run(targetTriangles);
+  mesh = collapser.compacted();
   flipToImproveQuality(mesh);
   return static_cast<int>(mesh.triangles.size());
 }
