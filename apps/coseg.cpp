@@ -67,17 +67,9 @@ std::string defaultDescriptorCache() {
 }
 
 nlohmann::json optionsJson(const RunOptions& o, int threads) {
-  return {{"clusters", o.clusters},
-          {"seed", o.seed},
-          {"iterations", o.iterations},
-          {"restarts", o.restarts},
-          {"threads", threads},
-          {"patches", o.patches.patches},
-          {"smoothness", o.refine.smoothness},
-          {"split_merge", o.refine.splitMergeCandidates},
-          {"context", o.refine.contextWeight},
-          {"drop_constant_columns", o.refine.dropConstantColumns},
-          {"gmm_components", o.refine.gmm.components}};
+  nlohmann::json j = runOptionsJson(o);
+  j["threads"] = threads;
+  return j;
 }
 
 void addMethodOptions(CLI::App* cmd, RunOptions& o) {
@@ -120,7 +112,6 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   // Check every input before any heavy work.
   const std::vector<std::string> files = collectMeshFiles(inputs);
   if (files.size() < 2) throw InvalidInput("co-segmentation needs at least 2 shapes; " + std::to_string(files.size()) + " given");
-  if (o.clusters < 2) throw InvalidInput("-k/--clusters must be at least 2");
   std::vector<Mesh> meshes(files.size());
   std::vector<std::string> names;
   for (size_t i = 0; i < files.size(); ++i) {
@@ -194,6 +185,15 @@ int main(int argc, char** argv) {
   run->add_flag("--render", render, "write a PNG per shape and a contact sheet");
   run->add_flag("--report", report, "write report.html (implies --render)");
   addMethodOptions(run, runOptions);
+  // Defined last, so that its callback runs after the other flags are set,
+  // and before the required inputs and -k are checked.
+  run->add_flag_callback(
+      "--print-defaults",
+      [&runOptions] {
+        std::cout << runOptionsJson(runOptions).dump(2) << "\n";
+        throw CLI::Success();
+      },
+      "print every option of the run (the defaults, with the flags given applied) as JSON, and exit");
 
   // coseg eval
   std::string gtDir, predDir, gtFormat;

@@ -91,6 +91,10 @@ struct PreparedShape {
   OverSegmentation patches;
 };
 
+/// Every knob of `options`, by stage, as JSON (`coseg run --print-defaults`
+/// prints it; coseg.json records it as "options").
+nlohmann::json runOptionsJson(const RunOptions& options);
+
 /// options.descriptors with only the families that the initial stage or the
 /// refinement gives a weight > 0 left to compute: a family of weight 0 would
 /// carry nothing.
