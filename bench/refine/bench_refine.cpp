@@ -185,9 +185,10 @@ void BM_Refine(benchmark::State& state) {
   }
   std::vector<coseg::RefineShape> input;
   for (int s = 0; s < shapes; ++s) input.push_back({&graphs[s], &features[s]});
+  const coseg::CommonOptions common{k};
   coseg::RefineOptions options;
   coseg::RefineResult r;
-  for (auto _ : state) benchmark::DoNotOptimize(r = coseg::refine(input, initial, options));
+  for (auto _ : state) benchmark::DoNotOptimize(r = coseg::refine(input, initial, common, options));
   state.counters["iterations"] = static_cast<double>(r.iterations.size());
   state.SetItemsProcessed(state.iterations() * shapes * 2 * side * side);
 }

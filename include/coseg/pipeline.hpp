@@ -54,7 +54,7 @@ struct RunOptions {
   OverSegmentationOptions patches;
   /// Its `clusters` and `seed` are overwritten from the fields above.
   InitialOptions initial;
-  /// Its `clusters`, `seed` and `maxIterations` are overwritten from above.
+  /// The refinement takes k, the seed and the iteration count from above.
   /// Here dropConstantColumns is false (RefineOptions' own default is true):
   /// the unused descriptor columns (7 of 13) reach the GMMs as columns of
   /// zeros, whose ridge gives every cluster a prior for tightness, about

@@ -8,7 +8,7 @@
 ///   3. relabel every shape alone by alpha-expansion on
 ///        E(L) = sum_v -ln(p(c_{l_v} | v) + eps)                    (Eq. 5, 6)
 ///             + omega sum_{(u,v)} -ln(theta_uv / pi) e_uv [l_u != l_v]  (Eq. 7)
-/// until little area changes label or `maxIterations` is reached.
+/// until little area changes label or CommonOptions::iterations is reached.
 ///
 /// Choices where the paper is silent:
 /// - Features: each column is standardized on each shape (its area-weighted
@@ -39,6 +39,7 @@
 #include <functional>
 #include <vector>
 
+#include "coseg/common_options.hpp"
 #include "coseg/descriptors.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/gmm.hpp"
@@ -69,8 +70,6 @@ enum class CreaseReferee { Off, Guard, Pick };
 enum class SplitKind { Across, Within, Both, AcrossThenWithin };
 
 struct RefineOptions {
-  /// Number of cluster labels; 0 = 1 + the largest initial label.
-  int clusters = 0;
   /// The kind of each feature column (d entries); empty = every column Extra.
   std::vector<DescriptorKind> columnKinds;
   /// Weight of each kind, in DescriptorKind order (AGD, CF, SDF, SC, HKS,
@@ -85,7 +84,7 @@ struct RefineOptions {
   /// information, but see dropConstantColumns for what it does to the models.
   std::array<double, kDescriptorKinds> weights = {0.0, 0.0, 0.7, 0.0, 0.7, 0.7};
   /// GMM per cluster (Eq. 4). Its seed is replaced by one derived from
-  /// `seed`, the iteration and the cluster. The paper uses K = 3
+  /// the run's seed, the iteration and the cluster. The paper uses K = 3
   /// components; one full-covariance Gaussian per cluster measured better on
   /// the 15 PSB categories (first 10 shapes each, omega 16: mean accuracy
   /// 66.2% with K = 1 against 65.2% with K = 3 and 64.2% with K = 2 at
@@ -126,8 +125,6 @@ struct RefineOptions {
   /// c' = c_flat (c / c_flat)^p with c_flat = -ln(minBend / pi). p > 1 makes
   /// creases cheaper to cut relative to smooth surface; 1 = Eq. 7.
   double bendExponent = 1.0;
-  /// Iterations at most (paper: 5).
-  int maxIterations = 5;
   /// Stop when the area that changed label in an iteration is below this
   /// fraction of the set's total area.
   double changedAreaThreshold = 1e-3;
@@ -147,7 +144,7 @@ struct RefineOptions {
   /// `splitMergeMinGain` below the current one, with no fewer active
   /// clusters, and if the presence guard (`splitMergeMinShare`) holds. Up to
   /// `splitMergeRounds` rounds; their iterations are appended to the records
-  /// (so a run may record more than maxIterations iterations).
+  /// (so a run may record more than CommonOptions::iterations iterations).
   /// Why the guard: the energy (-ln of posteriors) is lowest when clusters
   /// are groups of whole shapes; unguarded, the moves found such labelings
   /// (PSB Chair: energy 245k -> 34k, accuracy 84% -> 50%). Guarded, with
@@ -228,7 +225,7 @@ struct RefineOptions {
   /// problems (tests/refine: one cluster swallows the others). >= 0.
   double spreadPrior = 0;
   /// Label context (beyond the paper): after the split-and-merge moves, a
-  /// last pass of up to maxIterations iterations in which each cluster's
+  /// last pass of up to CommonOptions::iterations iterations in which each cluster's
   /// model also sees, for every other cluster c', the proximity
   /// exp(-g / sigma) of the face to the nearest face labeled c' on its shape
   /// (g geodesic, along the dual graph's centroids, cut off at 6 sigma;
@@ -253,7 +250,6 @@ struct RefineOptions {
   /// faces near c' impossible.
   double contextFloor = 0.1;
   AlphaExpansionOptions expansion;
-  uint64_t seed = 1;
 };
 
 struct IterationRecord {
@@ -277,9 +273,10 @@ struct RefineResult {
 };
 
 /// Runs the iteration on `shapes` from `initialLabels` (per shape, per
-/// triangle, in [0, clusters); a negative label marks a face as unlabeled:
-/// it does not enter the first GMM fit and starts from its most probable
-/// cluster). `scorer`, if given, is called on the labels after every
+/// triangle, in [0, common.clusters); a negative label marks a face as
+/// unlabeled: it does not enter the first GMM fit and starts from its most
+/// probable cluster). `common` gives k (>= 1), the seed and the iteration
+/// count of the paper's loop and of the label-context pass. `scorer`, if given, is called on the labels after every
 /// iteration. Shapes are labeled in parallel; deterministic for a given seed
 /// at any thread count.
 /// \throw InvalidInput naming the shape and what is wrong: null pointers,
@@ -287,7 +284,7 @@ struct RefineResult {
 ///        non-finite features, labels >= clusters, bad options.
 /// \throw SolverError if no cluster has any face.
 RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& initialLabels,
-                    const RefineOptions& options,
+                    const CommonOptions& common, const RefineOptions& options = {},
                     const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer = {});
 
 /// The smoothness edges of one shape (Eq. 7 times omega): for every dual edge

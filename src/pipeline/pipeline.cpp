@@ -215,11 +215,9 @@ RefineResult refinePrepared(const std::vector<PreparedShape>& prepared, const st
   for (size_t i = 0; i < prepared.size(); ++i)
     shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
   RefineOptions ro = options.refine;
-  ro.clusters = options.clusters;
-  ro.seed = options.seed;
-  ro.maxIterations = options.iterations;
   ro.columnKinds = prepared[0].descriptors.kinds;
-  return refine(shapes, start, ro, scorer);
+  const CommonOptions common{options.clusters, options.seed, options.iterations};
+  return refine(shapes, start, common, ro, scorer);
 }
 
 CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,

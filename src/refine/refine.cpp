@@ -21,7 +21,6 @@ constexpr double kPi = 3.14159265358979323846;
 std::string shapeName(size_t s) { return "refine: shape " + std::to_string(s); }
 
 void validateOptions(const RefineOptions& o) {
-  if (o.clusters < 0) throw InvalidInput("RefineOptions.clusters is " + std::to_string(o.clusters) + ", must be >= 0");
   for (int k = 0; k < kDescriptorKinds; ++k)
     if (!(o.weights[k] >= 0) || !std::isfinite(o.weights[k]))
       throw InvalidInput("RefineOptions.weights[" + std::to_string(k) + "] must be finite and >= 0");
@@ -30,8 +29,6 @@ void validateOptions(const RefineOptions& o) {
   if (!(o.minBend > 0) || !(o.minBend <= kPi)) throw InvalidInput("RefineOptions.minBend must be in (0, pi]");
   if (!(o.convexBendScale > 0) || !std::isfinite(o.convexBendScale))
     throw InvalidInput("RefineOptions.convexBendScale must be finite and > 0");
-  if (o.maxIterations < 0)
-    throw InvalidInput("RefineOptions.maxIterations is " + std::to_string(o.maxIterations) + ", must be >= 0");
   if (!(o.changedAreaThreshold >= 0)) throw InvalidInput("RefineOptions.changedAreaThreshold must be >= 0");
   if (!(o.epsilon > 0) || !std::isfinite(o.epsilon)) throw InvalidInput("RefineOptions.epsilon must be finite and > 0");
   if (!(o.bendExponent > 0) || !std::isfinite(o.bendExponent))
@@ -246,28 +243,26 @@ double creaseScore(const std::vector<const DualGraph*>& graphs, const std::vecto
 }
 
 RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& initialLabels,
-                    const RefineOptions& options,
+                    const CommonOptions& common, const RefineOptions& options,
                     const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer) {
+  validateCommonOptions(common, 1, "refine");
   validateOptions(options);
   validateShapes(shapes, options);
   if (initialLabels.size() != shapes.size())
     throw InvalidInput("refine: " + std::to_string(initialLabels.size()) + " initial labelings for " +
                        std::to_string(shapes.size()) + " shapes");
-  int clusters = options.clusters;
-  for (size_t s = 0; s < shapes.size(); ++s) {
+  const int clusters = common.clusters;
+  for (size_t s = 0; s < shapes.size(); ++s)
     if (initialLabels[s].size() != shapes[s].graph->nodeCount())
       throw InvalidInput(shapeName(s) + " has " + std::to_string(initialLabels[s].size()) +
                          " initial labels, its dual graph has " + std::to_string(shapes[s].graph->nodeCount()) +
                          " faces");
-    if (options.clusters == 0 && initialLabels[s].size() > 0) clusters = std::max(clusters, initialLabels[s].maxCoeff() + 1);
-  }
   for (size_t s = 0; s < shapes.size(); ++s)
     for (Eigen::Index t = 0; t < initialLabels[s].size(); ++t)
       if (initialLabels[s][t] >= clusters)
         throw InvalidInput(shapeName(s) + ", face " + std::to_string(t) + ": initial label " +
                            std::to_string(initialLabels[s][t]) + " is not below the " + std::to_string(clusters) +
                            " clusters");
-  if (clusters < 1) throw SolverError("refine: no face has a cluster label");
 
   const std::vector<Eigen::MatrixXd> features = refineFeatures(shapes, options);
   const Eigen::Index d = features[0].cols();
@@ -431,7 +426,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
             if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) rows.X.row(row++) -= offset[j].row(s);
       }
       GmmOptions g = options.gmm;
-      g.seed = random::deriveSeed(random::deriveSeed(options.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
+      g.seed = random::deriveSeed(random::deriveSeed(common.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
                                   static_cast<std::uint64_t>(pass.active[j]));
       g.components = 1;
       const GaussianMixture one = GaussianMixture::fit(rows.X, rows.w, g);
@@ -509,7 +504,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   auto runPass = [&](std::vector<Eigen::VectorXi> start, int iterations, std::uint64_t salt, bool withContext = false) {
     Pass pass;
     pass.labels = std::move(start);
-    const std::uint64_t base = salt == 0 ? options.seed : random::deriveSeed(options.seed, random::salt::kTrialPass + salt);
+    const std::uint64_t base = salt == 0 ? common.seed : random::deriveSeed(common.seed, random::salt::kTrialPass + salt);
     std::vector<bool> dropped(clusters, false);
     for (int iteration = 0; iteration < iterations; ++iteration) {
       // 1. One GMM per cluster on its faces (of positive area) across the set,
@@ -646,7 +641,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   for (size_t s = 0; s < shapeCount; ++s) graphs[s] = shapes[s].graph;
   auto crease = [&](const std::vector<Eigen::VectorXi>& labels) { return creaseScore(graphs, labels); };
 
-  Pass current = runPass(initialLabels, options.maxIterations, 0);
+  Pass current = runPass(initialLabels, common.iterations, 0);
   RefineResult result;
   result.iterations = current.records;
   // Split-and-merge moves (refine.hpp), in phases: up to splitMergeRounds
@@ -715,7 +710,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // The label-context pass (RefineOptions::contextWeight), from the settled labels.
   if (useContext && !current.records.empty() &&
       !(scorer && current.records.back().accuracy >= options.accuracyTarget)) {
-    current = runPass(current.labels, options.maxIterations, random::salt::kContextPass, true);
+    current = runPass(current.labels, common.iterations, random::salt::kContextPass, true);
     result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
   }
   result.labels = std::move(current.labels);

@@ -18,6 +18,7 @@
 
 namespace {
 
+using coseg::CommonOptions;
 using coseg::DualGraph;
 using coseg::RefineOptions;
 using coseg::RefineShape;
@@ -93,6 +94,14 @@ RefineOptions flatGridOptions() {
   return options;
 }
 
+/// k clusters, the default seed, at most `iterations` iterations.
+CommonOptions common(int k, int iterations = 5) {
+  CommonOptions c;
+  c.clusters = k;
+  c.iterations = iterations;
+  return c;
+}
+
 /// Shapes of the given sides; region of a face: 0 left of a vertical line,
 /// 1 right of it, and (regions == 3) 2 in a disc. Features: 3-D, region r
 /// ~ N(means[r], I) on a noisy background; 30% of initial labels wrong.
@@ -145,7 +154,7 @@ TEST(Refine, RecoversTwoPlantedRegionsFromThirtyPercentWrongLabels) {
   ASSERT_NEAR(accuracy(set.initial, set.truth), 0.7, 0.02);
   RefineOptions options = flatGridOptions();
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return accuracy(l, set.truth); };
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options, scorer);
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(2), options, scorer);
   ASSERT_FALSE(r.iterations.empty());
   for (size_t s = 0; s < set.truth.size(); ++s) {
     const double a = static_cast<double>((r.labels[s].array() == set.truth[s].array()).count()) / set.truth[s].size();
@@ -165,7 +174,7 @@ TEST(Refine, RecoversTwoPlantedRegionsFromThirtyPercentWrongLabels) {
 TEST(Refine, RecoversThreePlantedRegions) {
   const PlantedSet set = plantedSet({40, 36}, 3, 2, 2.5);
   RefineOptions options = flatGridOptions();
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(3), options);
   EXPECT_GE(accuracy(r.labels, set.truth), 0.95);
   // Without a scorer the accuracy is NaN.
   for (const auto& it : r.iterations) EXPECT_TRUE(std::isnan(it.accuracy));
@@ -177,10 +186,9 @@ TEST(Refine, SmoothnessHelpsBeyondTheDataTerm) {
   const PlantedSet set = plantedSet({40, 40}, 2, 3, 1.8);
   RefineOptions none;
   none.smoothness = 0;
-  none.maxIterations = 1;
-  const double dataOnly = accuracy(coseg::refine(set.shapes(), set.initial, none).labels, set.truth);
+  const double dataOnly = accuracy(coseg::refine(set.shapes(), set.initial, common(2, 1), none).labels, set.truth);
   RefineOptions smooth = flatGridOptions();
-  const double smoothed = accuracy(coseg::refine(set.shapes(), set.initial, smooth).labels, set.truth);
+  const double smoothed = accuracy(coseg::refine(set.shapes(), set.initial, common(2), smooth).labels, set.truth);
   EXPECT_LT(dataOnly, 0.9);
   EXPECT_GE(smoothed, 0.95);
 }
@@ -188,15 +196,14 @@ TEST(Refine, SmoothnessHelpsBeyondTheDataTerm) {
 TEST(Refine, SameSeedSameLabelsAtAnyThreadCount) {
   const PlantedSet set = plantedSet({30, 34, 38, 26}, 3, 4, 2.0);
   RefineOptions options = flatGridOptions();
-  options.maxIterations = 3;
   options.changedAreaThreshold = 0;
   options.gmm.maxSamples = 500;  // exercise the subsample too
   coseg::RefineResult serial;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    serial = coseg::refine(set.shapes(), set.initial, options);
+    serial = coseg::refine(set.shapes(), set.initial, common(3, 3), options);
   }
-  const coseg::RefineResult parallel = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult parallel = coseg::refine(set.shapes(), set.initial, common(3, 3), options);
   ASSERT_EQ(serial.iterations.size(), parallel.iterations.size());
   for (size_t i = 0; i < serial.iterations.size(); ++i) {
     EXPECT_EQ(serial.iterations[i].energy, parallel.iterations[i].energy);
@@ -208,16 +215,14 @@ TEST(Refine, SameSeedSameLabelsAtAnyThreadCount) {
 TEST(Refine, StopsWhenLittleAreaChanges) {
   const PlantedSet set = plantedSet({30, 30}, 2, 5, 3.0);
   RefineOptions options = flatGridOptions();
-  options.maxIterations = 10;
   options.changedAreaThreshold = 0.01;
   options.contextWeight = 0;  // one pass: the paper's iteration and its stop
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(2, 10), options);
   ASSERT_LT(r.iterations.size(), 10u);
   EXPECT_LT(r.iterations.back().changedArea, 0.01);
   for (size_t i = 0; i + 1 < r.iterations.size(); ++i) EXPECT_GE(r.iterations[i].changedArea, 0.01);
-  // maxIterations = 0 returns the initial labels untouched.
-  options.maxIterations = 0;
-  const coseg::RefineResult none = coseg::refine(set.shapes(), set.initial, options);
+  // 0 iterations return the initial labels untouched.
+  const coseg::RefineResult none = coseg::refine(set.shapes(), set.initial, common(2, 0), options);
   EXPECT_TRUE(none.iterations.empty());
   EXPECT_TRUE(none.labels[0] == set.initial[0]);
 }
@@ -226,8 +231,8 @@ TEST(Refine, EmptyClusterIsDroppedAndUnlabeledFacesGetALabel) {
   PlantedSet set = plantedSet({30, 30}, 2, 6, 3.0);
   for (int t = 0; t < 50; ++t) set.initial[0][t] = -1;  // unlabeled faces
   RefineOptions options = flatGridOptions();
-  options.clusters = 4;  // labels 2 and 3 have no face
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options);
+  // k = 4: labels 2 and 3 have no face.
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(4), options);
   for (const auto& it : r.iterations) EXPECT_EQ(it.activeClusters, 2);
   for (const auto& l : r.labels) {
     EXPECT_GE(l.minCoeff(), 0);
@@ -297,13 +302,13 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   RefineOptions plain;
   plain.splitMergeCandidates = 0;  // the paper's iteration alone
   plain.contextWeight = 0;         // no last pass, whose energies differ
-  const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, plain);
+  const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, common(3), plain);
   EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
   for (const auto& it : stuck.iterations) EXPECT_EQ(it.activeClusters, 3);
   RefineOptions moves = plain;
   moves.splitMergeCandidates = 3;
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
-  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, moves, scorer);
+  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), moves, scorer);
   EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
   ASSERT_GT(fixed.iterations.size(), stuck.iterations.size());
   EXPECT_LT(fixed.iterations.back().energy, stuck.iterations.back().energy);
@@ -312,7 +317,7 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   coseg::RefineResult serial;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    serial = coseg::refine(set.shapes(), set.initial, moves, scorer);
+    serial = coseg::refine(set.shapes(), set.initial, common(3), moves, scorer);
   }
   for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == fixed.labels[s]);
 }
@@ -329,12 +334,12 @@ TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   across.splitWithinShapes = coseg::SplitKind::Across;
   across.splitMergeCandidates = 3;
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
-  EXPECT_LT(bestOf3(coseg::refine(set.shapes(), set.initial, across, scorer).labels, set.truth), 0.85);
+  EXPECT_LT(bestOf3(coseg::refine(set.shapes(), set.initial, common(3), across, scorer).labels, set.truth), 0.85);
   // Every kind that tries splits within shapes finds the disc.
   for (const auto kind : {coseg::SplitKind::Within, coseg::SplitKind::Both, coseg::SplitKind::AcrossThenWithin}) {
     RefineOptions within = across;
     within.splitWithinShapes = kind;
-    const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, within, scorer);
+    const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), within, scorer);
     EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95) << "kind " << static_cast<int>(kind);
     for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
   }
@@ -377,26 +382,26 @@ TEST(Refine, LabelContextTellsApartPartsThatOnlyTheirNeighboursDistinguish) {
   plain.splitMergeCandidates = 0;
   plain.contextWeight = 0;
   // Without context, D's larger area wins B's faces (same features).
-  const coseg::RefineResult without = coseg::refine(set.shapes(), set.initial, plain);
+  const coseg::RefineResult without = coseg::refine(set.shapes(), set.initial, common(4), plain);
   EXPECT_LT(accuracy(without.labels, set.truth), 0.9);
   // With the proximity to the other clusters in every pass, B is the cluster
   // that borders A.
   RefineOptions context = plain;
   context.contextWeight = 0.5;
   context.contextThroughout = true;
-  const coseg::RefineResult with = coseg::refine(set.shapes(), set.initial, context);
+  const coseg::RefineResult with = coseg::refine(set.shapes(), set.initial, common(4), context);
   EXPECT_GE(accuracy(with.labels, set.truth), 0.95);
   // Only in the last pass (the default): that pass runs after the others
   // and is recorded.
   context.contextThroughout = false;
-  const coseg::RefineResult last = coseg::refine(set.shapes(), set.initial, context);
+  const coseg::RefineResult last = coseg::refine(set.shapes(), set.initial, common(4), context);
   EXPECT_GT(last.iterations.size(), without.iterations.size());
   // Deterministic at any thread count.
   context.contextThroughout = true;
   coseg::RefineResult serial;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    serial = coseg::refine(set.shapes(), set.initial, context);
+    serial = coseg::refine(set.shapes(), set.initial, common(4), context);
   }
   for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == with.labels[s]);
   // Bad context options are refused.
@@ -405,13 +410,13 @@ TEST(Refine, LabelContextTellsApartPartsThatOnlyTheirNeighboursDistinguish) {
                                                                      [](RefineOptions& o) { o.contextFloor = -0.1; }}) {
     RefineOptions bad = context;
     edit(bad);
-    EXPECT_THROW(coseg::refine(set.shapes(), set.initial, bad), coseg::InvalidInput);
+    EXPECT_THROW(coseg::refine(set.shapes(), set.initial, common(4), bad), coseg::InvalidInput);
   }
 }
 
 TEST(Refine, DefaultOptionsRecoverRegionsThatMeetAtCreases) {
   const PlantedSet set = plantedSet({40, 32, 36}, 3, 8, 2.0, true);
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, RefineOptions{});
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(3));
   for (size_t s = 0; s < set.truth.size(); ++s) {
     const double a = static_cast<double>((r.labels[s].array() == set.truth[s].array()).count()) / set.truth[s].size();
     EXPECT_GE(a, 0.95) << "shape " << s;
@@ -520,22 +525,22 @@ TEST(Refine, BadInputIsRejected) {
   const PlantedSet set = plantedSet({10, 10}, 2, 7, 3.0);
   RefineOptions options = flatGridOptions();
   auto shapes = set.shapes();
-  EXPECT_THROW(coseg::refine(shapes, {set.initial[0]}, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, {set.initial[0]}, common(2), options), coseg::InvalidInput);
   auto wrongSize = set.initial;
   wrongSize[1] = Eigen::VectorXi::Zero(3);
-  EXPECT_THROW(coseg::refine(shapes, wrongSize, options), coseg::InvalidInput);
-  options.clusters = 1;  // label 1 is not below 1
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
-  options.clusters = 0;
+  EXPECT_THROW(coseg::refine(shapes, wrongSize, common(2), options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(1), options), coseg::InvalidInput);  // label 1 is not below 1
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(0), options), coseg::InvalidInput);  // k >= 1
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2, -1), options), coseg::InvalidInput);
   Eigen::MatrixXd narrow = set.features[1].leftCols(2);
   shapes[1].features = &narrow;
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), options), coseg::InvalidInput);
   Eigen::MatrixXd nan = set.features[1];
   nan(5, 1) = std::nan("");
   shapes[1].features = &nan;
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), options), coseg::InvalidInput);
   shapes[1].features = nullptr;
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), options), coseg::InvalidInput);
   shapes = set.shapes();
   for (auto edit : std::vector<std::function<void(RefineOptions&)>>{
            [](RefineOptions& o) { o.bendExponent = 0; }, [](RefineOptions& o) { o.splitMergeCandidates = -1; },
@@ -544,7 +549,7 @@ TEST(Refine, BadInputIsRejected) {
            [](RefineOptions& o) { o.splitMergeMinGain = 1; }, [](RefineOptions& o) { o.splitMergeMinGain = std::nan(""); }}) {
     RefineOptions bad = flatGridOptions();
     edit(bad);
-    EXPECT_THROW(coseg::refine(shapes, set.initial, bad), coseg::InvalidInput);
+    EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), bad), coseg::InvalidInput);
   }
 }
 
@@ -620,14 +625,13 @@ TEST(Refine, LabelsDoNotDependOnUnusedColumns) {
   // the same data and give the same labels.
   const PlantedSet set = plantedSet({30, 34}, 3, 23, 2.0);
   RefineOptions options = flatGridOptions();
-  options.maxIterations = 3;
-  const coseg::RefineResult plain = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult plain = coseg::refine(set.shapes(), set.initial, common(3, 3), options);
   for (int extra : {1, 7}) {
     const std::vector<Eigen::MatrixXd> features = withUnusedColumns(set, extra, 24);
     std::vector<RefineShape> shapes = {{&set.graphs[0], &features[0]}, {&set.graphs[1], &features[1]}};
     RefineOptions o = options;
     o.columnKinds = extraThenCf(extra);
-    const coseg::RefineResult r = coseg::refine(shapes, set.initial, o);
+    const coseg::RefineResult r = coseg::refine(shapes, set.initial, common(3, 3), o);
     ASSERT_EQ(r.iterations.size(), plain.iterations.size()) << extra << " unused columns";
     for (size_t i = 0; i < r.iterations.size(); ++i)
       EXPECT_DOUBLE_EQ(r.iterations[i].energy, plain.iterations[i].energy) << extra << " unused columns";
@@ -657,11 +661,10 @@ TEST(Refine, SpreadPriorFavoursTheTighterCluster) {
   auto tightCount = [&](double beta) {
     RefineOptions o;
     o.smoothness = 0;
-    o.maxIterations = 1;
     o.splitMergeCandidates = 0;
     o.contextWeight = 0;
     o.spreadPrior = beta;
-    const coseg::RefineResult r = coseg::refine(shapes, truth, o);
+    const coseg::RefineResult r = coseg::refine(shapes, truth, common(2, 1), o);
     return (r.labels[0].array() == 0).count() + (r.labels[1].array() == 0).count();
   };
   const auto none = tightCount(0), some = tightCount(7), more = tightCount(20);
@@ -669,7 +672,7 @@ TEST(Refine, SpreadPriorFavoursTheTighterCluster) {
   EXPECT_LT(some, more);
   RefineOptions bad;
   bad.spreadPrior = -1;
-  EXPECT_THROW(coseg::refine(shapes, truth, bad), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, truth, common(2), bad), coseg::InvalidInput);
 }
 
 }  // namespace
