@@ -76,7 +76,6 @@ nlohmann::json optionsJson(const RunOptions& o, int threads) {
           {"smoothness", o.refine.smoothness},
           {"split_merge", o.refine.splitMergeCandidates},
           {"context", o.refine.contextWeight},
-          {"spread_prior", o.refine.spreadPrior},
           {"drop_constant_columns", o.refine.dropConstantColumns},
           {"restart_agd_weights", o.restartAgdWeights},
           {"gmm_components", o.refine.gmm.components}};
@@ -101,10 +100,6 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
                   "weight of the label context in the last refinement pass (0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
-  cmd->add_option("--spread-prior", o.refine.spreadPrior,
-                  "weight beta of an explicit prior for tight clusters in the refinement, on top of the unused columns' own (docs/refine.md)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 1000.0));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }

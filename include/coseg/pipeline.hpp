@@ -54,15 +54,11 @@ struct RunOptions {
   OverSegmentationOptions patches;
   /// Its `clusters` and `seed` are overwritten from the fields above.
   InitialOptions initial;
-  /// The refinement takes k, the seed and the iteration count from above.
-  /// Here dropConstantColumns is false (RefineOptions' own default is true):
-  /// the unused descriptor columns (7 of 13) reach the GMMs as columns of
-  /// zeros, whose ridge gives every cluster a prior for tightness, about
-  /// spreadPrior = 7 (refine.hpp). That exact form measured best on PSB
-  /// (docs/tuning.md round 18): 80.4% / 79.0% at seeds 1 / 2, against
-  /// 80.0% / 76.2% for the explicit spreadPrior = 7 with the columns left
-  /// out (Bearing and Vase lose 16-24 points at seed 2), and 74.3% (one
-  /// restart) with no prior at all.
+  /// The refinement takes k, the seed and the iteration count from the
+  /// fields above. Here dropConstantColumns is false (RefineOptions' own
+  /// default is true): the unused descriptor columns (7 of 13) reach the
+  /// GMMs as columns of zeros, whose ridge gives every cluster a prior for
+  /// tightness (refine.hpp; docs/defaults.md).
   RefineOptions refine = [] {
     RefineOptions r;
     r.dropConstantColumns = false;

@@ -27,20 +27,14 @@ void validateOptions(const RefineOptions& o) {
   if (!(o.smoothness >= 0) || !std::isfinite(o.smoothness))
     throw InvalidInput("RefineOptions.smoothness must be finite and >= 0");
   if (!(o.minBend > 0) || !(o.minBend <= kPi)) throw InvalidInput("RefineOptions.minBend must be in (0, pi]");
-  if (!(o.convexBendScale > 0) || !std::isfinite(o.convexBendScale))
-    throw InvalidInput("RefineOptions.convexBendScale must be finite and > 0");
   if (!(o.changedAreaThreshold >= 0)) throw InvalidInput("RefineOptions.changedAreaThreshold must be >= 0");
   if (!(o.epsilon > 0) || !std::isfinite(o.epsilon)) throw InvalidInput("RefineOptions.epsilon must be finite and > 0");
-  if (!(o.bendExponent > 0) || !std::isfinite(o.bendExponent))
-    throw InvalidInput("RefineOptions.bendExponent must be finite and > 0");
   if (o.splitMergeCandidates < 0 || o.splitMergeRounds < 0 || o.splitMergeIterations < 1)
     throw InvalidInput("RefineOptions: splitMergeCandidates and splitMergeRounds must be >= 0, splitMergeIterations >= 1");
   if (!(o.splitMergeMinShare >= 0 && o.splitMergeMinShare <= 1))
     throw InvalidInput("RefineOptions.splitMergeMinShare must be in [0, 1]");
   if (!(o.contextWeight >= 0) || !(o.contextScale > 0) || !(o.contextFloor >= 0))
     throw InvalidInput("RefineOptions: contextWeight and contextFloor must be >= 0, contextScale > 0");
-  if (!(o.spreadPrior >= 0) || !std::isfinite(o.spreadPrior))
-    throw InvalidInput("RefineOptions.spreadPrior must be finite and >= 0");
   if (!(o.splitMergeMinGain >= 0 && o.splitMergeMinGain < 1))
     throw InvalidInput("RefineOptions.splitMergeMinGain must be in [0, 1)");
 }
@@ -103,20 +97,10 @@ Eigen::VectorXd faceWeights(const DualGraph& g, bool uniform) {
   return uniform ? Eigen::VectorXd::Ones(g.nodeCount()) : Eigen::VectorXd(g.area.cwiseMax(0.0));
 }
 
-/// Per shape, per face: the area, or with `equal` the area times
-/// (mean shape area / this shape's area), so that every shape weighs the same.
-std::vector<Eigen::VectorXd> shapeFaceWeights(const std::vector<RefineShape>& shapes, bool equal) {
+/// Per shape, per face: the area (negative areas count 0).
+std::vector<Eigen::VectorXd> faceAreas(const std::vector<RefineShape>& shapes) {
   std::vector<Eigen::VectorXd> out;
-  double total = 0;
-  for (const RefineShape& s : shapes) {
-    out.push_back(s.graph->area.cwiseMax(0.0));
-    total += out.back().sum();
-  }
-  if (equal && total > 0) {
-    const double mean = total / static_cast<double>(shapes.size());
-    for (auto& a : out)
-      if (a.sum() > 0) a *= mean / a.sum();
-  }
+  for (const RefineShape& s : shapes) out.push_back(s.graph->area.cwiseMax(0.0));
   return out;
 }
 
@@ -129,10 +113,10 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
   double totalArea = 0;
   for (const RefineShape& s : shapes) totalArea += s.graph->area.cwiseMax(0.0).sum();
   const bool uniform = !(totalArea > 0);
-  const std::vector<Eigen::VectorXd> area = shapeFaceWeights(shapes, options.equalShapeWeights);
+  const std::vector<Eigen::VectorXd> area = faceAreas(shapes);
 
-  // Area-weighted mean and standard deviation over every face of the set
-  // (two passes, summed in shape order), or of each shape alone.
+  // Area-weighted mean and variance over the faces of shapes [first, last)
+  // (two passes, summed in shape order).
   auto moments = [&](size_t first, size_t last) {
     Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(d);
     double weightSum = 0;
@@ -168,13 +152,9 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
   }
   std::vector<Eigen::MatrixXd> out;
   out.reserve(shapes.size());
+  // Each shape to its own mean and standard deviation (columns constant on
+  // the shape only centred), then the set-wide kind weights.
   for (size_t i = 0; i < shapes.size(); ++i) {
-    if (!options.standardizePerShape) {
-      out.push_back(((shapes[i].features->rowwise() - mean).array().rowwise() * scale.array()).matrix());
-      continue;
-    }
-    // Each shape to its own mean and standard deviation (columns constant on
-    // the shape only centred), then the set-wide kind weights.
     const auto [m, v] = moments(i, i + 1);
     Eigen::RowVectorXd own(d);
     for (Eigen::Index c = 0; c < d; ++c) {
@@ -209,16 +189,10 @@ std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOp
   edges.reserve(graph.edges.size());
   for (const DualEdge& e : graph.edges) {
     if (!(e.length > 0) || e.a == e.b) continue;
-    double theta = e.convex ? e.bend * options.convexBendScale : e.bend;
-    theta = std::min(kPi, std::max(theta, options.minBend));
+    const double theta = std::min(kPi, std::max(e.bend, options.minBend));
     // Eq. 7: -ln(theta / pi) * e_uv, omega of Eq. 5 folded in.
-    double cost = -std::log(theta / kPi);
-    if (options.bendExponent != 1.0) {  // same cost on flat edges, less along creases
-      const double flat = -std::log(options.minBend / kPi);
-      cost = flat * std::pow(cost / flat, options.bendExponent);
-    }
-    const double weight = omega * cost * (e.length / meanLength);
-    edges.push_back({e.a, e.b, weight});
+    const double cost = -std::log(theta / kPi);
+    edges.push_back({e.a, e.b, omega * cost * (e.length / meanLength)});
   }
   return edges;
 }
@@ -267,9 +241,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   const std::vector<Eigen::MatrixXd> features = refineFeatures(shapes, options);
   const Eigen::Index d = features[0].cols();
   const size_t shapeCount = shapes.size();
-  // Face weights: areas, each shape scaled to the mean shape area with
-  // equalShapeWeights.
-  const std::vector<Eigen::VectorXd> area = shapeFaceWeights(shapes, options.equalShapeWeights);
+  const std::vector<Eigen::VectorXd> area = faceAreas(shapes);
   std::vector<std::vector<WeightedEdge>> edges(shapeCount);
   double totalArea = 0;
   for (size_t s = 0; s < shapeCount; ++s) {
@@ -388,7 +360,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   // the overlap of their posteriors (Ueda et al. 2000: P_a . P_b / |P_a| |P_b|
   // over the faces, area weighted), each with the other cluster whose
   // two-Gaussian fit gains the most log-likelihood over its one-Gaussian fit.
-  auto rankMoves = [&](const Pass& pass, int round, bool within) {
+  auto rankMoves = [&](const Pass& pass, int round) {
     const int k = static_cast<int>(pass.active.size());
     std::vector<SplitMergeMove> moves;
     if (k < 1) return moves;
@@ -408,7 +380,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
     for (const auto& g : gram) G += g;
     std::vector<double> gain(k, -std::numeric_limits<double>::infinity());
     std::vector<std::optional<GaussianMixture>> two(k);
-    std::vector<Eigen::MatrixXd> offset(k);  // per cluster, shape x d (splitWithinShapes)
+    std::vector<Eigen::MatrixXd> offset(k);  // per cluster, shape x d
     tbb::parallel_for(0, k, [&](int j) {
       Eigen::Index count = 0;
       for (size_t s = 0; s < shapeCount; ++s)
@@ -416,15 +388,13 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
           if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) ++count;
       if (count < 4) return;
       ClusterRows rows = gatherCluster(pass.labels, pass.active[j], count);
-      if (within) {
-        // Each shape's own mean of the cluster removed: the split follows
-        // what varies inside the shapes, not what tells them apart.
-        offset[j] = clusterShapeMeans(pass.labels, pass.active[j]);
-        Eigen::Index row = 0;
-        for (size_t s = 0; s < shapeCount; ++s)
-          for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
-            if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) rows.X.row(row++) -= offset[j].row(s);
-      }
+      // Each shape's own mean of the cluster removed: the split follows
+      // what varies inside the shapes, not what tells them apart.
+      offset[j] = clusterShapeMeans(pass.labels, pass.active[j]);
+      Eigen::Index row = 0;
+      for (size_t s = 0; s < shapeCount; ++s)
+        for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
+          if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) rows.X.row(row++) -= offset[j].row(s);
       GmmOptions g = options.gmm;
       g.seed = random::deriveSeed(random::deriveSeed(common.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
                                   static_cast<std::uint64_t>(pass.active[j]));
@@ -442,9 +412,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       if (componentOf[split].empty()) {
         componentOf[split].resize(shapeCount);
         tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
-          const Eigen::MatrixXd r =
-              offset[split].size() ? two[split]->componentLogDensity(features[s].rowwise() - offset[split].row(s))
-                                   : two[split]->componentLogDensity(features[s]);
+          const Eigen::MatrixXd r = two[split]->componentLogDensity(features[s].rowwise() - offset[split].row(s));
           componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
         });
       }
@@ -487,6 +455,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       moves.push_back(std::move(move));
       if (static_cast<int>(moves.size()) >= options.splitMergeCandidates) break;
     }
+    // The refills may have filled the list before the first pair was added.
+    if (static_cast<int>(moves.size()) > options.splitMergeCandidates) moves.resize(options.splitMergeCandidates);
     return moves;
   };
   auto applyMove = [&](const std::vector<Eigen::VectorXi>& labels, const SplitMergeMove& m) {
@@ -518,8 +488,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
           if (c >= 0 && a > 0) clusterArea[c] += a, ++clusterRows[c];
         }
       // The label context of this iteration's start (empty outside the context pass).
-      std::vector<Eigen::MatrixXd> context =
-          (withContext || options.contextThroughout) ? labelContext(pass.labels) : std::vector<Eigen::MatrixXd>{};
+      std::vector<Eigen::MatrixXd> context = withContext ? labelContext(pass.labels) : std::vector<Eigen::MatrixXd>{};
       std::vector<int> active;  // cluster ids with a model, in increasing order
       for (int c = 0; c < clusters; ++c) {
         if (clusterRows[c] == 0) dropped[c] = true;  // an empty cluster stays dropped
@@ -528,17 +497,9 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       if (active.empty()) throw SolverError("refine: no cluster has a face of positive area");
       const int k = static_cast<int>(active.size());
       std::vector<std::optional<GaussianMixture>> models(k);
-      std::vector<double> spread(k, 1.0);  // mean feature variance (RefineOptions::spreadPrior)
       tbb::parallel_for(0, k, [&](int j) {
         const int c = active[j];
         const ClusterRows rows = gatherCluster(pass.labels, c, clusterRows[c], context);
-        if (options.spreadPrior != 0) {
-          const double ws = rows.w.sum();
-          const Eigen::RowVectorXd mu = (rows.w.transpose() * rows.X.leftCols(d)) / ws;
-          const double v = rows.w.dot((rows.X.leftCols(d).rowwise() - mu).rowwise().squaredNorm()) / ws /
-                           static_cast<double>(d);
-          spread[j] = std::max(v, 1e-12);
-        }
         GmmOptions gmm = options.gmm;
         if (!context.empty()) gmm.columnFloor = contextFloor;
         gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
@@ -548,9 +509,7 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       Eigen::VectorXd logPrior(k);
       double activeArea = 0;
       for (int j = 0; j < k; ++j) activeArea += clusterArea[active[j]];
-      for (int j = 0; j < k; ++j)
-        logPrior[j] = (options.prior == ClusterPrior::Area ? std::log(clusterArea[active[j]] / activeArea) : 0.0) -
-                      0.5 * options.spreadPrior * std::log(spread[j]);
+      for (int j = 0; j < k; ++j) logPrior[j] = std::log(clusterArea[active[j]] / activeArea);
       std::vector<int> indexOf(clusters, -1);
       for (int j = 0; j < k; ++j) indexOf[active[j]] = j;
 
@@ -606,7 +565,6 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
       pass.logPrior = std::move(logPrior);
       pass.context = std::move(context);
       if (record.changedArea < options.changedAreaThreshold) break;
-      if (scorer && record.accuracy >= options.accuracyTarget) break;
     }
     return pass;
   };
@@ -644,72 +602,45 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   Pass current = runPass(initialLabels, common.iterations, 0);
   RefineResult result;
   result.iterations = current.records;
-  // Split-and-merge moves (refine.hpp), in phases: up to splitMergeRounds
-  // rounds with these split kinds and this guard; a move merges the two
-  // clusters whose posteriors overlap most and splits the cluster a second
-  // Gaussian helps most. A move passes if, refined again, it lowers the
-  // energy by at least minGain without losing a cluster, and the presence
-  // capped at minShare of the shapes (all of them for 0) does not fall; of
-  // the passing moves, splitMergeCrease says which is kept. `phase` keeps
-  // the trials' seeds apart.
-  auto movePhase = [&](bool across, bool within, double minShare, double minGain, int phase) {
-    for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
-      if (current.records.empty() || (scorer && current.records.back().accuracy >= options.accuracyTarget)) break;
-      std::vector<SplitMergeMove> moves;
-      for (const bool kind : {false, true}) {
-        if (kind ? !within : !across) continue;
-        std::vector<SplitMergeMove> more = rankMoves(current, round + phase * options.splitMergeRounds, kind);
-        if (static_cast<int>(more.size()) > options.splitMergeCandidates) more.resize(options.splitMergeCandidates);
-        for (auto& m : more) moves.push_back(std::move(m));
+  // Split-and-merge moves (refine.hpp): up to splitMergeRounds rounds; a
+  // move merges the two clusters whose posteriors overlap most and splits
+  // the cluster a second Gaussian helps most. A move passes if, refined
+  // again, it lowers the energy by at least splitMergeMinGain without losing
+  // a cluster, and the presence capped at splitMergeMinShare of the shapes
+  // (all of them for 0) does not fall; of the passing moves, the one of
+  // highest crease score is kept if it beats the current labeling's.
+  const int cap = options.splitMergeMinShare > 0
+                      ? static_cast<int>(std::ceil(options.splitMergeMinShare * static_cast<double>(shapeCount) - 1e-9))
+                      : static_cast<int>(shapeCount);
+  for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
+    if (current.records.empty()) break;
+    const std::vector<SplitMergeMove> moves = rankMoves(current, round);
+    const double energyNow = current.records.back().energy;
+    const int activeNow = current.records.back().activeClusters;
+    const int presenceNow = cappedPresence(current.labels, cap);
+    const double required = energyNow - std::max(1e-6, options.splitMergeMinGain) * std::abs(energyNow);
+    double bestCrease = crease(current.labels);
+    std::optional<Pass> winner;
+    const std::uint64_t roundSalt =
+        static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates);
+    for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
+      Pass trial = runPass(applyMove(current.labels, moves[m]), options.splitMergeIterations,
+                           1 + roundSalt + static_cast<std::uint64_t>(m));
+      if (trial.records.empty()) continue;
+      const IterationRecord& last = trial.records.back();
+      if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
+      const double trialCrease = crease(trial.labels);
+      if (last.energy < required && trialCrease > bestCrease) {
+        bestCrease = trialCrease;
+        winner = std::move(trial);
       }
-      const double energyNow = current.records.back().energy;
-      const int activeNow = current.records.back().activeClusters;
-      const int cap = minShare > 0 ? static_cast<int>(std::ceil(minShare * static_cast<double>(shapeCount) - 1e-9))
-                                   : static_cast<int>(shapeCount);
-      const int presenceNow = cappedPresence(current.labels, cap);
-      const double creaseNow = options.splitMergeCrease != CreaseReferee::Off ? crease(current.labels) : 0.0;
-      // A move passes below this energy; the winner so far sets the bar for the rest.
-      const double required = energyNow - std::max(1e-6, minGain) * std::abs(energyNow);
-      double bestEnergy = required, bestCrease = creaseNow;
-      std::optional<Pass> winner;
-      const std::uint64_t roundSalt =
-          static_cast<std::uint64_t>(round + phase * options.splitMergeRounds) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates);
-      for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
-        Pass trial = runPass(applyMove(current.labels, moves[m]), options.splitMergeIterations,
-                             1 + roundSalt + static_cast<std::uint64_t>(m));
-        if (trial.records.empty()) continue;
-        const IterationRecord& last = trial.records.back();
-        if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
-        const double trialCrease = options.splitMergeCrease != CreaseReferee::Off ? crease(trial.labels) : 0.0;
-        bool better = false;
-        switch (options.splitMergeCrease) {
-          case CreaseReferee::Off: better = last.energy < bestEnergy; break;
-          case CreaseReferee::Guard: better = last.energy < bestEnergy && trialCrease >= creaseNow; break;
-          case CreaseReferee::Pick: better = last.energy < required && trialCrease > bestCrease; break;
-        }
-        if (better) {
-          bestEnergy = last.energy;
-          bestCrease = trialCrease;
-          winner = std::move(trial);
-        }
-      }
-      if (!winner) break;
-      current = std::move(*winner);
-      result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
     }
-  };
-  switch (options.splitWithinShapes) {
-    case SplitKind::Across: movePhase(true, false, options.splitMergeMinShare, options.splitMergeMinGain, 0); break;
-    case SplitKind::Within: movePhase(false, true, options.splitMergeMinShare, options.splitMergeMinGain, 0); break;
-    case SplitKind::Both: movePhase(true, true, options.splitMergeMinShare, options.splitMergeMinGain, 0); break;
-    case SplitKind::AcrossThenWithin:
-      movePhase(true, false, 0.0, 0.0, 0);
-      movePhase(false, true, options.splitMergeMinShare, options.splitMergeMinGain, 1);
-      break;
+    if (!winner) break;
+    current = std::move(*winner);
+    result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
   }
   // The label-context pass (RefineOptions::contextWeight), from the settled labels.
-  if (useContext && !current.records.empty() &&
-      !(scorer && current.records.back().accuracy >= options.accuracyTarget)) {
+  if (useContext && !current.records.empty()) {
     current = runPass(current.labels, common.iterations, random::salt::kContextPass, true);
     result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
   }

@@ -166,7 +166,6 @@ TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   const std::string json = slurp(dir / "out" / "coseg.json");
   EXPECT_NE(json.find("\"split_merge\": 0"), std::string::npos) << json.substr(0, 400);
   EXPECT_NE(json.find("\"context\": 0.0"), std::string::npos) << json.substr(0, 400);
-  EXPECT_NE(json.find("\"spread_prior\": 0.0"), std::string::npos) << json.substr(0, 400);
   const int records = occurrences(json, "\"changed_area\"");
   EXPECT_GE(records, 1);
   EXPECT_LE(records, 2);
@@ -174,9 +173,6 @@ TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   EXPECT_NE(r.status, 0);
   EXPECT_FALSE(fs::exists(dir / "bad"));
   r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --context -0.5 -o " + (dir / "bad").string(), dir);
-  EXPECT_NE(r.status, 0);
-  EXPECT_FALSE(fs::exists(dir / "bad"));
-  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --spread-prior -1 -o " + (dir / "bad").string(), dir);
   EXPECT_NE(r.status, 0);
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }

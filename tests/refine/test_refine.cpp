@@ -324,25 +324,16 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
 
 TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   // As above, but every shape adds its own offset (0, 6, 12) to feature 3
-  // on parts 1 and 2, and the features are standardized over the set: a
-  // two-Gaussian split of the merged cluster then separates shapes, which
-  // the presence guard refuses. With each shape's own mean of the cluster
-  // removed first, the split finds the disc.
+  // on parts 1 and 2, so that the merged cluster's faces differ from shape
+  // to shape. The split is fitted with each shape's own mean of the cluster
+  // removed, so it follows the disc, not the shapes.
   const PlantedSet set = mergedAndSplitSet(5, true);
-  RefineOptions across;
-  across.standardizePerShape = false;
-  across.splitWithinShapes = coseg::SplitKind::Across;
-  across.splitMergeCandidates = 3;
+  RefineOptions within;
+  within.splitMergeCandidates = 3;
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
-  EXPECT_LT(bestOf3(coseg::refine(set.shapes(), set.initial, common(3), across, scorer).labels, set.truth), 0.85);
-  // Every kind that tries splits within shapes finds the disc.
-  for (const auto kind : {coseg::SplitKind::Within, coseg::SplitKind::Both, coseg::SplitKind::AcrossThenWithin}) {
-    RefineOptions within = across;
-    within.splitWithinShapes = kind;
-    const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), within, scorer);
-    EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95) << "kind " << static_cast<int>(kind);
-    for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
-  }
+  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), within, scorer);
+  EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
+  for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
 }
 
 /// Four bands across x: A [0, 0.25), B [0.25, 0.45), C [0.45, 0.65), D
@@ -376,7 +367,7 @@ PlantedSet bandSet(unsigned seed) {
   return set;
 }
 
-TEST(Refine, LabelContextTellsApartPartsThatOnlyTheirNeighboursDistinguish) {
+TEST(Refine, LabelContextIsALastRecordedPass) {
   const PlantedSet set = bandSet(12);
   RefineOptions plain = flatGridOptions();
   plain.splitMergeCandidates = 0;
@@ -384,20 +375,13 @@ TEST(Refine, LabelContextTellsApartPartsThatOnlyTheirNeighboursDistinguish) {
   // Without context, D's larger area wins B's faces (same features).
   const coseg::RefineResult without = coseg::refine(set.shapes(), set.initial, common(4), plain);
   EXPECT_LT(accuracy(without.labels, set.truth), 0.9);
-  // With the proximity to the other clusters in every pass, B is the cluster
-  // that borders A.
+  // The label context comes in a last pass, after the others, and is
+  // recorded. (Here it cannot bring B back: the first pass has dropped it.)
   RefineOptions context = plain;
   context.contextWeight = 0.5;
-  context.contextThroughout = true;
   const coseg::RefineResult with = coseg::refine(set.shapes(), set.initial, common(4), context);
-  EXPECT_GE(accuracy(with.labels, set.truth), 0.95);
-  // Only in the last pass (the default): that pass runs after the others
-  // and is recorded.
-  context.contextThroughout = false;
-  const coseg::RefineResult last = coseg::refine(set.shapes(), set.initial, common(4), context);
-  EXPECT_GT(last.iterations.size(), without.iterations.size());
+  EXPECT_GT(with.iterations.size(), without.iterations.size());
   // Deterministic at any thread count.
-  context.contextThroughout = true;
   coseg::RefineResult serial;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
@@ -437,13 +421,12 @@ TEST(Refine, SmoothnessWeightsFollowEquationSeven) {
   RefineOptions o;
   o.smoothness = 1.5;
   o.minBend = 1e-3;
-  o.convexBendScale = 0.5;
   o.referenceFaces = 0;  // no resolution scaling: the plain Eq. 7
   const auto w = coseg::smoothnessEdges(g, o);
   ASSERT_EQ(w.size(), 3u);
   EXPECT_NEAR(w[0].weight, 1.5 * std::log(2.0) * 1.0, 1e-12);                // -ln(1/2)
   EXPECT_NEAR(w[1].weight, 1.5 * -std::log(1e-3 / M_PI) * 0.5, 1e-12);       // flat: floored
-  EXPECT_NEAR(w[2].weight, 1.5 * -std::log(0.5 * 0.25) * 1.5, 1e-12);        // convex, scaled by 0.5
+  EXPECT_NEAR(w[2].weight, 1.5 * -std::log(0.25) * 1.5, 1e-12);              // convex: the same Eq. 7
   EXPECT_EQ(w[2].a, 1);
   EXPECT_EQ(w[2].b, 3);
   // With the resolution scaling, every weight is multiplied by sqrt(4 / 16).
@@ -466,23 +449,20 @@ TEST(Refine, FeaturesAreStandardizedAndWeightedByKind) {
   }
   std::vector<RefineShape> shapes = {{&graphs[0], &features[0]}, {&graphs[1], &features[1]}};
   RefineOptions o;
-  o.standardizePerShape = false;  // over the whole set (per shape: the test below)
   o.columnKinds = {coseg::DescriptorKind::Agd, coseg::DescriptorKind::ShapeContext,
                    coseg::DescriptorKind::ShapeContext};
   o.weights = {0.3, 0.3, 0.7, 0.7, 0.7};  // the paper's weights for this stage
   const auto out = coseg::refineFeatures(shapes, o);
+  // On each shape: mean 0, deviation the kind's weight / sqrt(its columns).
   const double expectedSd[3] = {0.3, 0.7 / std::sqrt(2.0), 0.7 / std::sqrt(2.0)};
-  for (int c = 0; c < 3; ++c) {
-    double w = 0, m = 0, v = 0;
-    for (int s = 0; s < 2; ++s) {
-      w += graphs[s].area.sum();
-      m += graphs[s].area.dot(out[s].col(c));
+  for (int s = 0; s < 2; ++s)
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::VectorXd& a = graphs[s].area;
+      const double m = a.dot(out[s].col(c)) / a.sum();
+      const double sd = std::sqrt(a.dot((out[s].col(c).array() - m).square().matrix()) / a.sum());
+      EXPECT_NEAR(m, 0.0, 1e-12);
+      EXPECT_NEAR(sd, expectedSd[c], 1e-12);
     }
-    m /= w;
-    for (int s = 0; s < 2; ++s) v += graphs[s].area.dot((out[s].col(c).array() - m).square().matrix());
-    EXPECT_NEAR(m, 0.0, 1e-12);
-    EXPECT_NEAR(std::sqrt(v / w), expectedSd[c], 1e-12);
-  }
 }
 
 TEST(Refine, PerShapeStandardizationRemovesEachShapesOffsetAndScale) {
@@ -504,10 +484,6 @@ TEST(Refine, PerShapeStandardizationRemovesEachShapesOffsetAndScale) {
   RefineOptions o;
   o.columnKinds = {coseg::DescriptorKind::Agd, coseg::DescriptorKind::Sdf};
   o.weights = {0.3, 0.0, 0.7, 0.0, 0.0, 0.0};
-  o.standardizePerShape = false;
-  const auto setWide = coseg::refineFeatures(shapes, o);
-  EXPECT_GT((setWide[0] - setWide[1]).cwiseAbs().maxCoeff(), 0.1);  // the offset is kept set-wide
-  o.standardizePerShape = true;
   const auto out = coseg::refineFeatures(shapes, o);
   EXPECT_LT((out[0] - out[1]).cwiseAbs().maxCoeff(), 1e-9);
   const double weight[2] = {0.3, 0.7};
@@ -543,7 +519,7 @@ TEST(Refine, BadInputIsRejected) {
   EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), options), coseg::InvalidInput);
   shapes = set.shapes();
   for (auto edit : std::vector<std::function<void(RefineOptions&)>>{
-           [](RefineOptions& o) { o.bendExponent = 0; }, [](RefineOptions& o) { o.splitMergeCandidates = -1; },
+           [](RefineOptions& o) { o.splitMergeCandidates = -1; },
            [](RefineOptions& o) { o.splitMergeRounds = -1; }, [](RefineOptions& o) { o.splitMergeIterations = 0; },
            [](RefineOptions& o) { o.splitMergeMinShare = 1.5; }, [](RefineOptions& o) { o.splitMergeMinShare = -0.1; },
            [](RefineOptions& o) { o.splitMergeMinGain = 1; }, [](RefineOptions& o) { o.splitMergeMinGain = std::nan(""); }}) {
@@ -637,42 +613,6 @@ TEST(Refine, LabelsDoNotDependOnUnusedColumns) {
       EXPECT_DOUBLE_EQ(r.iterations[i].energy, plain.iterations[i].energy) << extra << " unused columns";
     for (int s = 0; s < 2; ++s) EXPECT_TRUE(r.labels[s] == plain.labels[s]) << extra << " unused columns";
   }
-}
-
-TEST(Refine, SpreadPriorFavoursTheTighterCluster) {
-  // Region 0's features are 6 times tighter than region 1's, and the two
-  // overlap; one data-only iteration from the truth. The spread prior moves
-  // the contested faces to the tight cluster, more with a larger beta.
-  std::vector<DualGraph> graphs = {gridDualGraph(30), gridDualGraph(30)};
-  std::vector<Eigen::MatrixXd> features(2);
-  std::vector<Eigen::VectorXi> truth(2);
-  std::mt19937_64 rng(25);
-  std::normal_distribution<double> normal;
-  for (int s = 0; s < 2; ++s) {
-    const int n = graphs[s].nodeCount();
-    features[s].resize(n, 1);
-    truth[s].resize(n);
-    for (int t = 0; t < n; ++t) {
-      truth[s][t] = graphs[s].centroid(t, 0) < 15 ? 0 : 1;
-      features[s](t, 0) = truth[s][t] == 0 ? 0.5 * normal(rng) : 1.0 + 3.0 * normal(rng);
-    }
-  }
-  std::vector<RefineShape> shapes = {{&graphs[0], &features[0]}, {&graphs[1], &features[1]}};
-  auto tightCount = [&](double beta) {
-    RefineOptions o;
-    o.smoothness = 0;
-    o.splitMergeCandidates = 0;
-    o.contextWeight = 0;
-    o.spreadPrior = beta;
-    const coseg::RefineResult r = coseg::refine(shapes, truth, common(2, 1), o);
-    return (r.labels[0].array() == 0).count() + (r.labels[1].array() == 0).count();
-  };
-  const auto none = tightCount(0), some = tightCount(7), more = tightCount(20);
-  EXPECT_LT(none, some);
-  EXPECT_LT(some, more);
-  RefineOptions bad;
-  bad.spreadPrior = -1;
-  EXPECT_THROW(coseg::refine(shapes, truth, common(2), bad), coseg::InvalidInput);
 }
 
 }  // namespace
