@@ -1,20 +1,30 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// refine(): the paper's iteration (section 5: a GMM per cluster, posteriors,
+// alpha-expansion per shape, repeat), then the split-and-merge moves
+// (split_merge.cpp) and the label-context pass (label_context.cpp). Also the
+// features and smoothness edges the iteration works on.
 #include "coseg/refine.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <optional>
-#include <queue>
 #include <string>
 
 #include <tbb/parallel_for.h>
 
 #include "coseg/errors.hpp"
 #include "coseg/random.hpp"
+#include "refine/refine_parts.hpp"
 
 namespace coseg {
 namespace {
+
+using refine_parts::ClusterModels;
+using refine_parts::ClusterRows;
+using refine_parts::Context;
+using refine_parts::Labels;
+using refine_parts::Pass;
+using refine_parts::RefineState;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -67,34 +77,21 @@ void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions&
                        " entries, the features have " + std::to_string(columns) + " columns");
 }
 
-// The state after a run of iterations: labels, records, and the last
-// iteration's models (for the active clusters, in increasing id order).
-struct Pass {
-  std::vector<Eigen::VectorXi> labels;
-  std::vector<IterationRecord> records;
-  std::vector<std::optional<GaussianMixture>> models;
-  std::vector<int> active;
-  Eigen::VectorXd logPrior;
-  // The label context the models were fitted with (empty without context).
-  std::vector<Eigen::MatrixXd> context;
-};
-
-// Merge cluster `from` into `into` (none if into < 0: `from` is a cluster
-// that lost its faces), then give the faces of `split` for which `component`
-// is 1 the label `from`.
-struct SplitMergeMove {
-  int into, from, split;
-  std::vector<Eigen::VectorXi> component;  // per shape, per face: 0 or 1 (faces of `split` only)
-};
-
-struct ClusterRows {
-  Eigen::MatrixXd X;
-  Eigen::VectorXd w;
-};
-
-/// The set's total area (uniform weights if it has none).
-Eigen::VectorXd faceWeights(const DualGraph& g, bool uniform) {
-  return uniform ? Eigen::VectorXd::Ones(g.nodeCount()) : Eigen::VectorXd(g.area.cwiseMax(0.0));
+void validateLabels(const std::vector<RefineShape>& shapes, const Labels& initialLabels, int clusters) {
+  if (initialLabels.size() != shapes.size())
+    throw InvalidInput("refine: " + std::to_string(initialLabels.size()) + " initial labelings for " +
+                       std::to_string(shapes.size()) + " shapes");
+  for (size_t s = 0; s < shapes.size(); ++s)
+    if (initialLabels[s].size() != shapes[s].graph->nodeCount())
+      throw InvalidInput(shapeName(s) + " has " + std::to_string(initialLabels[s].size()) +
+                         " initial labels, its dual graph has " + std::to_string(shapes[s].graph->nodeCount()) +
+                         " faces");
+  for (size_t s = 0; s < shapes.size(); ++s)
+    for (Eigen::Index t = 0; t < initialLabels[s].size(); ++t)
+      if (initialLabels[s][t] >= clusters)
+        throw InvalidInput(shapeName(s) + ", face " + std::to_string(t) + ": initial label " +
+                           std::to_string(initialLabels[s][t]) + " is not below the " + std::to_string(clusters) +
+                           " clusters");
 }
 
 /// Per shape, per face: the area (negative areas count 0).
@@ -104,15 +101,12 @@ std::vector<Eigen::VectorXd> faceAreas(const std::vector<RefineShape>& shapes) {
   return out;
 }
 
-}  // namespace
-
-std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options) {
-  validateOptions(options);
-  validateShapes(shapes, options);
+/// refineFeatures without the checks.
+std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options) {
   const Eigen::Index d = shapes[0].features->cols();
   double totalArea = 0;
   for (const RefineShape& s : shapes) totalArea += s.graph->area.cwiseMax(0.0).sum();
-  const bool uniform = !(totalArea > 0);
+  const bool uniform = !(totalArea > 0);  // no area at all: every face weighs 1
   const std::vector<Eigen::VectorXd> area = faceAreas(shapes);
 
   // Area-weighted mean and variance over the faces of shapes [first, last)
@@ -121,14 +115,14 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
     Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(d);
     double weightSum = 0;
     for (size_t i = first; i < last; ++i) {
-      const Eigen::VectorXd w = uniform ? faceWeights(*shapes[i].graph, true) : area[i];
+      const Eigen::VectorXd w = uniform ? Eigen::VectorXd::Ones(shapes[i].graph->nodeCount()) : area[i];
       mean += w.transpose() * *shapes[i].features;
       weightSum += w.sum();
     }
     mean /= weightSum;
     Eigen::RowVectorXd variance = Eigen::RowVectorXd::Zero(d);
     for (size_t i = first; i < last; ++i) {
-      const Eigen::VectorXd w = uniform ? faceWeights(*shapes[i].graph, true) : area[i];
+      const Eigen::VectorXd w = uniform ? Eigen::VectorXd::Ones(shapes[i].graph->nodeCount()) : area[i];
       variance += w.transpose() * (shapes[i].features->rowwise() - mean).array().square().matrix();
     }
     variance /= weightSum;
@@ -150,10 +144,10 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
     // A column constant over the set carries nothing: it becomes 0.
     scale[c] = (sd > 1e-12 * std::max(1.0, std::abs(mean[c]))) ? kindWeight / sd : 0.0;
   }
-  std::vector<Eigen::MatrixXd> out;
-  out.reserve(shapes.size());
   // Each shape to its own mean and standard deviation (columns constant on
   // the shape only centred), then the set-wide kind weights.
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(shapes.size());
   for (size_t i = 0; i < shapes.size(); ++i) {
     const auto [m, v] = moments(i, i + 1);
     Eigen::RowVectorXd own(d);
@@ -174,8 +168,8 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
   return out;
 }
 
-std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOptions& options) {
-  validateOptions(options);
+/// smoothnessEdges without the checks.
+std::vector<WeightedEdge> edgeWeights(const DualGraph& graph, const RefineOptions& options) {
   double lengthSum = 0;
   int counted = 0;
   for (const DualEdge& e : graph.edges)
@@ -197,23 +191,152 @@ std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOp
   return edges;
 }
 
-double creaseScore(const std::vector<const DualGraph*>& graphs, const std::vector<Eigen::VectorXi>& labels) {
-  if (graphs.size() != labels.size())
-    throw InvalidInput("creaseScore: " + std::to_string(labels.size()) + " labelings for " +
-                       std::to_string(graphs.size()) + " graphs");
-  double bend = 0, length = 0;
-  for (size_t s = 0; s < graphs.size(); ++s) {
-    if (!graphs[s] || labels[s].size() != graphs[s]->nodeCount())
-      throw InvalidInput("creaseScore: shape " + std::to_string(s) + " has " + std::to_string(labels[s].size()) +
-                         " labels for " + (graphs[s] ? std::to_string(graphs[s]->nodeCount()) : std::string("no")) +
-                         " triangles");
-    for (const DualEdge& e : graphs[s]->edges)
-      if (labels[s][e.a] != labels[s][e.b]) {
-        length += e.length;
-        if (!e.convex) bend += e.length * e.bend;
-      }
+/// Step 1 of an iteration: one GMM per cluster on its faces (of positive
+/// area) across the set, area weighted (Eq. 4), rows in shape then face
+/// order, and priors proportional to the clusters' areas. A cluster without
+/// faces is marked in `dropped` and stays dropped.
+ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, const Context& context,
+                               std::uint64_t base, int iteration, std::vector<bool>& dropped) {
+  const int clusters = state.clusters;
+  std::vector<double> clusterArea(clusters, 0.0);
+  std::vector<Eigen::Index> clusterRows(clusters, 0);
+  for (size_t s = 0; s < state.shapeCount; ++s)
+    for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+      const int c = labels[s][t];
+      const double a = state.area[s][t];
+      if (c >= 0 && a > 0) clusterArea[c] += a, ++clusterRows[c];
+    }
+  ClusterModels out;
+  for (int c = 0; c < clusters; ++c) {
+    if (clusterRows[c] == 0) dropped[c] = true;
+    if (!dropped[c]) out.active.push_back(c);
   }
-  return length > 0 ? bend / length : 0.0;
+  if (out.active.empty()) throw SolverError("refine: no cluster has a face of positive area");
+  const int k = static_cast<int>(out.active.size());
+  out.models.resize(k);
+  tbb::parallel_for(0, k, [&](int j) {
+    const int c = out.active[j];
+    const ClusterRows rows = refine_parts::gatherCluster(state, labels, c, clusterRows[c], context);
+    GmmOptions gmm = state.options.gmm;
+    if (!context.empty()) gmm.columnFloor = state.context.floor;
+    gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
+                                  static_cast<std::uint64_t>(c));
+    out.models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
+  });
+  double activeArea = 0;
+  for (int j = 0; j < k; ++j) activeArea += clusterArea[out.active[j]];
+  out.logPrior.resize(k);
+  for (int j = 0; j < k; ++j) out.logPrior[j] = std::log(clusterArea[out.active[j]] / activeArea);
+  return out;
+}
+
+struct ShapeLabels {
+  Eigen::VectorXi labels;
+  double energy = 0, changedArea = 0;
+};
+
+/// Steps 2-3 for shape s alone: p(c | v), the data term (Eq. 6) and
+/// alpha-expansion from the current labels.
+ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::VectorXi& current,
+                         const ClusterModels& cm, const std::vector<int>& indexOf, const Context& context) {
+  const int k = static_cast<int>(cm.active.size());
+  const Eigen::Index n = state.features[s].rows();
+  Eigen::MatrixXd logPosterior(n, k);
+  for (int j = 0; j < k; ++j)
+    logPosterior.col(j) =
+        refine_parts::modelLogDensity(state, cm.models[j], s, cm.active[j], context).array() + cm.logPrior[j];
+  LabelingProblem problem;
+  problem.nodes = static_cast<int>(n);
+  problem.labels = k;
+  problem.dataCost.resize(n, k);
+  Eigen::VectorXi from(n);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    const double mx = logPosterior.row(t).maxCoeff();
+    const double lse = mx + std::log((logPosterior.row(t).array() - mx).exp().sum());
+    for (int j = 0; j < k; ++j)
+      problem.dataCost(t, j) = -std::log(std::exp(logPosterior(t, j) - lse) + state.options.epsilon);
+    const int label = current[t];
+    if (label >= 0 && indexOf[label] >= 0) {
+      from[t] = indexOf[label];
+    } else {  // unlabeled, or in a dropped cluster: start from the most probable
+      Eigen::Index best;
+      logPosterior.row(t).maxCoeff(&best);
+      from[t] = static_cast<int>(best);
+    }
+  }
+  problem.edges = state.edges[s];
+  const AlphaExpansionResult cut = alphaExpansion(problem, from, state.options.expansion);
+  ShapeLabels out;
+  out.labels.resize(n);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    out.labels[t] = cm.active[cut.labels[t]];
+    if (out.labels[t] != current[t]) out.changedArea += std::max(0.0, state.area[s][t]);
+  }
+  out.energy = cut.energy;
+  return out;
+}
+
+}  // namespace
+
+namespace refine_parts {
+
+RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common,
+                         const RefineOptions& options, const Scorer& scorer)
+    : options(options), scorer(scorer), clusters(common.clusters), seed(common.seed), shapeCount(shapes.size()) {
+  for (const RefineShape& s : shapes) graphs.push_back(s.graph);
+  features = standardizedFeatures(shapes, options);
+  d = features[0].cols();
+  area = faceAreas(shapes);
+  edges.resize(shapeCount);
+  for (size_t s = 0; s < shapeCount; ++s) {
+    edges[s] = edgeWeights(*shapes[s].graph, options);
+    totalArea += area[s].sum();
+  }
+  context = contextSetup(graphs, options, clusters, d);
+}
+
+Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64_t salt, bool withContext) {
+  Pass pass;
+  pass.labels = std::move(start);
+  const std::uint64_t base = salt == 0 ? state.seed : random::deriveSeed(state.seed, random::salt::kTrialPass + salt);
+  std::vector<bool> dropped(state.clusters, false);
+  for (int iteration = 0; iteration < iterations; ++iteration) {
+    // The label context of this iteration's start (empty outside the context pass).
+    Context context = withContext ? labelContext(state, pass.labels) : Context{};
+    ClusterModels models = fitClusterModels(state, pass.labels, context, base, iteration, dropped);
+    std::vector<int> indexOf(state.clusters, -1);
+    for (size_t j = 0; j < models.active.size(); ++j) indexOf[models.active[j]] = static_cast<int>(j);
+
+    std::vector<ShapeLabels> next(state.shapeCount);
+    tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
+      next[s] = relabelShape(state, s, pass.labels[s], models, indexOf, context);
+    });
+    IterationRecord record;
+    double changedArea = 0;
+    for (size_t s = 0; s < state.shapeCount; ++s) record.energy += next[s].energy, changedArea += next[s].changedArea;
+    record.changedArea = state.totalArea > 0 ? changedArea / state.totalArea : 0.0;
+    record.activeClusters = static_cast<int>(models.active.size());
+    for (size_t s = 0; s < state.shapeCount; ++s) pass.labels[s] = std::move(next[s].labels);
+    record.accuracy = state.scorer ? state.scorer(pass.labels) : std::numeric_limits<double>::quiet_NaN();
+    pass.records.push_back(record);
+    pass.last = std::move(models);
+    pass.context = std::move(context);
+    if (record.changedArea < state.options.changedAreaThreshold) break;
+  }
+  return pass;
+}
+
+}  // namespace refine_parts
+
+std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options) {
+  validateOptions(options);
+  validateShapes(shapes, options);
+  return standardizedFeatures(shapes, options);
+}
+
+std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOptions& options) {
+  validateOptions(options);
+  return edgeWeights(graph, options);
 }
 
 RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& initialLabels,
@@ -222,426 +345,16 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   validateCommonOptions(common, 1, "refine");
   validateOptions(options);
   validateShapes(shapes, options);
-  if (initialLabels.size() != shapes.size())
-    throw InvalidInput("refine: " + std::to_string(initialLabels.size()) + " initial labelings for " +
-                       std::to_string(shapes.size()) + " shapes");
-  const int clusters = common.clusters;
-  for (size_t s = 0; s < shapes.size(); ++s)
-    if (initialLabels[s].size() != shapes[s].graph->nodeCount())
-      throw InvalidInput(shapeName(s) + " has " + std::to_string(initialLabels[s].size()) +
-                         " initial labels, its dual graph has " + std::to_string(shapes[s].graph->nodeCount()) +
-                         " faces");
-  for (size_t s = 0; s < shapes.size(); ++s)
-    for (Eigen::Index t = 0; t < initialLabels[s].size(); ++t)
-      if (initialLabels[s][t] >= clusters)
-        throw InvalidInput(shapeName(s) + ", face " + std::to_string(t) + ": initial label " +
-                           std::to_string(initialLabels[s][t]) + " is not below the " + std::to_string(clusters) +
-                           " clusters");
+  validateLabels(shapes, initialLabels, common.clusters);
+  const RefineState state(shapes, common, options, scorer);
 
-  const std::vector<Eigen::MatrixXd> features = refineFeatures(shapes, options);
-  const Eigen::Index d = features[0].cols();
-  const size_t shapeCount = shapes.size();
-  const std::vector<Eigen::VectorXd> area = faceAreas(shapes);
-  std::vector<std::vector<WeightedEdge>> edges(shapeCount);
-  double totalArea = 0;
-  for (size_t s = 0; s < shapeCount; ++s) {
-    edges[s] = smoothnessEdges(*shapes[s].graph, options);
-    totalArea += area[s].sum();
-  }
-
-  // Label context (RefineOptions::contextWeight): with it, the models of the
-  // context pass have k - 1 more columns, the weighted proximities to the
-  // other clusters (labelContext below).
-  const bool useContext = options.contextWeight > 0;
-  const Eigen::Index contextColumns = useContext ? clusters - 1 : 0;
-
-  // The faces (of positive area) labeled c, in shape then face order; with a
-  // label context q, each row also carries the weighted proximities of its
-  // face to every other cluster.
-  auto gatherCluster = [&](const std::vector<Eigen::VectorXi>& labels, int c, Eigen::Index count,
-                           const std::vector<Eigen::MatrixXd>& q = {}) {
-    ClusterRows rows{Eigen::MatrixXd(count, d + (q.empty() ? 0 : contextColumns)), Eigen::VectorXd(count)};
-    Eigen::Index row = 0;
-    for (size_t s = 0; s < shapeCount; ++s)
-      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
-        const double a = area[s][t];
-        if (labels[s][t] == c && a > 0) {
-          rows.X.row(row).head(d) = features[s].row(t);
-          if (!q.empty()) {
-            Eigen::Index col = d;
-            for (int c2 = 0; c2 < clusters; ++c2)
-              if (c2 != c) rows.X(row, col++) = options.contextWeight * q[s](t, c2);
-          }
-          rows.w[row] = a;
-          ++row;
-        }
-      }
-    return rows;
-  };
-
-  // Per shape (row), the area-weighted mean feature of cluster c's faces there
-  // (zero where the shape has none).
-  auto clusterShapeMeans = [&](const std::vector<Eigen::VectorXi>& labels, int c) {
-    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(shapeCount), d);
-    for (size_t s = 0; s < shapeCount; ++s) {
-      double w = 0;
-      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
-        if (labels[s][t] == c && area[s][t] > 0) {
-          mean.row(static_cast<Eigen::Index>(s)) += area[s][t] * features[s].row(t);
-          w += area[s][t];
-        }
-      if (w > 0) mean.row(static_cast<Eigen::Index>(s)) /= w;
-    }
-    return mean;
-  };
-
-  // Label context (RefineOptions::contextWeight): per shape, #T x clusters
-  // proximities exp(-g / sigma) to the nearest face of each cluster, by a
-  // multi-source Dijkstra over the dual graph's centroid distances, cut off
-  // at 6 sigma (proximity 0 beyond, and for a cluster absent from the shape).
-  // Per shape, the centroid distance across each dual edge (the Dijkstra's
-  // steps), computed once.
-  std::vector<Eigen::VectorXd> centroidStep(useContext ? shapeCount : 0);
-  tbb::parallel_for(size_t(0), centroidStep.size(), [&](size_t s) { centroidStep[s] = centroidDistances(*shapes[s].graph); });
-  auto labelContext = [&](const std::vector<Eigen::VectorXi>& labels) {
-    if (!useContext) return std::vector<Eigen::MatrixXd>{};
-    std::vector<Eigen::MatrixXd> q(shapeCount);
-    tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
-      const DualGraph& g = *shapes[s].graph;
-      const Eigen::VectorXd& step = centroidStep[s];
-      const Eigen::Index n = g.nodeCount();
-      const double sigma = options.contextScale * std::sqrt(std::max(g.area.cwiseMax(0.0).sum(), 1e-300));
-      const double cutoff = 6 * sigma;
-      q[s] = Eigen::MatrixXd::Zero(n, clusters);
-      std::vector<double> dist(static_cast<size_t>(n));
-      using Item = std::pair<double, int>;
-      for (int c = 0; c < clusters; ++c) {
-        std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
-        std::fill(dist.begin(), dist.end(), std::numeric_limits<double>::infinity());
-        for (Eigen::Index t = 0; t < n; ++t)
-          if (labels[s][t] == c) dist[t] = 0, heap.push({0.0, static_cast<int>(t)});
-        while (!heap.empty()) {
-          const auto [dt, t] = heap.top();
-          heap.pop();
-          if (dt > dist[t]) continue;
-          for (int i = g.offset[t]; i < g.offset[t + 1]; ++i) {
-            const int u = g.neighbor[i];
-            const double du = dt + step[g.edgeOf[i]];
-            if (du < dist[u] && du <= cutoff) dist[u] = du, heap.push({du, u});
-          }
-        }
-        for (Eigen::Index t = 0; t < n; ++t)
-          if (std::isfinite(dist[t])) q[s](t, c) = std::exp(-dist[t] / sigma);
-      }
-    });
-    return q;
-  };
-  // The input of cluster c's model on shape s: the features, then the
-  // weighted proximities to every other cluster.
-  auto modelInput = [&](size_t s, int c, const std::vector<Eigen::MatrixXd>& q) {
-    Eigen::MatrixXd X(features[s].rows(), d + contextColumns);
-    X.leftCols(d) = features[s];
-    Eigen::Index col = d;
-    for (int c2 = 0; c2 < clusters; ++c2)
-      if (c2 != c) X.col(col++) = options.contextWeight * q[s].col(c2);
-    return X;
-  };
-  // log p(f | c) of model m (cluster c) on shape s, with context q or without (empty).
-  auto modelLogDensity = [&](const GaussianMixture& m, size_t s, int c, const std::vector<Eigen::MatrixXd>& q) {
-    return q.empty() ? m.logDensity(features[s]) : m.logDensity(modelInput(s, c, q));
-  };
-  Eigen::VectorXd contextFloor;
-  if (useContext) {
-    contextFloor = Eigen::VectorXd::Zero(d + contextColumns);
-    contextFloor.tail(contextColumns).setConstant(std::pow(options.contextFloor * options.contextWeight, 2));
-  }
-
-  // Split-and-merge candidates from a pass's last models, best first: pairs by
-  // the overlap of their posteriors (Ueda et al. 2000: P_a . P_b / |P_a| |P_b|
-  // over the faces, area weighted), each with the other cluster whose
-  // two-Gaussian fit gains the most log-likelihood over its one-Gaussian fit.
-  auto rankMoves = [&](const Pass& pass, int round) {
-    const int k = static_cast<int>(pass.active.size());
-    std::vector<SplitMergeMove> moves;
-    if (k < 1) return moves;
-    std::vector<Eigen::MatrixXd> gram(shapeCount, Eigen::MatrixXd::Zero(k, k));
-    tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
-      Eigen::MatrixXd P(features[s].rows(), k);
-      for (int j = 0; j < k; ++j)
-        P.col(j) = modelLogDensity(*pass.models[j], s, pass.active[j], pass.context).array() + pass.logPrior[j];
-      for (Eigen::Index t = 0; t < P.rows(); ++t) {
-        const double mx = P.row(t).maxCoeff();
-        P.row(t) = (P.row(t).array() - mx).exp();
-        P.row(t) /= P.row(t).sum();
-      }
-      gram[s] = P.transpose() * area[s].asDiagonal() * P;
-    });
-    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k, k);
-    for (const auto& g : gram) G += g;
-    std::vector<double> gain(k, -std::numeric_limits<double>::infinity());
-    std::vector<std::optional<GaussianMixture>> two(k);
-    std::vector<Eigen::MatrixXd> offset(k);  // per cluster, shape x d
-    tbb::parallel_for(0, k, [&](int j) {
-      Eigen::Index count = 0;
-      for (size_t s = 0; s < shapeCount; ++s)
-        for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
-          if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) ++count;
-      if (count < 4) return;
-      ClusterRows rows = gatherCluster(pass.labels, pass.active[j], count);
-      // Each shape's own mean of the cluster removed: the split follows
-      // what varies inside the shapes, not what tells them apart.
-      offset[j] = clusterShapeMeans(pass.labels, pass.active[j]);
-      Eigen::Index row = 0;
-      for (size_t s = 0; s < shapeCount; ++s)
-        for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
-          if (pass.labels[s][t] == pass.active[j] && area[s][t] > 0) rows.X.row(row++) -= offset[j].row(s);
-      GmmOptions g = options.gmm;
-      g.seed = random::deriveSeed(random::deriveSeed(common.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
-                                  static_cast<std::uint64_t>(pass.active[j]));
-      g.components = 1;
-      const GaussianMixture one = GaussianMixture::fit(rows.X, rows.w, g);
-      g.components = 2;
-      two[j] = GaussianMixture::fit(rows.X, rows.w, g);
-      if (two[j]->components() == 2) gain[j] = two[j]->logLikelihood() - one.logLikelihood();
-    });
-    // Per split cluster, once: which of its two Gaussians each face is nearer
-    // (several moves often split the same cluster).
-    std::vector<std::vector<Eigen::VectorXi>> componentOf(k);
-    auto splitOf = [&](SplitMergeMove& move, int split) {
-      move.split = pass.active[split];
-      if (componentOf[split].empty()) {
-        componentOf[split].resize(shapeCount);
-        tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
-          const Eigen::MatrixXd r = two[split]->componentLogDensity(features[s].rowwise() - offset[split].row(s));
-          componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
-        });
-      }
-      move.component = componentOf[split];
-    };
-    // A cluster that lost all its faces: first, splits into its free id.
-    int freeId = -1;
-    for (int c = 0; c < clusters && freeId < 0; ++c)
-      if (std::find(pass.active.begin(), pass.active.end(), c) == pass.active.end()) freeId = c;
-    if (freeId >= 0) {
-      std::vector<int> order;
-      for (int j = 0; j < k; ++j)
-        if (std::isfinite(gain[j])) order.push_back(j);
-      std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return gain[x] > gain[y]; });
-      for (int j : order) {
-        if (static_cast<int>(moves.size()) >= options.splitMergeCandidates) return moves;
-        SplitMergeMove move;
-        move.into = -1;
-        move.from = freeId;
-        splitOf(move, j);
-        moves.push_back(std::move(move));
-      }
-    }
-    std::vector<std::pair<double, std::pair<int, int>>> pairs;
-    for (int a = 0; a < k; ++a)
-      for (int b = a + 1; b < k; ++b)
-        if (G(a, a) > 0 && G(b, b) > 0) pairs.push_back({-G(a, b) / std::sqrt(G(a, a) * G(b, b)), {a, b}});
-    std::sort(pairs.begin(), pairs.end());
-    for (const auto& [overlap, ab] : pairs) {
-      int split = -1;
-      for (int j = 0; j < k; ++j)
-        if (j != ab.first && j != ab.second && std::isfinite(gain[j]) && (split < 0 || gain[j] > gain[split])) split = j;
-      if (split < 0) continue;
-      SplitMergeMove move;
-      // The bigger of the pair keeps its id.
-      const bool firstBigger = G(ab.first, ab.first) >= G(ab.second, ab.second);
-      move.into = pass.active[firstBigger ? ab.first : ab.second];
-      move.from = pass.active[firstBigger ? ab.second : ab.first];
-      splitOf(move, split);
-      moves.push_back(std::move(move));
-      if (static_cast<int>(moves.size()) >= options.splitMergeCandidates) break;
-    }
-    // The refills may have filled the list before the first pair was added.
-    if (static_cast<int>(moves.size()) > options.splitMergeCandidates) moves.resize(options.splitMergeCandidates);
-    return moves;
-  };
-  auto applyMove = [&](const std::vector<Eigen::VectorXi>& labels, const SplitMergeMove& m) {
-    std::vector<Eigen::VectorXi> out = labels;
-    for (size_t s = 0; s < shapeCount; ++s)
-      for (Eigen::Index t = 0; t < out[s].size(); ++t) {
-        if (m.into >= 0 && out[s][t] == m.from) out[s][t] = m.into;
-        else if (out[s][t] == m.split && m.component[s][t] == 1) out[s][t] = m.from;
-      }
-    return out;
-  };
-
-  // One pass of the paper's iteration from `start`: fit, label, refit, ...
-  // `salt` 0 gives the seeds of the plain method; split-and-merge trials use others.
-  auto runPass = [&](std::vector<Eigen::VectorXi> start, int iterations, std::uint64_t salt, bool withContext = false) {
-    Pass pass;
-    pass.labels = std::move(start);
-    const std::uint64_t base = salt == 0 ? common.seed : random::deriveSeed(common.seed, random::salt::kTrialPass + salt);
-    std::vector<bool> dropped(clusters, false);
-    for (int iteration = 0; iteration < iterations; ++iteration) {
-      // 1. One GMM per cluster on its faces (of positive area) across the set,
-      //    area weighted (Eq. 4). Rows are gathered in shape then face order.
-      std::vector<double> clusterArea(clusters, 0.0);
-      std::vector<Eigen::Index> clusterRows(clusters, 0);
-      for (size_t s = 0; s < shapeCount; ++s)
-        for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t) {
-          const int c = pass.labels[s][t];
-          const double a = area[s][t];
-          if (c >= 0 && a > 0) clusterArea[c] += a, ++clusterRows[c];
-        }
-      // The label context of this iteration's start (empty outside the context pass).
-      std::vector<Eigen::MatrixXd> context = withContext ? labelContext(pass.labels) : std::vector<Eigen::MatrixXd>{};
-      std::vector<int> active;  // cluster ids with a model, in increasing order
-      for (int c = 0; c < clusters; ++c) {
-        if (clusterRows[c] == 0) dropped[c] = true;  // an empty cluster stays dropped
-        if (!dropped[c]) active.push_back(c);
-      }
-      if (active.empty()) throw SolverError("refine: no cluster has a face of positive area");
-      const int k = static_cast<int>(active.size());
-      std::vector<std::optional<GaussianMixture>> models(k);
-      tbb::parallel_for(0, k, [&](int j) {
-        const int c = active[j];
-        const ClusterRows rows = gatherCluster(pass.labels, c, clusterRows[c], context);
-        GmmOptions gmm = options.gmm;
-        if (!context.empty()) gmm.columnFloor = contextFloor;
-        gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
-                                      static_cast<std::uint64_t>(c));
-        models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
-      });
-      Eigen::VectorXd logPrior(k);
-      double activeArea = 0;
-      for (int j = 0; j < k; ++j) activeArea += clusterArea[active[j]];
-      for (int j = 0; j < k; ++j) logPrior[j] = std::log(clusterArea[active[j]] / activeArea);
-      std::vector<int> indexOf(clusters, -1);
-      for (int j = 0; j < k; ++j) indexOf[active[j]] = j;
-
-      // 2-3. Each shape alone: p(c | v), the data term (Eq. 6), alpha-expansion.
-      std::vector<Eigen::VectorXi> next(shapeCount);
-      std::vector<double> energy(shapeCount, 0.0), changed(shapeCount, 0.0);
-      tbb::parallel_for(size_t(0), shapeCount, [&](size_t s) {
-        const Eigen::Index n = features[s].rows();
-        Eigen::MatrixXd logPosterior(n, k);
-        for (int j = 0; j < k; ++j)
-          logPosterior.col(j) = modelLogDensity(*models[j], s, active[j], context).array() + logPrior[j];
-        LabelingProblem problem;
-        problem.nodes = static_cast<int>(n);
-        problem.labels = k;
-        problem.dataCost.resize(n, k);
-        Eigen::VectorXi from(n);
-        for (Eigen::Index t = 0; t < n; ++t) {
-          const double mx = logPosterior.row(t).maxCoeff();
-          const double lse = mx + std::log((logPosterior.row(t).array() - mx).exp().sum());
-          for (int j = 0; j < k; ++j)
-            problem.dataCost(t, j) = -std::log(std::exp(logPosterior(t, j) - lse) + options.epsilon);
-          const int current = pass.labels[s][t];
-          if (current >= 0 && indexOf[current] >= 0) {
-            from[t] = indexOf[current];
-          } else {  // unlabeled, or in a dropped cluster: start from the most probable
-            Eigen::Index best;
-            logPosterior.row(t).maxCoeff(&best);
-            from[t] = static_cast<int>(best);
-          }
-        }
-        problem.edges = edges[s];
-        const AlphaExpansionResult cut = alphaExpansion(problem, from, options.expansion);
-        next[s].resize(n);
-        double changedArea = 0;
-        for (Eigen::Index t = 0; t < n; ++t) {
-          next[s][t] = active[cut.labels[t]];
-          if (next[s][t] != pass.labels[s][t]) changedArea += std::max(0.0, area[s][t]);
-        }
-        energy[s] = cut.energy;
-        changed[s] = changedArea;
-      });
-
-      IterationRecord record;
-      double changedArea = 0;
-      for (size_t s = 0; s < shapeCount; ++s) record.energy += energy[s], changedArea += changed[s];
-      record.changedArea = totalArea > 0 ? changedArea / totalArea : 0.0;
-      record.activeClusters = k;
-      pass.labels = std::move(next);
-      record.accuracy = scorer ? scorer(pass.labels) : std::numeric_limits<double>::quiet_NaN();
-      pass.records.push_back(record);
-      pass.models = std::move(models);
-      pass.active = std::move(active);
-      pass.logPrior = std::move(logPrior);
-      pass.context = std::move(context);
-      if (record.changedArea < options.changedAreaThreshold) break;
-    }
-    return pass;
-  };
-
-  // Per cluster, the shapes where it holds at least 2% of the area (one scan).
-  auto shapesWith = [&](const std::vector<Eigen::VectorXi>& labels) {
-    std::vector<int> count(clusters, 0);
-    std::vector<double> a(clusters);
-    for (size_t s = 0; s < shapeCount; ++s) {
-      std::fill(a.begin(), a.end(), 0.0);
-      double total = 0;
-      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
-        const double at = std::max(0.0, area[s][t]);
-        total += at;
-        if (labels[s][t] >= 0) a[labels[s][t]] += at;
-      }
-      for (int c = 0; c < clusters; ++c) count[c] += a[c] >= 0.02 * total && a[c] > 0;
-    }
-    return count;
-  };
-  // The presence guard's measure: the sum over clusters of min(cap, shapes
-  // with the cluster). With cap = the shape count it is the number of
-  // (cluster, shape) pairs, which no move may lower, or clusters turn into
-  // groups of shapes.
-  auto cappedPresence = [&](const std::vector<Eigen::VectorXi>& labels, int cap) {
-    int sum = 0;
-    for (int n : shapesWith(labels)) sum += std::min(cap, n);
-    return sum;
-  };
-
-  std::vector<const DualGraph*> graphs(shapeCount);
-  for (size_t s = 0; s < shapeCount; ++s) graphs[s] = shapes[s].graph;
-  auto crease = [&](const std::vector<Eigen::VectorXi>& labels) { return creaseScore(graphs, labels); };
-
-  Pass current = runPass(initialLabels, common.iterations, 0);
+  Pass current = refine_parts::runPass(state, initialLabels, common.iterations, 0, false);
   RefineResult result;
   result.iterations = current.records;
-  // Split-and-merge moves (refine.hpp): up to splitMergeRounds rounds; a
-  // move merges the two clusters whose posteriors overlap most and splits
-  // the cluster a second Gaussian helps most. A move passes if, refined
-  // again, it lowers the energy by at least splitMergeMinGain without losing
-  // a cluster, and the presence capped at splitMergeMinShare of the shapes
-  // (all of them for 0) does not fall; of the passing moves, the one of
-  // highest crease score is kept if it beats the current labeling's.
-  const int cap = options.splitMergeMinShare > 0
-                      ? static_cast<int>(std::ceil(options.splitMergeMinShare * static_cast<double>(shapeCount) - 1e-9))
-                      : static_cast<int>(shapeCount);
-  for (int round = 0; round < options.splitMergeRounds && options.splitMergeCandidates > 0; ++round) {
-    if (current.records.empty()) break;
-    const std::vector<SplitMergeMove> moves = rankMoves(current, round);
-    const double energyNow = current.records.back().energy;
-    const int activeNow = current.records.back().activeClusters;
-    const int presenceNow = cappedPresence(current.labels, cap);
-    const double required = energyNow - std::max(1e-6, options.splitMergeMinGain) * std::abs(energyNow);
-    double bestCrease = crease(current.labels);
-    std::optional<Pass> winner;
-    const std::uint64_t roundSalt =
-        static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(options.splitMergeCandidates);
-    for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
-      Pass trial = runPass(applyMove(current.labels, moves[m]), options.splitMergeIterations,
-                           1 + roundSalt + static_cast<std::uint64_t>(m));
-      if (trial.records.empty()) continue;
-      const IterationRecord& last = trial.records.back();
-      if (last.activeClusters < activeNow || cappedPresence(trial.labels, cap) < presenceNow) continue;
-      const double trialCrease = crease(trial.labels);
-      if (last.energy < required && trialCrease > bestCrease) {
-        bestCrease = trialCrease;
-        winner = std::move(trial);
-      }
-    }
-    if (!winner) break;
-    current = std::move(*winner);
-    result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
-  }
+  refine_parts::runSplitMerge(state, current, result.iterations);
   // The label-context pass (RefineOptions::contextWeight), from the settled labels.
-  if (useContext && !current.records.empty()) {
-    current = runPass(current.labels, common.iterations, random::salt::kContextPass, true);
+  if (state.context.enabled && !current.records.empty()) {
+    current = refine_parts::runPass(state, current.labels, common.iterations, random::salt::kContextPass, true);
     result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
   }
   result.labels = std::move(current.labels);

@@ -1,0 +1,126 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+/// \file refine_parts.hpp
+/// The parts of refine() (include/coseg/refine.hpp), private to src/refine:
+/// the read-only state they share and the free functions each file adds.
+///   refine.cpp        the paper's iteration (runPass) and refine() itself;
+///   split_merge.cpp   the split-and-merge moves and their presence guard;
+///   label_context.cpp the label-context proximities and the models' input;
+///   crease.cpp        creaseScore, the referee of the moves.
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "coseg/common_options.hpp"
+#include "coseg/dual_graph.hpp"
+#include "coseg/gmm.hpp"
+#include "coseg/graph_cut.hpp"
+#include "coseg/refine.hpp"
+
+namespace coseg::refine_parts {
+
+using Labels = std::vector<Eigen::VectorXi>;
+using Scorer = std::function<double(const Labels&)>;
+/// Per shape, #T x clusters: the label-context proximities (labelContext);
+/// empty outside the context pass.
+using Context = std::vector<Eigen::MatrixXd>;
+
+/// What the label context needs beyond the labels, computed once.
+struct ContextSetup {
+  /// contextWeight > 0.
+  bool enabled = false;
+  /// The columns a model gains with the context: one per other cluster.
+  Eigen::Index columns = 0;
+  /// Per shape, the centroid distance across each dual edge (the Dijkstra's steps).
+  std::vector<Eigen::VectorXd> centroidStep;
+  /// GmmOptions::columnFloor of the context pass's models (d + columns entries).
+  Eigen::VectorXd floor;
+};
+
+/// The read-only state every part of one refine() call reads; built once
+/// from its arguments (refine.cpp).
+struct RefineState {
+  RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common, const RefineOptions& options,
+              const Scorer& scorer);
+
+  const RefineOptions& options;
+  const Scorer& scorer;
+  /// k, and the run's seed.
+  int clusters;
+  std::uint64_t seed;
+  size_t shapeCount;
+  std::vector<const DualGraph*> graphs;
+  /// refineFeatures: per shape, #T x d.
+  std::vector<Eigen::MatrixXd> features;
+  Eigen::Index d;
+  /// Per shape, per face: the area (>= 0), the weight of every sum.
+  std::vector<Eigen::VectorXd> area;
+  double totalArea = 0;
+  /// Per shape, the smoothness edges (smoothnessEdges).
+  std::vector<std::vector<WeightedEdge>> edges;
+  ContextSetup context;
+};
+
+/// The faces of one cluster as a model's samples: rows X, weights w.
+struct ClusterRows {
+  Eigen::MatrixXd X;
+  Eigen::VectorXd w;
+};
+
+/// One iteration's cluster models: the active clusters (those with a
+/// model, increasing ids), their models and log priors, in that order.
+struct ClusterModels {
+  std::vector<int> active;
+  std::vector<GaussianMixture> models;
+  Eigen::VectorXd logPrior;
+};
+
+/// The state after a run of iterations: labels, records, and the last
+/// iteration's models with the label context they were fitted with.
+struct Pass {
+  Labels labels;
+  std::vector<IterationRecord> records;
+  ClusterModels last;
+  Context context;
+};
+
+// refine.cpp
+
+/// One pass of the paper's iteration from `start`: fit, label, refit, ...,
+/// up to `iterations` times or until little area changes. `salt` 0 gives the
+/// seeds of the plain method; split-and-merge trials and the context pass
+/// use others (random::salt). With `withContext`, every model also sees the
+/// label context of the iteration's start.
+Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64_t salt, bool withContext);
+
+// label_context.cpp
+
+/// The label context's setup for `graphs` (empty unless contextWeight > 0).
+ContextSetup contextSetup(const std::vector<const DualGraph*>& graphs, const RefineOptions& options, int clusters,
+                          Eigen::Index d);
+
+/// Per shape, #T x clusters proximities exp(-g / sigma) of every face to
+/// the nearest face of each cluster (RefineOptions::contextWeight); empty
+/// when the context is off.
+Context labelContext(const RefineState& state, const Labels& labels);
+
+/// The `count` faces (of positive area) labeled c, in shape then face order,
+/// area weighted; with a context q, each row also carries the weighted
+/// proximities of its face to every other cluster.
+ClusterRows gatherCluster(const RefineState& state, const Labels& labels, int c, Eigen::Index count,
+                          const Context& q = {});
+
+/// log p(f | c) of `model` (cluster c) for every face of shape s, with the
+/// context q or without (empty).
+Eigen::VectorXd modelLogDensity(const RefineState& state, const GaussianMixture& model, size_t s, int c,
+                                const Context& q);
+
+// split_merge.cpp
+
+/// The split-and-merge rounds (RefineOptions::splitMergeCandidates) from
+/// `current`, which becomes each round's winning trial; the winners'
+/// iterations are appended to `records`.
+void runSplitMerge(const RefineState& state, Pass& current, std::vector<IterationRecord>& records);
+
+}  // namespace coseg::refine_parts

@@ -1,0 +1,251 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The split-and-merge moves (RefineOptions::splitMergeCandidates): ranking
+// them from a pass's models, applying them, the presence guard, and the
+// rounds that try them and keep the best.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include <tbb/parallel_for.h>
+
+#include "coseg/random.hpp"
+#include "refine/refine_parts.hpp"
+
+namespace coseg::refine_parts {
+namespace {
+
+/// Merge cluster `from` into `into` (none if into < 0: `from` is a cluster
+/// that lost its faces), then give the faces of `split` for which
+/// `component` is 1 the label `from`.
+struct SplitMergeMove {
+  int into = -1, from = -1, split = -1;
+  std::vector<Eigen::VectorXi> component;  // per shape, per face: 0 or 1 (faces of `split` only)
+};
+
+/// Per active cluster j of a pass: its two-Gaussian split, fitted within
+/// shapes, and what it gains over one Gaussian.
+struct SplitFits {
+  /// Log-likelihood gain of two Gaussians over one; -inf where there is no split.
+  std::vector<double> gain;
+  std::vector<std::optional<GaussianMixture>> two;
+  /// Per shape (row), the area-weighted mean feature of the cluster's faces
+  /// there (zero where the shape has none), subtracted before the fit.
+  std::vector<Eigen::MatrixXd> offset;
+};
+
+Eigen::MatrixXd clusterShapeMeans(const RefineState& state, const Labels& labels, int c) {
+  Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(state.shapeCount), state.d);
+  for (size_t s = 0; s < state.shapeCount; ++s) {
+    double w = 0;
+    for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+      if (labels[s][t] == c && state.area[s][t] > 0) {
+        mean.row(static_cast<Eigen::Index>(s)) += state.area[s][t] * state.features[s].row(t);
+        w += state.area[s][t];
+      }
+    if (w > 0) mean.row(static_cast<Eigen::Index>(s)) /= w;
+  }
+  return mean;
+}
+
+/// k x k: the area-weighted overlaps P_a . P_b of the pass's posteriors,
+/// summed over shapes in order (Ueda et al. 2000).
+Eigen::MatrixXd posteriorGram(const RefineState& state, const Pass& pass) {
+  const int k = static_cast<int>(pass.last.active.size());
+  std::vector<Eigen::MatrixXd> gram(state.shapeCount, Eigen::MatrixXd::Zero(k, k));
+  tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
+    Eigen::MatrixXd P(state.features[s].rows(), k);
+    for (int j = 0; j < k; ++j)
+      P.col(j) = modelLogDensity(state, pass.last.models[j], s, pass.last.active[j], pass.context).array() +
+                 pass.last.logPrior[j];
+    for (Eigen::Index t = 0; t < P.rows(); ++t) {
+      const double mx = P.row(t).maxCoeff();
+      P.row(t) = (P.row(t).array() - mx).exp();
+      P.row(t) /= P.row(t).sum();
+    }
+    gram[s] = P.transpose() * state.area[s].asDiagonal() * P;
+  });
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k, k);
+  for (const auto& g : gram) G += g;
+  return G;
+}
+
+/// Each active cluster's split, fitted on its faces' features after each
+/// shape's own mean of the cluster is removed: the split follows what varies
+/// inside the shapes, not what tells them apart.
+SplitFits fitSplits(const RefineState& state, const Pass& pass, int round) {
+  const int k = static_cast<int>(pass.last.active.size());
+  SplitFits fits{std::vector<double>(k, -std::numeric_limits<double>::infinity()),
+                 std::vector<std::optional<GaussianMixture>>(k), std::vector<Eigen::MatrixXd>(k)};
+  tbb::parallel_for(0, k, [&](int j) {
+    const int c = pass.last.active[j];
+    Eigen::Index count = 0;
+    for (size_t s = 0; s < state.shapeCount; ++s)
+      for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
+        if (pass.labels[s][t] == c && state.area[s][t] > 0) ++count;
+    if (count < 4) return;
+    ClusterRows rows = gatherCluster(state, pass.labels, c, count);
+    fits.offset[j] = clusterShapeMeans(state, pass.labels, c);
+    Eigen::Index row = 0;
+    for (size_t s = 0; s < state.shapeCount; ++s)
+      for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
+        if (pass.labels[s][t] == c && state.area[s][t] > 0) rows.X.row(row++) -= fits.offset[j].row(s);
+    GmmOptions g = state.options.gmm;
+    g.seed = random::deriveSeed(random::deriveSeed(state.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
+                                static_cast<std::uint64_t>(c));
+    g.components = 1;
+    const GaussianMixture one = GaussianMixture::fit(rows.X, rows.w, g);
+    g.components = 2;
+    fits.two[j] = GaussianMixture::fit(rows.X, rows.w, g);
+    if (fits.two[j]->components() == 2) fits.gain[j] = fits.two[j]->logLikelihood() - one.logLikelihood();
+  });
+  return fits;
+}
+
+/// Split-and-merge candidates from a pass's last models, best first, at most
+/// splitMergeCandidates: a cluster that lost its faces is refilled first, by
+/// the splits of most gain; then pairs by the overlap of their posteriors,
+/// each with the other cluster whose split gains the most.
+std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass, int round) {
+  const int k = static_cast<int>(pass.last.active.size());
+  const int candidates = state.options.splitMergeCandidates;
+  std::vector<SplitMergeMove> moves;
+  if (k < 1) return moves;
+  const Eigen::MatrixXd G = posteriorGram(state, pass);
+  const SplitFits fits = fitSplits(state, pass, round);
+  // Per split cluster, once: which of its two Gaussians each face is nearer
+  // (several moves often split the same cluster).
+  std::vector<std::vector<Eigen::VectorXi>> componentOf(k);
+  auto splitOf = [&](SplitMergeMove& move, int split) {
+    move.split = pass.last.active[split];
+    if (componentOf[split].empty()) {
+      componentOf[split].resize(state.shapeCount);
+      tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
+        const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(state.features[s].rowwise() - fits.offset[split].row(s));
+        componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
+      });
+    }
+    move.component = componentOf[split];
+  };
+  // A cluster that lost all its faces: first, splits into its free id.
+  int freeId = -1;
+  for (int c = 0; c < state.clusters && freeId < 0; ++c)
+    if (std::find(pass.last.active.begin(), pass.last.active.end(), c) == pass.last.active.end()) freeId = c;
+  if (freeId >= 0) {
+    std::vector<int> order;
+    for (int j = 0; j < k; ++j)
+      if (std::isfinite(fits.gain[j])) order.push_back(j);
+    std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return fits.gain[x] > fits.gain[y]; });
+    for (int j : order) {
+      if (static_cast<int>(moves.size()) >= candidates) return moves;
+      SplitMergeMove move;
+      move.into = -1;
+      move.from = freeId;
+      splitOf(move, j);
+      moves.push_back(std::move(move));
+    }
+  }
+  std::vector<std::pair<double, std::pair<int, int>>> pairs;
+  for (int a = 0; a < k; ++a)
+    for (int b = a + 1; b < k; ++b)
+      if (G(a, a) > 0 && G(b, b) > 0) pairs.push_back({-G(a, b) / std::sqrt(G(a, a) * G(b, b)), {a, b}});
+  std::sort(pairs.begin(), pairs.end());
+  for (const auto& [overlap, ab] : pairs) {
+    int split = -1;
+    for (int j = 0; j < k; ++j)
+      if (j != ab.first && j != ab.second && std::isfinite(fits.gain[j]) && (split < 0 || fits.gain[j] > fits.gain[split]))
+        split = j;
+    if (split < 0) continue;
+    SplitMergeMove move;
+    // The bigger of the pair keeps its id.
+    const bool firstBigger = G(ab.first, ab.first) >= G(ab.second, ab.second);
+    move.into = pass.last.active[firstBigger ? ab.first : ab.second];
+    move.from = pass.last.active[firstBigger ? ab.second : ab.first];
+    splitOf(move, split);
+    moves.push_back(std::move(move));
+    if (static_cast<int>(moves.size()) >= candidates) break;
+  }
+  // The refills may have filled the list before the first pair was added.
+  if (static_cast<int>(moves.size()) > candidates) moves.resize(candidates);
+  return moves;
+}
+
+Labels applyMove(const RefineState& state, const Labels& labels, const SplitMergeMove& m) {
+  Labels out = labels;
+  for (size_t s = 0; s < state.shapeCount; ++s)
+    for (Eigen::Index t = 0; t < out[s].size(); ++t) {
+      if (m.into >= 0 && out[s][t] == m.from) out[s][t] = m.into;
+      else if (out[s][t] == m.split && m.component[s][t] == 1) out[s][t] = m.from;
+    }
+  return out;
+}
+
+/// Per cluster, the shapes where it holds at least 2% of the area (one scan).
+std::vector<int> shapesWith(const RefineState& state, const Labels& labels) {
+  std::vector<int> count(state.clusters, 0);
+  std::vector<double> a(state.clusters);
+  for (size_t s = 0; s < state.shapeCount; ++s) {
+    std::fill(a.begin(), a.end(), 0.0);
+    double total = 0;
+    for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+      const double at = std::max(0.0, state.area[s][t]);
+      total += at;
+      if (labels[s][t] >= 0) a[labels[s][t]] += at;
+    }
+    for (int c = 0; c < state.clusters; ++c) count[c] += a[c] >= 0.02 * total && a[c] > 0;
+  }
+  return count;
+}
+
+/// The presence guard's measure: the sum over clusters of min(cap, shapes
+/// with the cluster). With cap = the shape count it is the number of
+/// (cluster, shape) pairs, which no move may lower, or clusters turn into
+/// groups of shapes.
+int cappedPresence(const RefineState& state, const Labels& labels, int cap) {
+  int sum = 0;
+  for (int n : shapesWith(state, labels)) sum += std::min(cap, n);
+  return sum;
+}
+
+}  // namespace
+
+void runSplitMerge(const RefineState& state, Pass& current, std::vector<IterationRecord>& records) {
+  const RefineOptions& o = state.options;
+  const int candidates = o.splitMergeCandidates;
+  // The presence is capped at splitMergeMinShare of the shapes (all of them for 0).
+  const int cap = o.splitMergeMinShare > 0
+                      ? static_cast<int>(std::ceil(o.splitMergeMinShare * static_cast<double>(state.shapeCount) - 1e-9))
+                      : static_cast<int>(state.shapeCount);
+  for (int round = 0; round < o.splitMergeRounds && candidates > 0; ++round) {
+    if (current.records.empty()) break;
+    const std::vector<SplitMergeMove> moves = rankMoves(state, current, round);
+    const double energyNow = current.records.back().energy;
+    const int activeNow = current.records.back().activeClusters;
+    const int presenceNow = cappedPresence(state, current.labels, cap);
+    // A move passes below this energy, with no fewer active clusters and no
+    // lower presence; of those, the highest crease score wins, if it beats
+    // the current labeling's.
+    const double required = energyNow - std::max(1e-6, o.splitMergeMinGain) * std::abs(energyNow);
+    double bestCrease = creaseScore(state.graphs, current.labels);
+    std::optional<Pass> winner;
+    // Every trial pass of every round gets its own seeds.
+    const std::uint64_t roundSalt = static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(candidates);
+    for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
+      Pass trial = runPass(state, applyMove(state, current.labels, moves[m]), o.splitMergeIterations,
+                           1 + roundSalt + static_cast<std::uint64_t>(m), false);
+      if (trial.records.empty()) continue;
+      const IterationRecord& last = trial.records.back();
+      if (last.activeClusters < activeNow || cappedPresence(state, trial.labels, cap) < presenceNow) continue;
+      const double trialCrease = creaseScore(state.graphs, trial.labels);
+      if (last.energy < required && trialCrease > bestCrease) {
+        bestCrease = trialCrease;
+        winner = std::move(trial);
+      }
+    }
+    if (!winner) break;
+    current = std::move(*winner);
+    records.insert(records.end(), current.records.begin(), current.records.end());
+  }
+}
+
+}  // namespace coseg::refine_parts
