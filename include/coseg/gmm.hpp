@@ -29,11 +29,19 @@ struct GmmOptions {
   /// weight, in nats) rises by less than this between two iterations.
   double tolerance = 1e-4;
   /// Ridge added to every covariance diagonal, relative to the data's mean
-  /// per-dimension variance (trace of its covariance / D); where the data has
-  /// no variance at all it is taken as an absolute value. Keeps small and flat
-  /// clusters (all points identical, a descriptor constant on a part) from
-  /// giving singular covariances.
+  /// per-dimension variance (trace of its covariance / (D +
+  /// tightnessColumns)); where the data has no variance at all it is taken
+  /// as an absolute value. Keeps small and flat clusters (all points
+  /// identical, a descriptor constant on a part) from giving singular
+  /// covariances.
   double regularization = 1e-3;
+  /// m: the fit behaves as if X had m more columns of zeros. Such a column's
+  /// variance is the ridge alone, so each adds -ln(2 pi ridge) / 2 to every
+  /// log density (and to the log-likelihood): a prior for tight data, since
+  /// the ridge is relative to the data's spread. The covariance stays D x D
+  /// (the zero columns would be independent of the others); the ridge's
+  /// denominator counts them. >= 0; > 0 needs regularization > 0.
+  int tightnessColumns = 0;
   /// Empty, or one absolute variance per column added to that column's
   /// covariance diagonal on top of `regularization`: a floor for columns
   /// whose spread within a cluster can vanish (the refinement's label
@@ -95,7 +103,8 @@ class GaussianMixture {
   std::vector<Eigen::MatrixXd> covariances_;
   /// Lower Cholesky factors of the covariances.
   std::vector<Eigen::MatrixXd> cholesky_;
-  /// log w_k - D/2 log(2 pi) - log det(L_k): the constant of each component.
+  /// log w_k - D/2 log(2 pi) - log det(L_k), plus the tightness columns'
+  /// -m/2 log(2 pi ridge_k): the constant of each component.
   Eigen::VectorXd logConstant_;
   double logLikelihood_ = std::numeric_limits<double>::quiet_NaN();
 };

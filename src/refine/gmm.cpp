@@ -42,13 +42,18 @@ struct Parameters {
   Eigen::MatrixXd means;
   std::vector<Eigen::MatrixXd> covariances;
   std::vector<Eigen::MatrixXd> cholesky;
+  /// Per component, the log density of the tightness columns at 0:
+  /// -m/2 log(2 pi variance), their variance the ridge (GmmOptions::tightnessColumns).
+  Eigen::VectorXd tightness;
   Eigen::VectorXd logConstant;
 };
 
 /// Lower Cholesky factor of `cov`, adding ridge (more each time) until it
-/// succeeds; the ridge actually added is folded into `cov`. Returns false if
-/// even a large ridge does not help (non-finite entries).
-bool choleskyWithRidge(Eigen::MatrixXd& cov, double ridge, bool allowRidge, Eigen::MatrixXd& lower) {
+/// succeeds; the ridge actually added is folded into `cov` and, if given,
+/// returned in `added`. Returns false if even a large ridge does not help
+/// (non-finite entries).
+bool choleskyWithRidge(Eigen::MatrixXd& cov, double ridge, bool allowRidge, Eigen::MatrixXd& lower,
+                       double* added = nullptr) {
   double extra = 0.0;
   const double step = ridge > 0 ? ridge : 1e-12 * std::max(1.0, cov.diagonal().cwiseAbs().maxCoeff());
   for (int attempt = 0; attempt < (allowRidge ? 12 : 1); ++attempt) {
@@ -61,6 +66,7 @@ bool choleskyWithRidge(Eigen::MatrixXd& cov, double ridge, bool allowRidge, Eige
       if ((diag > 0).all() && diag.isFinite().all() && (diag.minCoeff() > 1e-150)) {
         cov = a;
         lower = std::move(l);
+        if (added) *added = extra;
         return true;
       }
     }
@@ -73,9 +79,11 @@ void computeConstants(Parameters& p) {
   const Eigen::Index k = p.weights.size();
   const double d = static_cast<double>(p.means.cols());
   p.logConstant.resize(k);
-  for (Eigen::Index c = 0; c < k; ++c)
+  for (Eigen::Index c = 0; c < k; ++c) {
     p.logConstant[c] = std::log(p.weights[c]) - 0.5 * d * kLog2Pi -
                        p.cholesky[c].diagonal().array().log().sum();
+    if (p.tightness.size() == k) p.logConstant[c] += p.tightness[c];
+  }
 }
 
 /// out (rows end-begin x K) = log(w_k g(x | mu_k, Sigma_k)) for rows [begin, end) of X.
@@ -225,15 +233,20 @@ class EmFitter {
     });
     p.covariances.assign(k, Eigen::MatrixXd::Zero(d, d));
     p.cholesky.resize(k);
+    const int m = options_.tightnessColumns;
+    if (m > 0) p.tightness.resize(k);
     for (Eigen::Index c = 0; c < k; ++c) {
       for (Eigen::Index b = 0; b < blocks; ++b) p.covariances[c] += covParts[b][c];
       p.covariances[c] /= mass[c];
       p.covariances[c] = 0.5 * (p.covariances[c] + p.covariances[c].transpose());
       p.covariances[c].diagonal().array() += ridge_;
       if (options_.columnFloor.size() == d) p.covariances[c].diagonal() += options_.columnFloor;
-      if (!choleskyWithRidge(p.covariances[c], ridge_, true, p.cholesky[c]))
+      double added = 0;
+      if (!choleskyWithRidge(p.covariances[c], ridge_, true, p.cholesky[c], &added))
         throw SolverError("GMM fit: covariance of component " + std::to_string(c) +
                           " is not positive definite even with added ridge (non-finite data?)");
+      // A zero column's variance: the ridge, and what Cholesky added to every column.
+      if (m > 0) p.tightness[c] = -0.5 * m * (kLog2Pi + std::log(ridge_ + added));
     }
     computeConstants(p);
     return p;
@@ -274,6 +287,10 @@ void validateOptions(const GmmOptions& o) {
   if (o.columnFloor.size() > 0 && (!o.columnFloor.allFinite() || !(o.columnFloor.array() >= 0).all()))
     throw InvalidInput("GmmOptions.columnFloor must be finite and >= 0");
   if (o.maxSamples < 0) throw InvalidInput("GmmOptions.maxSamples is " + std::to_string(o.maxSamples) + ", must be >= 0");
+  if (o.tightnessColumns < 0)
+    throw InvalidInput("GmmOptions.tightnessColumns is " + std::to_string(o.tightnessColumns) + ", must be >= 0");
+  if (o.tightnessColumns > 0 && !(o.regularization > 0))
+    throw InvalidInput("GmmOptions.tightnessColumns needs regularization > 0 (their variance is the ridge)");
 }
 
 }  // namespace
@@ -361,12 +378,13 @@ GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::Vect
   }
 
   // Ridge relative to the data's spread; absolute where the data has none
-  // (all points identical up to rounding).
+  // (all points identical up to rounding). The tightness columns count in
+  // the per-dimension mean, as columns of zeros would.
   const double wsum = weights.sum();
   const Eigen::RowVectorXd mean = (weights.transpose() * samples) / wsum;
-  const double meanVariance =
-      weights.dot((samples.rowwise() - mean).rowwise().squaredNorm()) / wsum / static_cast<double>(X.cols());
-  const double magnitude = mean.squaredNorm() / static_cast<double>(X.cols());
+  const double dimensions = static_cast<double>(X.cols() + options.tightnessColumns);
+  const double meanVariance = weights.dot((samples.rowwise() - mean).rowwise().squaredNorm()) / wsum / dimensions;
+  const double magnitude = mean.squaredNorm() / dimensions;
   const double scale = (meanVariance > 1e-20 * std::max(magnitude, 1e-280)) ? meanVariance : 1.0;
   const double ridge = options.regularization * scale;
 

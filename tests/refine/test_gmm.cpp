@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // GaussianMixture: analytic densities, recovery of planted mixtures, weighted
-// samples equal duplicated samples, degenerate data, determinism.
+// samples equal duplicated samples, degenerate data, determinism, and the
+// tightness columns against real columns of zeros.
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -295,6 +296,47 @@ TEST(Gmm, SameSeedSameBitsAtAnyThreadCount) {
   options.seed = 99;
   const GaussianMixture other = GaussianMixture::fit(data.X, w, options);
   EXPECT_NEAR(other.logDensity(data.X).mean(), many.logDensity(data.X).mean(), 0.05);
+}
+
+TEST(Gmm, TightnessColumnsActAsColumnsOfZeros) {
+  // X (3 columns) with 4 columns of zeros interleaved, as the refinement's
+  // unused descriptor columns reached the models, against X alone with
+  // tightnessColumns = 4: the same log densities, component densities and
+  // log-likelihood, for 1 to 3 components, with and without a subsample.
+  const Planted data = sample(planted3d(), 4000, 31);
+  const Eigen::VectorXd w = Eigen::VectorXd::LinSpaced(4000, 0.2, 1.7);
+  const int m = 4;
+  const std::vector<int> columnOf = {1, 3, 4};  // X's columns among the 7; 0, 2, 5, 6 are zeros
+  Eigen::MatrixXd padded = Eigen::MatrixXd::Zero(data.X.rows(), 3 + m);
+  for (int c = 0; c < 3; ++c) padded.col(columnOf[c]) = data.X.col(c);
+  const Planted probe = sample(planted3d(), 500, 32);
+  Eigen::MatrixXd paddedProbe = Eigen::MatrixXd::Zero(probe.X.rows(), 3 + m);
+  for (int c = 0; c < 3; ++c) paddedProbe.col(columnOf[c]) = probe.X.col(c);
+  for (const int components : {1, 2, 3})
+    for (const int maxSamples : {0, 1500}) {
+      GmmOptions o;
+      o.components = components;
+      o.maxSamples = maxSamples;
+      const GaussianMixture zeros = GaussianMixture::fit(padded, w, o);
+      o.tightnessColumns = m;
+      const GaussianMixture explicitPrior = GaussianMixture::fit(data.X, w, o);
+      ASSERT_EQ(zeros.components(), explicitPrior.components()) << components << " components";
+      EXPECT_NEAR(explicitPrior.logLikelihood(), zeros.logLikelihood(), 1e-9 * std::abs(zeros.logLikelihood()));
+      const Eigen::VectorXd a = zeros.logDensity(paddedProbe), b = explicitPrior.logDensity(probe.X);
+      for (Eigen::Index i = 0; i < a.size(); ++i) EXPECT_NEAR(b[i], a[i], 1e-9 * std::abs(a[i])) << "row " << i;
+      const Eigen::MatrixXd ca = zeros.componentLogDensity(paddedProbe), cb = explicitPrior.componentLogDensity(probe.X);
+      EXPECT_LE((ca - cb).cwiseAbs().maxCoeff(), 1e-9 * ca.cwiseAbs().maxCoeff());
+      // The prior is there: without it the densities differ by m/2 ln(2 pi ridge).
+      o.tightnessColumns = 0;
+      const GaussianMixture none = GaussianMixture::fit(data.X, w, o);
+      EXPECT_GT((none.logDensity(probe.X) - b).cwiseAbs().minCoeff(), 1.0);
+    }
+  GmmOptions bad;
+  bad.tightnessColumns = -1;
+  EXPECT_THROW(GaussianMixture::fit(data.X, w, bad), coseg::InvalidInput);
+  bad.tightnessColumns = 2;
+  bad.regularization = 0;
+  EXPECT_THROW(GaussianMixture::fit(data.X, w, bad), coseg::InvalidInput);
 }
 
 }  // namespace
