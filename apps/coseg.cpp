@@ -76,7 +76,7 @@ nlohmann::json optionsJson(const RunOptions& o, int threads) {
           {"smoothness", o.refine.smoothness},
           {"split_merge", o.refine.splitMergeCandidates},
           {"context", o.refine.contextWeight},
-          {"drop_constant_columns", o.refine.dropConstantColumns},
+          {"tightness_prior", o.refine.tightnessPrior},
           {"restart_agd_weights", o.restartAgdWeights},
           {"gmm_components", o.refine.gmm.components}};
 }

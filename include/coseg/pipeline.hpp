@@ -55,13 +55,12 @@ struct RunOptions {
   /// Its `clusters` and `seed` are overwritten from the fields above.
   InitialOptions initial;
   /// The refinement takes k, the seed and the iteration count from the
-  /// fields above. Here dropConstantColumns is false (RefineOptions' own
-  /// default is true): the unused descriptor columns (7 of 13) reach the
-  /// GMMs as columns of zeros, whose ridge gives every cluster a prior for
-  /// tightness (refine.hpp; docs/defaults.md).
+  /// fields above. Its tightnessPrior is 7 here (0 in RefineOptions): the
+  /// prior the 7 unused descriptor columns gave the models as columns of
+  /// zeros (refine.hpp; docs/defaults.md).
   RefineOptions refine = [] {
     RefineOptions r;
-    r.dropConstantColumns = false;
+    r.tightnessPrior = 7;
     return r;
   }();
 };

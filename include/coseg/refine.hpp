@@ -61,7 +61,7 @@ struct RefineOptions {
   /// Extra). The paper uses (0.3, 0.3, 0.7, 0.7) for (AGD, CF, SDF, SC) in
   /// this stage; coseg drops the AGD, CF and SC and adds the HKS
   /// (docs/defaults.md). A column of weight 0 is constant and carries no
-  /// information; see dropConstantColumns for what it does to the models.
+  /// information and is left out of the models (see tightnessPrior).
   std::array<double, kDescriptorKinds> weights = {0.0, 0.0, 0.7, 0.0, 0.7, 0.7};
   /// The GMM of each cluster (Eq. 4). Its seed is replaced by one derived
   /// from the run's seed, the iteration and the cluster. One full-covariance
@@ -124,14 +124,16 @@ struct RefineOptions {
   double splitMergeMinGain = 0.05;
   int splitMergeRounds = 2;
   int splitMergeIterations = 3;
-  /// Leave out the feature columns that carry nothing (weight 0, or constant
-  /// over the set) instead of passing them to the models as columns of
-  /// zeros. A zero column's variance is the GMM's ridge, which is relative
-  /// to the cluster's spread, so each one adds -ln(2 pi ridge_c) / 2 to
-  /// cluster c's log-density: a prior for tight clusters of one unit per
-  /// unused column. The whole method keeps that prior (RunOptions::refine
-  /// sets this false).
-  bool dropConstantColumns = true;
+  /// A prior for tight clusters, in units of columns of zeros
+  /// (GmmOptions::tightnessColumns, which it replaces in every GMM fit of the
+  /// refinement): each unit adds -ln(2 pi ridge_c) / 2 to cluster c's
+  /// log-density, ridge_c = gmm.regularization x the cluster's mean
+  /// per-column variance, so that where a tight and a wide cluster meet the
+  /// tight one is favoured. 0 = Eq. 4 as it is. The whole method uses 7
+  /// (RunOptions::refine; docs/defaults.md): what its 7 unused descriptor
+  /// columns gave the models when they reached them as zeros. On clean
+  /// problems it lets one cluster swallow the others (tests/refine). >= 0.
+  int tightnessPrior = 0;
   /// Label context (beyond the paper): after the split-and-merge moves, a
   /// last pass of up to CommonOptions::iterations iterations in which each
   /// cluster's model also sees, for every other cluster c', the proximity
@@ -192,8 +194,9 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
 std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOptions& options);
 
 /// The features as the GMMs see them: per shape, #T x d, each column
-/// standardized on that shape (area-weighted) and weighted by kind; with
-/// dropConstantColumns, the columns that carry nothing are left out.
+/// standardized on that shape (area-weighted) and weighted by kind; the
+/// columns that carry nothing (weight 0, or constant over the set) are left
+/// out (if every column is such, the first is kept).
 /// \throw InvalidInput as refine.
 std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options);
 

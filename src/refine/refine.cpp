@@ -47,6 +47,9 @@ void validateOptions(const RefineOptions& o) {
     throw InvalidInput("RefineOptions: contextWeight and contextFloor must be >= 0, contextScale > 0");
   if (!(o.splitMergeMinGain >= 0 && o.splitMergeMinGain < 1))
     throw InvalidInput("RefineOptions.splitMergeMinGain must be in [0, 1)");
+  if (o.tightnessPrior < 0 || (o.tightnessPrior > 0 && !(o.gmm.regularization > 0)))
+    throw InvalidInput("RefineOptions.tightnessPrior is " + std::to_string(o.tightnessPrior) +
+                       ", must be >= 0 (and > 0 needs gmm.regularization > 0)");
 }
 
 void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions& o) {
@@ -157,14 +160,14 @@ std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>
     }
     out.push_back(((shapes[i].features->rowwise() - m).array().rowwise() * own.array()).matrix());
   }
-  if (options.dropConstantColumns) {
-    std::vector<Eigen::Index> kept;
-    for (Eigen::Index c = 0; c < d; ++c)
-      if (scale[c] != 0) kept.push_back(c);
-    if (kept.empty()) kept.push_back(0);  // keep the shapes' matrices non-empty
-    if (static_cast<Eigen::Index>(kept.size()) < d)
-      for (Eigen::MatrixXd& f : out) f = f(Eigen::all, kept).eval();
-  }
+  // The columns that carry nothing (weight 0, or constant over the set) are
+  // left out; RefineOptions::tightnessPrior stands for what they gave the models.
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index c = 0; c < d; ++c)
+    if (scale[c] != 0) kept.push_back(c);
+  if (kept.empty()) kept.push_back(0);  // keep the shapes' matrices non-empty
+  if (static_cast<Eigen::Index>(kept.size()) < d)
+    for (Eigen::MatrixXd& f : out) f = f(Eigen::all, kept).eval();
   return out;
 }
 
@@ -218,6 +221,7 @@ ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, c
     const int c = out.active[j];
     const ClusterRows rows = refine_parts::gatherCluster(state, labels, c, clusterRows[c], context);
     GmmOptions gmm = state.options.gmm;
+    gmm.tightnessColumns = state.options.tightnessPrior;
     if (!context.empty()) gmm.columnFloor = state.context.floor;
     gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
                                   static_cast<std::uint64_t>(c));

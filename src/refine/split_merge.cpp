@@ -91,6 +91,7 @@ SplitFits fitSplits(const RefineState& state, const Pass& pass, int round) {
       for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
         if (pass.labels[s][t] == c && state.area[s][t] > 0) rows.X.row(row++) -= fits.offset[j].row(s);
     GmmOptions g = state.options.gmm;
+    g.tightnessColumns = state.options.tightnessPrior;
     g.seed = random::deriveSeed(random::deriveSeed(state.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
                                 static_cast<std::uint64_t>(c));
     g.components = 1;

@@ -580,19 +580,17 @@ std::vector<coseg::DescriptorKind> extraThenCf(int extra) {
 }
 
 TEST(Refine, UnusedColumnsAreLeftOutOfTheModels) {
+  // Columns of weight 0 do not reach the models; the others are as without them.
   const PlantedSet set = plantedSet({12, 14}, 2, 21, 2.0);
   const std::vector<Eigen::MatrixXd> features = withUnusedColumns(set, 4, 22);
   std::vector<RefineShape> shapes = {{&set.graphs[0], &features[0]}, {&set.graphs[1], &features[1]}};
   RefineOptions o;
   o.columnKinds = extraThenCf(4);
   const auto dropped = coseg::refineFeatures(shapes, o);
-  o.dropConstantColumns = false;
-  const auto kept = coseg::refineFeatures(shapes, o);
+  const auto plain = coseg::refineFeatures(set.shapes(), RefineOptions{});
   for (int s = 0; s < 2; ++s) {
     ASSERT_EQ(dropped[s].cols(), 3);
-    ASSERT_EQ(kept[s].cols(), 7);
-    EXPECT_EQ(kept[s].rightCols(4).cwiseAbs().maxCoeff(), 0.0);  // weight 0: zero columns
-    EXPECT_TRUE(dropped[s] == kept[s].leftCols(3));
+    EXPECT_TRUE(dropped[s] == plain[s]);
   }
 }
 
