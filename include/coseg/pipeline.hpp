@@ -37,12 +37,12 @@ struct RunOptions : CommonOptions {
   DescriptorOptions descriptors;
   OverSegmentationOptions patches;
   InitialOptions initial;
-  /// The unused descriptor columns reach the GMMs as columns of zeros
-  /// (dropConstantColumns = false), which gives every cluster a prior for
-  /// tightness (docs/defaults.md).
+  /// The refinement's tightnessPrior is 7 here (0 in RefineOptions): the
+  /// prior that the 7 descriptor columns a run does not weigh used to give
+  /// the models as columns of zeros (refine.hpp; docs/defaults.md).
   RefineOptions refine = [] {
     RefineOptions r;
-    r.dropConstantColumns = false;
+    r.tightnessPrior = 7;
     return r;
   }();
 };

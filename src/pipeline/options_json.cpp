@@ -113,7 +113,7 @@ json refineJson(const RefineOptions& o) {
           {"split_merge_min_gain", o.splitMergeMinGain},
           {"split_merge_rounds", o.splitMergeRounds},
           {"split_merge_iterations", o.splitMergeIterations},
-          {"drop_constant_columns", o.dropConstantColumns},
+          {"tightness_prior", o.tightnessPrior},
           {"context_weight", o.contextWeight},
           {"context_scale", o.contextScale},
           {"context_floor", o.contextFloor},

@@ -18,6 +18,7 @@
 
 namespace {
 
+using coseg::CommonOptions;
 using coseg::DualGraph;
 using coseg::RefineOptions;
 using coseg::RefineShape;
@@ -93,6 +94,14 @@ RefineOptions flatGridOptions() {
   return options;
 }
 
+/// k clusters, the default seed, at most `iterations` iterations.
+CommonOptions common(int k, int iterations = 5) {
+  CommonOptions c;
+  c.clusters = k;
+  c.iterations = iterations;
+  return c;
+}
+
 /// Shapes of the given sides; region of a face: 0 left of a vertical line,
 /// 1 right of it, and (regions == 3) 2 in a disc. Features: 3-D, region r
 /// ~ N(means[r], I) on a noisy background; 30% of initial labels wrong.
@@ -145,7 +154,7 @@ TEST(Refine, RecoversTwoPlantedRegionsFromThirtyPercentWrongLabels) {
   ASSERT_NEAR(accuracy(set.initial, set.truth), 0.7, 0.02);
   RefineOptions options = flatGridOptions();
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return accuracy(l, set.truth); };
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options, scorer);
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(2), options, scorer);
   ASSERT_FALSE(r.iterations.empty());
   for (size_t s = 0; s < set.truth.size(); ++s) {
     const double a = static_cast<double>((r.labels[s].array() == set.truth[s].array()).count()) / set.truth[s].size();
@@ -165,7 +174,7 @@ TEST(Refine, RecoversTwoPlantedRegionsFromThirtyPercentWrongLabels) {
 TEST(Refine, RecoversThreePlantedRegions) {
   const PlantedSet set = plantedSet({40, 36}, 3, 2, 2.5);
   RefineOptions options = flatGridOptions();
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(3), options);
   EXPECT_GE(accuracy(r.labels, set.truth), 0.95);
   // Without a scorer the accuracy is NaN.
   for (const auto& it : r.iterations) EXPECT_TRUE(std::isnan(it.accuracy));
@@ -177,10 +186,9 @@ TEST(Refine, SmoothnessHelpsBeyondTheDataTerm) {
   const PlantedSet set = plantedSet({40, 40}, 2, 3, 1.8);
   RefineOptions none;
   none.smoothness = 0;
-  none.maxIterations = 1;
-  const double dataOnly = accuracy(coseg::refine(set.shapes(), set.initial, none).labels, set.truth);
+  const double dataOnly = accuracy(coseg::refine(set.shapes(), set.initial, common(2, 1), none).labels, set.truth);
   RefineOptions smooth = flatGridOptions();
-  const double smoothed = accuracy(coseg::refine(set.shapes(), set.initial, smooth).labels, set.truth);
+  const double smoothed = accuracy(coseg::refine(set.shapes(), set.initial, common(2), smooth).labels, set.truth);
   EXPECT_LT(dataOnly, 0.9);
   EXPECT_GE(smoothed, 0.95);
 }
@@ -188,15 +196,14 @@ TEST(Refine, SmoothnessHelpsBeyondTheDataTerm) {
 TEST(Refine, SameSeedSameLabelsAtAnyThreadCount) {
   const PlantedSet set = plantedSet({30, 34, 38, 26}, 3, 4, 2.0);
   RefineOptions options = flatGridOptions();
-  options.maxIterations = 3;
   options.changedAreaThreshold = 0;
   options.gmm.maxSamples = 500;  // exercise the subsample too
   coseg::RefineResult serial;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    serial = coseg::refine(set.shapes(), set.initial, options);
+    serial = coseg::refine(set.shapes(), set.initial, common(3, 3), options);
   }
-  const coseg::RefineResult parallel = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult parallel = coseg::refine(set.shapes(), set.initial, common(3, 3), options);
   ASSERT_EQ(serial.iterations.size(), parallel.iterations.size());
   for (size_t i = 0; i < serial.iterations.size(); ++i) {
     EXPECT_EQ(serial.iterations[i].energy, parallel.iterations[i].energy);
@@ -208,16 +215,14 @@ TEST(Refine, SameSeedSameLabelsAtAnyThreadCount) {
 TEST(Refine, StopsWhenLittleAreaChanges) {
   const PlantedSet set = plantedSet({30, 30}, 2, 5, 3.0);
   RefineOptions options = flatGridOptions();
-  options.maxIterations = 10;
   options.changedAreaThreshold = 0.01;
   options.contextWeight = 0;  // one pass: the paper's iteration and its stop
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(2, 10), options);
   ASSERT_LT(r.iterations.size(), 10u);
   EXPECT_LT(r.iterations.back().changedArea, 0.01);
   for (size_t i = 0; i + 1 < r.iterations.size(); ++i) EXPECT_GE(r.iterations[i].changedArea, 0.01);
-  // maxIterations = 0 returns the initial labels untouched.
-  options.maxIterations = 0;
-  const coseg::RefineResult none = coseg::refine(set.shapes(), set.initial, options);
+  // 0 iterations return the initial labels untouched.
+  const coseg::RefineResult none = coseg::refine(set.shapes(), set.initial, common(2, 0), options);
   EXPECT_TRUE(none.iterations.empty());
   EXPECT_TRUE(none.labels[0] == set.initial[0]);
 }
@@ -226,8 +231,8 @@ TEST(Refine, EmptyClusterIsDroppedAndUnlabeledFacesGetALabel) {
   PlantedSet set = plantedSet({30, 30}, 2, 6, 3.0);
   for (int t = 0; t < 50; ++t) set.initial[0][t] = -1;  // unlabeled faces
   RefineOptions options = flatGridOptions();
-  options.clusters = 4;  // labels 2 and 3 have no face
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, options);
+  // k = 4: labels 2 and 3 have no face.
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(4), options);
   for (const auto& it : r.iterations) EXPECT_EQ(it.activeClusters, 2);
   for (const auto& l : r.labels) {
     EXPECT_GE(l.minCoeff(), 0);
@@ -297,13 +302,13 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   RefineOptions plain;
   plain.splitMergeCandidates = 0;  // the paper's iteration alone
   plain.contextWeight = 0;         // no last pass, whose energies differ
-  const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, plain);
+  const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, common(3), plain);
   EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
   for (const auto& it : stuck.iterations) EXPECT_EQ(it.activeClusters, 3);
   RefineOptions moves = plain;
   moves.splitMergeCandidates = 3;
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
-  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, moves, scorer);
+  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), moves, scorer);
   EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
   ASSERT_GT(fixed.iterations.size(), stuck.iterations.size());
   EXPECT_LT(fixed.iterations.back().energy, stuck.iterations.back().energy);
@@ -312,32 +317,23 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   coseg::RefineResult serial;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    serial = coseg::refine(set.shapes(), set.initial, moves, scorer);
+    serial = coseg::refine(set.shapes(), set.initial, common(3), moves, scorer);
   }
   for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == fixed.labels[s]);
 }
 
 TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   // As above, but every shape adds its own offset (0, 6, 12) to feature 3
-  // on parts 1 and 2, and the features are standardized over the set: a
-  // two-Gaussian split of the merged cluster then separates shapes, which
-  // the presence guard refuses. With each shape's own mean of the cluster
-  // removed first, the split finds the disc.
+  // on parts 1 and 2, so that the merged cluster's faces differ from shape
+  // to shape. The split is fitted with each shape's own mean of the cluster
+  // removed, so it follows the disc, not the shapes.
   const PlantedSet set = mergedAndSplitSet(5, true);
-  RefineOptions across;
-  across.standardizePerShape = false;
-  across.splitWithinShapes = coseg::SplitKind::Across;
-  across.splitMergeCandidates = 3;
+  RefineOptions within;
+  within.splitMergeCandidates = 3;
   const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
-  EXPECT_LT(bestOf3(coseg::refine(set.shapes(), set.initial, across, scorer).labels, set.truth), 0.85);
-  // Every kind that tries splits within shapes finds the disc.
-  for (const auto kind : {coseg::SplitKind::Within, coseg::SplitKind::Both, coseg::SplitKind::AcrossThenWithin}) {
-    RefineOptions within = across;
-    within.splitWithinShapes = kind;
-    const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, within, scorer);
-    EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95) << "kind " << static_cast<int>(kind);
-    for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
-  }
+  const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), within, scorer);
+  EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
+  for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
 }
 
 /// Four bands across x: A [0, 0.25), B [0.25, 0.45), C [0.45, 0.65), D
@@ -371,32 +367,25 @@ PlantedSet bandSet(unsigned seed) {
   return set;
 }
 
-TEST(Refine, LabelContextTellsApartPartsThatOnlyTheirNeighboursDistinguish) {
+TEST(Refine, LabelContextIsALastRecordedPass) {
   const PlantedSet set = bandSet(12);
   RefineOptions plain = flatGridOptions();
   plain.splitMergeCandidates = 0;
   plain.contextWeight = 0;
   // Without context, D's larger area wins B's faces (same features).
-  const coseg::RefineResult without = coseg::refine(set.shapes(), set.initial, plain);
+  const coseg::RefineResult without = coseg::refine(set.shapes(), set.initial, common(4), plain);
   EXPECT_LT(accuracy(without.labels, set.truth), 0.9);
-  // With the proximity to the other clusters in every pass, B is the cluster
-  // that borders A.
+  // The label context comes in a last pass, after the others, and is
+  // recorded. (Here it cannot bring B back: the first pass has dropped it.)
   RefineOptions context = plain;
   context.contextWeight = 0.5;
-  context.contextThroughout = true;
-  const coseg::RefineResult with = coseg::refine(set.shapes(), set.initial, context);
-  EXPECT_GE(accuracy(with.labels, set.truth), 0.95);
-  // Only in the last pass (the default): that pass runs after the others
-  // and is recorded.
-  context.contextThroughout = false;
-  const coseg::RefineResult last = coseg::refine(set.shapes(), set.initial, context);
-  EXPECT_GT(last.iterations.size(), without.iterations.size());
+  const coseg::RefineResult with = coseg::refine(set.shapes(), set.initial, common(4), context);
+  EXPECT_GT(with.iterations.size(), without.iterations.size());
   // Deterministic at any thread count.
-  context.contextThroughout = true;
   coseg::RefineResult serial;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    serial = coseg::refine(set.shapes(), set.initial, context);
+    serial = coseg::refine(set.shapes(), set.initial, common(4), context);
   }
   for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == with.labels[s]);
   // Bad context options are refused.
@@ -405,13 +394,13 @@ TEST(Refine, LabelContextTellsApartPartsThatOnlyTheirNeighboursDistinguish) {
                                                                      [](RefineOptions& o) { o.contextFloor = -0.1; }}) {
     RefineOptions bad = context;
     edit(bad);
-    EXPECT_THROW(coseg::refine(set.shapes(), set.initial, bad), coseg::InvalidInput);
+    EXPECT_THROW(coseg::refine(set.shapes(), set.initial, common(4), bad), coseg::InvalidInput);
   }
 }
 
 TEST(Refine, DefaultOptionsRecoverRegionsThatMeetAtCreases) {
   const PlantedSet set = plantedSet({40, 32, 36}, 3, 8, 2.0, true);
-  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, RefineOptions{});
+  const coseg::RefineResult r = coseg::refine(set.shapes(), set.initial, common(3));
   for (size_t s = 0; s < set.truth.size(); ++s) {
     const double a = static_cast<double>((r.labels[s].array() == set.truth[s].array()).count()) / set.truth[s].size();
     EXPECT_GE(a, 0.95) << "shape " << s;
@@ -432,13 +421,12 @@ TEST(Refine, SmoothnessWeightsFollowEquationSeven) {
   RefineOptions o;
   o.smoothness = 1.5;
   o.minBend = 1e-3;
-  o.convexBendScale = 0.5;
   o.referenceFaces = 0;  // no resolution scaling: the plain Eq. 7
   const auto w = coseg::smoothnessEdges(g, o);
   ASSERT_EQ(w.size(), 3u);
   EXPECT_NEAR(w[0].weight, 1.5 * std::log(2.0) * 1.0, 1e-12);                // -ln(1/2)
   EXPECT_NEAR(w[1].weight, 1.5 * -std::log(1e-3 / M_PI) * 0.5, 1e-12);       // flat: floored
-  EXPECT_NEAR(w[2].weight, 1.5 * -std::log(0.5 * 0.25) * 1.5, 1e-12);        // convex, scaled by 0.5
+  EXPECT_NEAR(w[2].weight, 1.5 * -std::log(0.25) * 1.5, 1e-12);              // convex: the same Eq. 7
   EXPECT_EQ(w[2].a, 1);
   EXPECT_EQ(w[2].b, 3);
   // With the resolution scaling, every weight is multiplied by sqrt(4 / 16).
@@ -461,23 +449,20 @@ TEST(Refine, FeaturesAreStandardizedAndWeightedByKind) {
   }
   std::vector<RefineShape> shapes = {{&graphs[0], &features[0]}, {&graphs[1], &features[1]}};
   RefineOptions o;
-  o.standardizePerShape = false;  // over the whole set (per shape: the test below)
   o.columnKinds = {coseg::DescriptorKind::Agd, coseg::DescriptorKind::ShapeContext,
                    coseg::DescriptorKind::ShapeContext};
   o.weights = {0.3, 0.3, 0.7, 0.7, 0.7};  // the paper's weights for this stage
   const auto out = coseg::refineFeatures(shapes, o);
+  // On each shape: mean 0, deviation the kind's weight / sqrt(its columns).
   const double expectedSd[3] = {0.3, 0.7 / std::sqrt(2.0), 0.7 / std::sqrt(2.0)};
-  for (int c = 0; c < 3; ++c) {
-    double w = 0, m = 0, v = 0;
-    for (int s = 0; s < 2; ++s) {
-      w += graphs[s].area.sum();
-      m += graphs[s].area.dot(out[s].col(c));
+  for (int s = 0; s < 2; ++s)
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::VectorXd& a = graphs[s].area;
+      const double m = a.dot(out[s].col(c)) / a.sum();
+      const double sd = std::sqrt(a.dot((out[s].col(c).array() - m).square().matrix()) / a.sum());
+      EXPECT_NEAR(m, 0.0, 1e-12);
+      EXPECT_NEAR(sd, expectedSd[c], 1e-12);
     }
-    m /= w;
-    for (int s = 0; s < 2; ++s) v += graphs[s].area.dot((out[s].col(c).array() - m).square().matrix());
-    EXPECT_NEAR(m, 0.0, 1e-12);
-    EXPECT_NEAR(std::sqrt(v / w), expectedSd[c], 1e-12);
-  }
 }
 
 TEST(Refine, PerShapeStandardizationRemovesEachShapesOffsetAndScale) {
@@ -499,10 +484,6 @@ TEST(Refine, PerShapeStandardizationRemovesEachShapesOffsetAndScale) {
   RefineOptions o;
   o.columnKinds = {coseg::DescriptorKind::Agd, coseg::DescriptorKind::Sdf};
   o.weights = {0.3, 0.0, 0.7, 0.0, 0.0, 0.0};
-  o.standardizePerShape = false;
-  const auto setWide = coseg::refineFeatures(shapes, o);
-  EXPECT_GT((setWide[0] - setWide[1]).cwiseAbs().maxCoeff(), 0.1);  // the offset is kept set-wide
-  o.standardizePerShape = true;
   const auto out = coseg::refineFeatures(shapes, o);
   EXPECT_LT((out[0] - out[1]).cwiseAbs().maxCoeff(), 1e-9);
   const double weight[2] = {0.3, 0.7};
@@ -520,31 +501,31 @@ TEST(Refine, BadInputIsRejected) {
   const PlantedSet set = plantedSet({10, 10}, 2, 7, 3.0);
   RefineOptions options = flatGridOptions();
   auto shapes = set.shapes();
-  EXPECT_THROW(coseg::refine(shapes, {set.initial[0]}, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, {set.initial[0]}, common(2), options), coseg::InvalidInput);
   auto wrongSize = set.initial;
   wrongSize[1] = Eigen::VectorXi::Zero(3);
-  EXPECT_THROW(coseg::refine(shapes, wrongSize, options), coseg::InvalidInput);
-  options.clusters = 1;  // label 1 is not below 1
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
-  options.clusters = 0;
+  EXPECT_THROW(coseg::refine(shapes, wrongSize, common(2), options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(1), options), coseg::InvalidInput);  // label 1 is not below 1
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(0), options), coseg::InvalidInput);  // k >= 1
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2, -1), options), coseg::InvalidInput);
   Eigen::MatrixXd narrow = set.features[1].leftCols(2);
   shapes[1].features = &narrow;
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), options), coseg::InvalidInput);
   Eigen::MatrixXd nan = set.features[1];
   nan(5, 1) = std::nan("");
   shapes[1].features = &nan;
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), options), coseg::InvalidInput);
   shapes[1].features = nullptr;
-  EXPECT_THROW(coseg::refine(shapes, set.initial, options), coseg::InvalidInput);
+  EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), options), coseg::InvalidInput);
   shapes = set.shapes();
   for (auto edit : std::vector<std::function<void(RefineOptions&)>>{
-           [](RefineOptions& o) { o.bendExponent = 0; }, [](RefineOptions& o) { o.splitMergeCandidates = -1; },
+           [](RefineOptions& o) { o.splitMergeCandidates = -1; },
            [](RefineOptions& o) { o.splitMergeRounds = -1; }, [](RefineOptions& o) { o.splitMergeIterations = 0; },
            [](RefineOptions& o) { o.splitMergeMinShare = 1.5; }, [](RefineOptions& o) { o.splitMergeMinShare = -0.1; },
            [](RefineOptions& o) { o.splitMergeMinGain = 1; }, [](RefineOptions& o) { o.splitMergeMinGain = std::nan(""); }}) {
     RefineOptions bad = flatGridOptions();
     edit(bad);
-    EXPECT_THROW(coseg::refine(shapes, set.initial, bad), coseg::InvalidInput);
+    EXPECT_THROW(coseg::refine(shapes, set.initial, common(2), bad), coseg::InvalidInput);
   }
 }
 
@@ -599,19 +580,17 @@ std::vector<coseg::DescriptorKind> extraThenCf(int extra) {
 }
 
 TEST(Refine, UnusedColumnsAreLeftOutOfTheModels) {
+  // Columns of weight 0 do not reach the models; the others are as without them.
   const PlantedSet set = plantedSet({12, 14}, 2, 21, 2.0);
   const std::vector<Eigen::MatrixXd> features = withUnusedColumns(set, 4, 22);
   std::vector<RefineShape> shapes = {{&set.graphs[0], &features[0]}, {&set.graphs[1], &features[1]}};
   RefineOptions o;
   o.columnKinds = extraThenCf(4);
   const auto dropped = coseg::refineFeatures(shapes, o);
-  o.dropConstantColumns = false;
-  const auto kept = coseg::refineFeatures(shapes, o);
+  const auto plain = coseg::refineFeatures(set.shapes(), RefineOptions{});
   for (int s = 0; s < 2; ++s) {
     ASSERT_EQ(dropped[s].cols(), 3);
-    ASSERT_EQ(kept[s].cols(), 7);
-    EXPECT_EQ(kept[s].rightCols(4).cwiseAbs().maxCoeff(), 0.0);  // weight 0: zero columns
-    EXPECT_TRUE(dropped[s] == kept[s].leftCols(3));
+    EXPECT_TRUE(dropped[s] == plain[s]);
   }
 }
 
@@ -620,56 +599,18 @@ TEST(Refine, LabelsDoNotDependOnUnusedColumns) {
   // the same data and give the same labels.
   const PlantedSet set = plantedSet({30, 34}, 3, 23, 2.0);
   RefineOptions options = flatGridOptions();
-  options.maxIterations = 3;
-  const coseg::RefineResult plain = coseg::refine(set.shapes(), set.initial, options);
+  const coseg::RefineResult plain = coseg::refine(set.shapes(), set.initial, common(3, 3), options);
   for (int extra : {1, 7}) {
     const std::vector<Eigen::MatrixXd> features = withUnusedColumns(set, extra, 24);
     std::vector<RefineShape> shapes = {{&set.graphs[0], &features[0]}, {&set.graphs[1], &features[1]}};
     RefineOptions o = options;
     o.columnKinds = extraThenCf(extra);
-    const coseg::RefineResult r = coseg::refine(shapes, set.initial, o);
+    const coseg::RefineResult r = coseg::refine(shapes, set.initial, common(3, 3), o);
     ASSERT_EQ(r.iterations.size(), plain.iterations.size()) << extra << " unused columns";
     for (size_t i = 0; i < r.iterations.size(); ++i)
       EXPECT_DOUBLE_EQ(r.iterations[i].energy, plain.iterations[i].energy) << extra << " unused columns";
     for (int s = 0; s < 2; ++s) EXPECT_TRUE(r.labels[s] == plain.labels[s]) << extra << " unused columns";
   }
-}
-
-TEST(Refine, SpreadPriorFavoursTheTighterCluster) {
-  // Region 0's features are 6 times tighter than region 1's, and the two
-  // overlap; one data-only iteration from the truth. The spread prior moves
-  // the contested faces to the tight cluster, more with a larger beta.
-  std::vector<DualGraph> graphs = {gridDualGraph(30), gridDualGraph(30)};
-  std::vector<Eigen::MatrixXd> features(2);
-  std::vector<Eigen::VectorXi> truth(2);
-  std::mt19937_64 rng(25);
-  std::normal_distribution<double> normal;
-  for (int s = 0; s < 2; ++s) {
-    const int n = graphs[s].nodeCount();
-    features[s].resize(n, 1);
-    truth[s].resize(n);
-    for (int t = 0; t < n; ++t) {
-      truth[s][t] = graphs[s].centroid(t, 0) < 15 ? 0 : 1;
-      features[s](t, 0) = truth[s][t] == 0 ? 0.5 * normal(rng) : 1.0 + 3.0 * normal(rng);
-    }
-  }
-  std::vector<RefineShape> shapes = {{&graphs[0], &features[0]}, {&graphs[1], &features[1]}};
-  auto tightCount = [&](double beta) {
-    RefineOptions o;
-    o.smoothness = 0;
-    o.maxIterations = 1;
-    o.splitMergeCandidates = 0;
-    o.contextWeight = 0;
-    o.spreadPrior = beta;
-    const coseg::RefineResult r = coseg::refine(shapes, truth, o);
-    return (r.labels[0].array() == 0).count() + (r.labels[1].array() == 0).count();
-  };
-  const auto none = tightCount(0), some = tightCount(7), more = tightCount(20);
-  EXPECT_LT(none, some);
-  EXPECT_LT(some, more);
-  RefineOptions bad;
-  bad.spreadPrior = -1;
-  EXPECT_THROW(coseg::refine(shapes, truth, bad), coseg::InvalidInput);
 }
 
 }  // namespace
