@@ -128,7 +128,7 @@ nlohmann::json runOptionsJson(const RunOptions& o) {
           {"iterations", o.iterations},
           {"restarts", o.restarts},
           {"descriptor_cache", o.descriptorCache},
-          {"descriptors", descriptorsJson(o.descriptors)},
+          {"descriptors", descriptorsJson(neededDescriptors(o))},
           {"patches", patchesJson(o.patches)},
           {"initial", initialJson(o.initial)},
           {"refine", refineJson(o.refine)}};

@@ -172,6 +172,7 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
     throw InvalidInput("prepareShapes: " + std::to_string(meshFiles.size()) + " file names for " + std::to_string(n) + " meshes");
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<PreparedShape> shapes(n);
+  const DescriptorOptions descriptorOptions = neededDescriptors(options);
   std::vector<double> tg(n), td(n), tp(n);
   std::atomic<int> done{0};
   if (progress) progress("shapes", 0, n);
@@ -181,7 +182,7 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
     shapes[i].graph = buildDualGraph(meshes[i]);
     tg[i] = secondsSince(a);
     a = std::chrono::steady_clock::now();
-    shapes[i].descriptors = cachedDescriptors(meshes[i], shapes[i].graph, options.descriptors,
+    shapes[i].descriptors = cachedDescriptors(meshes[i], shapes[i].graph, descriptorOptions,
                                               meshFiles.empty() ? std::string() : meshFiles[i], options.descriptorCache);
     td[i] = secondsSince(a);
     a = std::chrono::steady_clock::now();
