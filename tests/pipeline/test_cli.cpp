@@ -9,6 +9,8 @@
 #include <set>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "common/test_data.hpp"
 
 namespace fs = std::filesystem;
@@ -164,8 +166,10 @@ TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
                       dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const std::string json = slurp(dir / "out" / "coseg.json");
-  EXPECT_NE(json.find("\"split_merge\": 0"), std::string::npos) << json.substr(0, 400);
-  EXPECT_NE(json.find("\"context\": 0.0"), std::string::npos) << json.substr(0, 400);
+  const nlohmann::json options = nlohmann::json::parse(json)["options"];
+  EXPECT_EQ(options["refine"]["split_merge_candidates"], 0) << options.dump();
+  EXPECT_EQ(options["refine"]["context_weight"], 0.0) << options.dump();
+  EXPECT_EQ(options["iterations"], 2) << options.dump();
   const int records = occurrences(json, "\"changed_area\"");
   EXPECT_GE(records, 1);
   EXPECT_LE(records, 2);
@@ -175,6 +179,32 @@ TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --context -0.5 -o " + (dir / "bad").string(), dir);
   EXPECT_NE(r.status, 0);
   EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
+// --print-defaults prints every option of a run, with the flags given
+// applied, and needs neither inputs nor -k; docs/cli.md shows the same JSON.
+TEST_F(Cli, PrintDefaultsShowsEveryOptionAndTheDocsShowTheSame) {
+  Result r = runCoseg("run --print-defaults --no-cache", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json defaults = nlohmann::json::parse(r.out);
+  EXPECT_EQ(defaults["refine"]["split_merge_candidates"], 2);
+  EXPECT_EQ(defaults["refine"]["tightness_prior"], 7);
+  EXPECT_EQ(defaults["restarts"], 3);
+  EXPECT_EQ(defaults["descriptors"]["compute"], nlohmann::json::parse(R"(["sdf", "hks"])"));
+  r = runCoseg("run --no-cache --split-merge 0 --smoothness 8 --print-defaults", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json changed = nlohmann::json::parse(r.out);
+  EXPECT_EQ(changed["refine"]["split_merge_candidates"], 0);
+  EXPECT_EQ(changed["refine"]["smoothness"], 8.0);
+  // docs/cli.md's block under "## Effective defaults" is this output.
+  const std::string doc = slurp(fs::path(COSEG_SOURCE_DIR) / "docs" / "cli.md");
+  const size_t section = doc.find("## Effective defaults");
+  ASSERT_NE(section, std::string::npos);
+  const size_t open = doc.find("```json\n", section);
+  ASSERT_NE(open, std::string::npos);
+  const size_t close = doc.find("```", open + 8);
+  EXPECT_EQ(nlohmann::json::parse(doc.substr(open + 8, close - open - 8)), defaults)
+      << "docs/cli.md's effective defaults differ from coseg run --print-defaults --no-cache";
 }
 
 TEST_F(Cli, RestartsAreRecordedAndChecked) {
