@@ -73,6 +73,13 @@ nlohmann::json optionsJson(const RunOptions& o, int threads) {
 }
 
 void addMethodOptions(CLI::App* cmd, RunOptions& o) {
+  // Applied as soon as it is parsed, so that the other flags, set after
+  // parsing, override the preset wherever they stand on the line.
+  cmd->add_option_function<std::string>(
+         "--preset", [&o](const std::string& name) { applyPreset(o, parsePreset(name)); },
+         "method defaults: default (coseg's) or paper (the published method as written; docs/cli.md)")
+      ->check(CLI::IsMember({"default", "paper"}))
+      ->trigger_on_parse();
   cmd->add_option("--seed", o.seed, "seed of every randomized step")->capture_default_str();
   cmd->add_option("--iterations", o.iterations, "maximum refinement iterations (0: initial co-segmentation only)")
       ->capture_default_str()

@@ -47,6 +47,27 @@ struct RunOptions : CommonOptions {
   }();
 };
 
+/// Named sets of defaults (`--preset`).
+enum class Preset {
+  /// coseg's own defaults (RunOptions as constructed).
+  Default,
+  /// The published method as written (Meng et al. 2013, sections 4-6): the
+  /// paper's four descriptors at its weights in each stage, its initial
+  /// stage (Eq. 3 with one global sigma), GMMs of K = 3 components, and the
+  /// iteration of section 5 alone, once. Where the paper is silent (omega,
+  /// feature scaling, the over-segmentation) coseg's choices stay. Its
+  /// stopping rule, which reads the ground truth (accuracy >= 0.9), is left
+  /// out: the iteration stops on the changed area or the iteration count.
+  Paper,
+};
+
+/// The preset named `name` ("default" or "paper"). \throw InvalidInput.
+Preset parsePreset(const std::string& name);
+
+/// Sets every method option of `options` to the preset's, keeping k, the
+/// seed, the iteration count and the descriptor cache.
+void applyPreset(RunOptions& options, Preset preset);
+
 /// Wall seconds per stage.
 struct StageSeconds {
   double graph = 0, descriptors = 0, patches = 0, initial = 0, refine = 0, total = 0;

@@ -196,6 +196,24 @@ TEST_F(Cli, PrintDefaultsShowsEveryOptionAndTheDocsShowTheSame) {
   const nlohmann::json changed = nlohmann::json::parse(r.out);
   EXPECT_EQ(changed["refine"]["split_merge_candidates"], 0);
   EXPECT_EQ(changed["refine"]["smoothness"], 8.0);
+  // The paper's method as written: its descriptors and weights, K = 3, the
+  // iteration alone, one run; flags given override the preset wherever they stand.
+  r = runCoseg("run --no-cache --smoothness 8 --preset paper --print-defaults", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json paper = nlohmann::json::parse(r.out);
+  EXPECT_EQ(paper["descriptors"]["compute"], nlohmann::json::parse(R"(["agd", "cf", "sdf", "sc"])"));
+  EXPECT_EQ(paper["initial"]["weights"]["agd"], 0.7);
+  EXPECT_EQ(paper["initial"]["scale_neighbor"], 0);
+  EXPECT_EQ(paper["refine"]["weights"]["sc"], 0.7);
+  EXPECT_EQ(paper["refine"]["gmm"]["components"], 3);
+  EXPECT_EQ(paper["refine"]["split_merge_candidates"], 0);
+  EXPECT_EQ(paper["refine"]["context_weight"], 0.0);
+  EXPECT_EQ(paper["refine"]["tightness_prior"], 0);
+  EXPECT_EQ(paper["restarts"], 1);
+  EXPECT_EQ(paper["refine"]["smoothness"], 8.0);
+  r = runCoseg("run --preset nonsense --print-defaults", dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("--preset"), std::string::npos) << r.err;
   // docs/cli.md's block under "## Effective defaults" is this output.
   const std::string doc = slurp(fs::path(COSEG_SOURCE_DIR) / "docs" / "cli.md");
   const size_t section = doc.find("## Effective defaults");
