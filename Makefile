@@ -12,7 +12,7 @@ PACKAGES = cmake ninja-build g++ pkg-config make zstd \
   libcli11-dev nlohmann-json3-dev libstb-dev libspdlog-dev libfmt-dev \
   libgtest-dev libgmock-dev libbenchmark-dev chromium
 
-.PHONY: run test build deps bench clean
+.PHONY: run test build tool configure deps bench clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done; \
@@ -27,14 +27,21 @@ deps:
 	  fi; \
 	fi
 
-build: deps
+configure: deps
 	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+
+# The tool and the libraries it links: all that `make run` needs.
+tool: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target coseg
+
+# Everything: the tool, the tests and the benchmarks.
+build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-run: build
+run: tool
 	@rm -rf $(OUT)
 	$(BUILD)/coseg demo --kind animal -o $(OUT)/demo
 	$(BUILD)/coseg run $(OUT)/demo -k 4 -o $(OUT) --gt $(OUT)/demo --report
