@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "coseg/dual_graph.hpp"
 #include "coseg/mesh.hpp"
 
 namespace coseg {
@@ -50,6 +51,22 @@ FaceLabels readLabeledWithVocabulary(const std::string& path, int faceCount,
 /// `*_labels.txt` -> Labeled; a `.seg` whose values include 0 -> Psb,
 /// otherwise Coseg. \throw IoError if unreadable.
 LabelFormat detectLabelFormat(const std::string& path);
+
+/// The human segmentations of the Princeton Segmentation Benchmark (Chen et
+/// al. 2009) for one mesh: every `<dir>/<id>/<id>_<n>.seg` (Psb format), in
+/// ascending n. \throw IoError naming the file: no such folder or no such
+/// file in it, or a file that `readLabels` refuses (malformed, or not
+/// `faceCount` labels).
+std::vector<Eigen::VectorXi> readHumanSegmentations(const std::string& dir, const std::string& id, int faceCount);
+
+/// Splits every label into its connected pieces: faces with the same label
+/// are in one piece when a path joins them across shared mesh edges (the
+/// edges of `graph`, so a degenerate triangle, which has none, is a piece of
+/// its own). Negative labels are split like the others.
+/// \pre graph = buildDualGraph(mesh); inputFaceLabels has one entry per input face.
+/// \return one piece per input face, 0-based, numbered in input face order.
+/// \throw InvalidInput on a size mismatch.
+Eigen::VectorXi connectedPieces(const Mesh& mesh, const DualGraph& graph, const Eigen::VectorXi& inputFaceLabels);
 
 /// Writes a `.seg`: one 0-based label per line, one line per input face.
 /// Written to a temporary name and renamed into place. \throw IoError.

@@ -140,6 +140,72 @@ LabelFormat detectLabelFormat(const std::string& path) {
   return LabelFormat::Coseg;
 }
 
+std::vector<Eigen::VectorXi> readHumanSegmentations(const std::string& dir, const std::string& id, int faceCount) {
+  namespace fs = std::filesystem;
+  const fs::path folder = fs::path(dir) / id;
+  const std::string pattern = (folder / (id + "_<n>.seg")).string();
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec))
+    throw IoError(pattern + ": no human segmentation of shape '" + id + "' (no folder " + folder.string() + ")");
+  // <id>_<n>.seg with n a number, in ascending n.
+  std::vector<std::pair<long long, fs::path>> files;
+  const std::string prefix = id + "_";
+  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    if (!entry.is_regular_file() || name.size() <= prefix.size() + 4 || name.compare(0, prefix.size(), prefix) != 0 ||
+        name.compare(name.size() - 4, 4, ".seg") != 0)
+      continue;
+    const std::string n = name.substr(prefix.size(), name.size() - prefix.size() - 4);
+    long long value = 0;
+    const auto r = std::from_chars(n.data(), n.data() + n.size(), value);
+    if (r.ec == std::errc() && r.ptr == n.data() + n.size()) files.emplace_back(value, entry.path());
+  }
+  if (files.empty()) throw IoError(pattern + ": no human segmentation of shape '" + id + "' in " + folder.string());
+  std::sort(files.begin(), files.end());
+  std::vector<Eigen::VectorXi> segmentations;
+  for (const auto& file : files) segmentations.push_back(readLabels(file.second.string(), LabelFormat::Psb, faceCount).label);
+  return segmentations;
+}
+
+Eigen::VectorXi connectedPieces(const Mesh& mesh, const DualGraph& graph, const Eigen::VectorXi& inputFaceLabels) {
+  if (graph.nodeCount() != mesh.triangleCount())
+    throw InvalidInput("connectedPieces: the dual graph has " + std::to_string(graph.nodeCount()) + " nodes, mesh '" +
+                       mesh.source + "' has " + std::to_string(mesh.triangleCount()) + " triangles");
+  const Eigen::VectorXi label = toTriangles(mesh, inputFaceLabels);  // validates the size
+  const int nt = mesh.triangleCount();
+  Eigen::VectorXi piece = Eigen::VectorXi::Constant(nt, -1);
+  std::vector<int> stack;
+  int pieces = 0;
+  for (int seed = 0; seed < nt; ++seed) {
+    if (piece[seed] >= 0) continue;
+    piece[seed] = pieces;
+    stack.assign(1, seed);
+    while (!stack.empty()) {
+      const int t = stack.back();
+      stack.pop_back();
+      for (int k = graph.offset[t]; k < graph.offset[t + 1]; ++k) {
+        const int u = graph.neighbor[k];
+        if (piece[u] < 0 && label[u] == label[t]) {
+          piece[u] = pieces;
+          stack.push_back(u);
+        }
+      }
+    }
+    ++pieces;
+  }
+  // Back to input faces, then numbered in input face order (a piece that
+  // holds no input face's larger part disappears).
+  Eigen::VectorXi perFace = toInputFaces(mesh, piece);
+  std::vector<int> renumber(pieces, -1);
+  int next = 0;
+  for (Eigen::Index f = 0; f < perFace.size(); ++f) {
+    int& r = renumber[perFace[f]];
+    if (r < 0) r = next++;
+    perFace[f] = r;
+  }
+  return perFace;
+}
+
 void writeSeg(const std::string& path, const Eigen::VectorXi& labels) {
   std::string out;
   out.reserve(static_cast<size_t>(labels.size()) * 3);

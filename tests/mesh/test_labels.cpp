@@ -104,3 +104,53 @@ TEST(Labels, LabeledPlyHasOneColourPerLabel) {
   EXPECT_EQ(static_cast<unsigned char>(s[s.size() - 3]), c[0]);
   EXPECT_EQ(static_cast<unsigned char>(s[s.size() - 1]), c[2]);
 }
+
+TEST(Labels, HumanSegmentationsInNumericOrderAndErrorsNameTheFile) {
+  const fs::path dir = coseg::testing::tempDir("human_segs");
+  fs::create_directories(dir / "7");
+  writeText(dir / "7" / "7_0.seg", "0\n0\n1\n");
+  writeText(dir / "7" / "7_2.seg", "0\n1\n1\n");
+  writeText(dir / "7" / "7_10.seg", "1\n0\n0\n");
+  writeText(dir / "7" / "7_x.seg", "not a segmentation\n");  // not <id>_<n>.seg: ignored
+  writeText(dir / "7" / "notes.txt", "ignored\n");
+  const std::vector<Eigen::VectorXi> h = readHumanSegmentations(dir.string(), "7", 3);
+  ASSERT_EQ(h.size(), 3u);
+  EXPECT_EQ(h[0], (Eigen::VectorXi(3) << 0, 0, 1).finished());
+  EXPECT_EQ(h[1], (Eigen::VectorXi(3) << 0, 1, 1).finished());
+  EXPECT_EQ(h[2], (Eigen::VectorXi(3) << 1, 0, 0).finished());
+  const auto message = [&](const std::string& id, int faces) {
+    try {
+      readHumanSegmentations(dir.string(), id, faces);
+    } catch (const IoError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // A wrong length names the file; so does a shape without a folder or files.
+  EXPECT_NE(message("7", 4).find((dir / "7" / "7_0.seg").string() + ": has 3 labels, the mesh has 4 faces"),
+            std::string::npos)
+      << message("7", 4);
+  EXPECT_NE(message("8", 3).find((dir / "8" / "8_<n>.seg").string()), std::string::npos) << message("8", 3);
+  fs::create_directories(dir / "9");
+  EXPECT_NE(message("9", 3).find("no human segmentation of shape '9'"), std::string::npos) << message("9", 3);
+}
+
+TEST(Labels, ConnectedPiecesSplitDisconnectedLabelsOfInputFaces) {
+  // Four quads in a row (8 triangles, 4 input faces), and a fifth quad apart.
+  const fs::path dir = coseg::testing::tempDir("pieces");
+  writeText(dir / "quads.off",
+            "OFF\n14 5 0\n0 0 0\n1 0 0\n2 0 0\n3 0 0\n4 0 0\n0 1 0\n1 1 0\n2 1 0\n3 1 0\n4 1 0\n"
+            "9 0 0\n10 0 0\n10 1 0\n9 1 0\n"
+            "4 0 1 6 5\n4 1 2 7 6\n4 2 3 8 7\n4 3 4 9 8\n4 10 11 12 13\n");
+  const Mesh m = loadMesh((dir / "quads.off").string());
+  ASSERT_EQ(m.triangleCount(), 10);
+  const DualGraph g = buildDualGraph(m);
+  // Label 0 on faces 0, 2 and 4 (three pieces: not adjacent, and face 4 on
+  // its own component), label 5 on faces 1 and 3 (two pieces).
+  EXPECT_EQ(connectedPieces(m, g, (Eigen::VectorXi(5) << 0, 5, 0, 5, 0).finished()),
+            (Eigen::VectorXi(5) << 0, 1, 2, 3, 4).finished());
+  // Adjacent faces with one label stay one piece; numbered in face order.
+  EXPECT_EQ(connectedPieces(m, g, (Eigen::VectorXi(5) << 3, 3, -1, -1, 3).finished()),
+            (Eigen::VectorXi(5) << 0, 0, 1, 1, 2).finished());
+  EXPECT_THROW(connectedPieces(m, g, Eigen::VectorXi::Zero(4)), InvalidInput);
+}
