@@ -7,7 +7,9 @@ include(GoogleTest)
 # where it is absent, as on a user's machine.
 set(COSEG_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared benchmark data")
 set(COSEG_PSB_DIR "${PROJECT_BINARY_DIR}/psb")
-add_test(NAME unpack_psb COMMAND ${PROJECT_SOURCE_DIR}/scripts/unpack-data.sh ${COSEG_SHARED_DATA} ${COSEG_PSB_DIR})
+set(COSEG_PSB_HUMAN_DIR "${PROJECT_BINARY_DIR}/psb-human")
+add_test(NAME unpack_psb COMMAND ${PROJECT_SOURCE_DIR}/scripts/unpack-data.sh ${COSEG_SHARED_DATA} ${COSEG_PSB_DIR}
+                                 ${COSEG_PSB_HUMAN_DIR})
 set_tests_properties(unpack_psb PROPERTIES FIXTURES_SETUP psb)
 
 # tests/<stage>/test_*.cpp: one executable per file, linked to its stage.
@@ -21,6 +23,7 @@ foreach(stage ${_stages})
       add_executable(${_exe} ${src})
       target_include_directories(${_exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
       target_compile_definitions(${_exe} PRIVATE COSEG_PSB_DIR="${COSEG_PSB_DIR}"
+                                 COSEG_PSB_HUMAN_DIR="${COSEG_PSB_HUMAN_DIR}"
                                  COSEG_SHARED_DATA="${COSEG_SHARED_DATA}"
                                  COSEG_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                  COSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

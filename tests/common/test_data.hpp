@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Where tests find the real benchmark data (unpacked by the ctest fixture
-// `unpack_psb` into the build folder) and a shared temporary folder.
+// Where tests find the real benchmark data and its human segmentations
+// (unpacked by the ctest fixture `unpack_psb` into the build folder) and a
+// shared temporary folder.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -23,6 +24,20 @@ inline std::string psbCategoryDir(const std::string& category) {
   if (var.empty())                                                                            \
     GTEST_SKIP() << "needs the shared benchmark data (../shared/data, unpacked by the "       \
                     "unpack_psb fixture); absent here";
+
+/// The unpacked human segmentations of the benchmark (`<id>/<id>_<n>.seg`),
+/// or "" when they are not available: callers GTEST_SKIP then.
+inline std::string psbHumanDir() {
+  namespace fs = std::filesystem;
+  const fs::path dir(COSEG_PSB_HUMAN_DIR);
+  return fs::exists(dir / ".done") ? dir.string() : "";
+}
+
+#define COSEG_REQUIRE_PSB_HUMAN(var)                                                          \
+  const std::string var = ::coseg::testing::psbHumanDir();                                    \
+  if (var.empty())                                                                            \
+    GTEST_SKIP() << "needs the human segmentations (../shared/data/psb-human-segs.tar.zst, "  \
+                    "unpacked by the unpack_psb fixture); absent here";
 
 /// A fresh temporary folder for one test.
 inline std::filesystem::path tempDir(const std::string& name) {
