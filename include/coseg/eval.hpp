@@ -19,12 +19,16 @@
 /// - Every measure is area weighted: a face counts with its area, a pair of
 ///   faces with the product of their areas.
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "coseg/mesh.hpp"
 
 namespace coseg {
+
+/// The value of a measure that was not computed.
+inline constexpr double kNotScored = std::numeric_limits<double>::quiet_NaN();
 
 // ---------------------------------------------------------------------------
 // Building blocks
@@ -121,32 +125,73 @@ struct ConsistencyError {
 ConsistencyError consistencyError(const Eigen::VectorXd& area, const Eigen::VectorXi& truth,
                                   const Eigen::VectorXi& predicted);
 
-/// Options for `cutDiscrepancy`.
-struct CutDiscrepancyOptions {
-  /// Spacing of the sample points placed along each cut edge, relative to
-  /// the bounding-box diagonal; every cut edge gets at least one (its midpoint).
-  double sampleSpacing = 0.002;
-};
-
-/// Cut discrepancy (Chen et al. 2009, Sec. 4.1):
-///   CD = (DCD(P => T) + DCD(T => P)) / avgRadius,
-/// DCD(X => Y) the mean, over points sampled uniformly along the cut edges of
-/// X (weighted by edge length), of the distance to the nearest point on the
-/// cut edges of Y, and avgRadius the mean Euclidean distance from a surface
-/// point to the surface's area centroid.
-///
-/// Differences from Chen: distances are Euclidean (exact point-to-segment
-/// distances, found with a bounding-volume tree), not geodesic along the
-/// surface, so CD is not changed by how far apart the surface is but can be
-/// smaller across a thin gap.
+/// The cuts of labelings of one mesh and the geodesic distances between them,
+/// for the cut discrepancy (Chen et al. 2009, Sec. 4.1). Built once per mesh
+/// (its edges and their lengths), it serves any number of labelings: one
+/// shortest-path solve per cut.
 ///
 /// A cut edge of a labeling is a mesh edge between two triangles of positive
-/// area, both scored (truth >= 0), with different labels. Returns 0 when
-/// neither labeling has a cut and NaN when exactly one has none (undefined).
-/// \pre truth, predicted have mesh.inputFaceCount entries.
-/// \throw InvalidInput on a size mismatch or a non-positive sampleSpacing.
-double cutDiscrepancy(const Mesh& mesh, const Eigen::VectorXi& truth, const Eigen::VectorXi& predicted,
-                      const CutDiscrepancyOptions& options = {});
+/// area, both scored, whose labels differ (any two of its triangles, on a
+/// non-manifold edge). Geodesic distances are shortest paths along the mesh
+/// edges (Dijkstra, through every edge of the mesh), from every vertex to
+/// the nearest vertex of a cut: they never underestimate the distance along
+/// the surface, and overestimate it by a few percent where the path runs
+/// across the grain of the triangles.
+///
+/// Thread safety: const methods may be called concurrently.
+class CutDistances {
+ public:
+  explicit CutDistances(const Mesh& mesh);
+
+  /// The cut of one labeling.
+  struct Cut {
+    /// Indices of the cut edges (into the mesh's edges, ascending).
+    std::vector<int> edges;
+    /// #V: the geodesic distance of each vertex to the nearest vertex of the
+    /// cut; +infinity on a component the cut does not reach; empty when
+    /// there is no cut.
+    Eigen::VectorXd distance;
+  };
+
+  /// \param labels one label per input face.
+  /// \param scored per input face, negative where the face is left out (as a
+  ///        truth labeling marks unlabeled faces); empty: every face counts.
+  /// \throw InvalidInput on a size mismatch.
+  Cut cut(const Eigen::VectorXi& labels, const Eigen::VectorXi& scored = {}) const;
+
+  /// CD(a, b) = (DCD(a => b) + DCD(b => a)) / avgRadius, DCD(x => y) the mean,
+  /// over the points of x's cut edges (by length), of their geodesic distance
+  /// to y's cut, with the distance linear along each edge between its two
+  /// vertices' values (so an edge of both cuts is at 0). Points on a
+  /// component y's cut does not reach have no distance and are left out.
+  /// 0 when neither has a cut; NaN when exactly one has none, or no point of
+  /// one reaches the other.
+  double discrepancy(const Cut& a, const Cut& b) const;
+
+  /// avgRadius: the mean Euclidean distance from a point of the surface to
+  /// its area centroid (3-point rule per triangle, exact for quadratics).
+  double averageRadius() const { return averageRadius_; }
+
+ private:
+  int vertexCount_ = 0, inputFaceCount_ = 0;
+  std::vector<int> triangleInputFace_;
+  Eigen::VectorXd triangleArea_;
+  /// Undirected edges: endpoints, length, and their triangles (CSR).
+  std::vector<int> edgeU_, edgeV_;
+  std::vector<double> edgeLength_;
+  std::vector<int> edgeTriangleOffset_, edgeTriangle_;
+  /// Vertex adjacency through the edges (CSR): neighbour and edge index.
+  std::vector<int> vertexOffset_, vertexNeighbor_, vertexEdge_;
+  double averageRadius_ = 0;
+
+  double directional(const Cut& from, const Cut& to) const;
+};
+
+/// Cut discrepancy of a prediction against a truth labeling (both one label
+/// per input face; faces with truth < 0 are left out of both cuts):
+/// `CutDistances(mesh).discrepancy` of the two cuts.
+/// \throw InvalidInput on a size mismatch.
+double cutDiscrepancy(const Mesh& mesh, const Eigen::VectorXi& truth, const Eigen::VectorXi& predicted);
 
 // ---------------------------------------------------------------------------
 // A set of shapes
@@ -189,7 +234,6 @@ struct EvaluateOptions {
   /// Compute the cut discrepancy (the only metric that needs geometry and
   /// time: about as long as loading the mesh).
   bool cutDiscrepancy = true;
-  CutDiscrepancyOptions cut;
   /// Only the set mapping and Eq. 8's accuracy (SetScore::accuracy and each
   /// shape's accuracy); every other measure is NaN. What a scorer called at
   /// every refinement iteration needs: on PSB Chair the full set of

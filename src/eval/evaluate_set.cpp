@@ -173,7 +173,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
       score.gce = c.global;
       score.lce = c.local;
       score.cutDiscrepancy = options.cutDiscrepancy && shape.mesh
-                                 ? cutDiscrepancy(*shape.mesh, shape.truth, shape.predicted, options.cut)
+                                 ? cutDiscrepancy(*shape.mesh, shape.truth, shape.predicted)
                                  : kNaN;
     } catch (const Error& e) {
       score = unscored(shape.name, "'" + shape.name + "': " + e.what());

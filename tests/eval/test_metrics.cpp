@@ -311,8 +311,10 @@ TEST(CutDiscrepancy, ParallelCutsOneApart) {
   const Eigen::VectorXi shifted2 = columns([](int k) { return k < 7 ? 4 : 2; });
   // Every point of the cut x = 6 is at distance 1 from the cut x = 5 and back:
   // CD = (1 + 1) / avgRadius.
-  const double radius = stripAverageRadius();
-  EXPECT_NEAR(cutDiscrepancy(m, truth, shifted1), 2.0 / radius, 2e-3 * 2.0 / radius);
+  // The distances are exact here; avgRadius is a 3-point rule per triangle.
+  const double radius = CutDistances(m).averageRadius();
+  EXPECT_NEAR(radius, stripAverageRadius(), 1e-3 * radius);
+  EXPECT_NEAR(cutDiscrepancy(m, truth, shifted1), 2.0 / radius, 1e-12);
   EXPECT_NEAR(cutDiscrepancy(m, truth, shifted2) / cutDiscrepancy(m, truth, shifted1), 2.0, 1e-12);
   EXPECT_NEAR(cutDiscrepancy(m, truth, truth), 0.0, 1e-12);
   // An extra cut at x = 8: from the prediction, half its cut length (x = 5)
@@ -333,9 +335,75 @@ TEST(CutDiscrepancy, NoCutsAndUnlabeledFaces) {
   const Eigen::VectorXi predicted = columns([](int k) { return k < 5 ? 0 : k < 9 ? 1 : 2; });
   EXPECT_NEAR(cutDiscrepancy(m, truthPartial, predicted), 0.0, 1e-12);
   EXPECT_THROW(cutDiscrepancy(m, truth, veci({0, 1})), InvalidInput);
-  CutDiscrepancyOptions bad;
-  bad.sampleSpacing = 0;
-  EXPECT_THROW(cutDiscrepancy(m, truth, truth, bad), InvalidInput);
+}
+
+// A strip of unit squares folded into a hairpin: 5 along +x at z = 0, one up
+// to z = 1, 5 back along -x at z = 1. Vertex pairs (y = 0, 1) at path
+// positions s = 0..11; square k spans s in [k, k + 1].
+Mesh hairpin() {
+  const auto at = [](int s) -> Eigen::Vector2d {  // (x, z) at path position s
+    if (s <= 5) return {double(s), 0.0};
+    if (s == 6) return {5.0, 1.0};
+    return {5.0 - (s - 6), 1.0};
+  };
+  Eigen::MatrixXd V(24, 3);
+  for (int s = 0; s <= 11; ++s) {
+    V.row(2 * s) << at(s)[0], 0, at(s)[1];
+    V.row(2 * s + 1) << at(s)[0], 1, at(s)[1];
+  }
+  Eigen::MatrixXi F(22, 3);
+  for (int k = 0; k < 11; ++k) {
+    F.row(2 * k) << 2 * k, 2 * k + 2, 2 * k + 3;
+    F.row(2 * k + 1) << 2 * k, 2 * k + 3, 2 * k + 1;
+  }
+  return makeMesh(V, F, "hairpin");
+}
+
+TEST(CutDiscrepancy, DistancesRunAlongTheSurface) {
+  // Cuts at s = 1 (x = 1, z = 0) and s = 10 (x = 1, z = 1): one apart in
+  // space, 9 along the surface. Every point of either cut is 9 from the
+  // other: CD = (9 + 9) / avgRadius.
+  const Mesh m = hairpin();
+  Eigen::VectorXi a(22), b(22);
+  for (int k = 0; k < 11; ++k) {
+    a[2 * k] = a[2 * k + 1] = k < 1 ? 0 : 1;
+    b[2 * k] = b[2 * k + 1] = k < 10 ? 0 : 1;
+  }
+  const CutDistances cuts(m);
+  const CutDistances::Cut cutA = cuts.cut(a), cutB = cuts.cut(b);
+  ASSERT_EQ(cutA.edges.size(), 1u);
+  ASSERT_EQ(cutB.edges.size(), 1u);
+  EXPECT_DOUBLE_EQ(cutA.distance[2 * 10], 9.0);
+  EXPECT_DOUBLE_EQ(cutA.distance[2 * 10 + 1], 9.0);
+  EXPECT_NEAR(cuts.discrepancy(cutA, cutB) * cuts.averageRadius(), 18.0, 1e-12);
+  EXPECT_DOUBLE_EQ(cuts.discrepancy(cutA, cutB), cutDiscrepancy(m, a, b));
+  // No cut on one side: undefined; on neither: 0.
+  const CutDistances::Cut none = cuts.cut(Eigen::VectorXi::Zero(22));
+  EXPECT_TRUE(none.edges.empty());
+  EXPECT_TRUE(std::isnan(cuts.discrepancy(cutA, none)));
+  EXPECT_EQ(cuts.discrepancy(none, none), 0.0);
+  EXPECT_THROW(cuts.cut(veci({0, 1})), InvalidInput);
+}
+
+TEST(CutDiscrepancy, ComponentsWithoutTheOtherCutAreLeftOut) {
+  // Two strips side by side, not joined. Labeling a cuts both at x = 5;
+  // labeling b cuts only the first, at x = 6. From a's cuts, the second
+  // strip's has no distance to b's and is left out: DCD(a => b) = 1; from
+  // b's cut, DCD(b => a) = 1.
+  const Mesh one = strip();
+  Eigen::MatrixXd V(44, 3);
+  V << one.V, one.V.rowwise() + Eigen::RowVector3d(0, 5, 0);
+  Eigen::MatrixXi F(40, 3);
+  F << one.F, one.F.array() + 22;
+  const Mesh m = makeMesh(V, F, "two strips");
+  Eigen::VectorXi a(40), b(40);
+  for (int t = 0; t < 40; ++t) {
+    const int k = (t % 20) / 2;
+    a[t] = k < 5 ? 0 : 1;
+    b[t] = t < 20 && k >= 6 ? 1 : 0;
+  }
+  const CutDistances cuts(m);
+  EXPECT_NEAR(cuts.discrepancy(cuts.cut(a), cuts.cut(b)) * cuts.averageRadius(), 2.0, 1e-12);
 }
 
 TEST(InputFaceAreas, SumsTheTrianglesOfEachPolygon) {
