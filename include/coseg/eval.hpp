@@ -194,17 +194,60 @@ class CutDistances {
 double cutDiscrepancy(const Mesh& mesh, const Eigen::VectorXi& truth, const Eigen::VectorXi& predicted);
 
 // ---------------------------------------------------------------------------
+// The human segmentations of the benchmark
+
+/// A labeling scored against the several segmentations that people drew for
+/// its mesh (Chen et al. 2009): each measure is computed against every human
+/// segmentation and averaged over them. The labeling is compared as its
+/// connected pieces (`connectedPieces`), since human segments are regions: a
+/// label covering four legs is four segments. NaN where not computed.
+struct HumanScore {
+  /// Human segmentations scored against (0: none, every measure NaN).
+  int segmentations = 0;
+  /// 1 - Rand index over the pairs of input faces, each pair counting 1,
+  /// as Chen defines it.
+  double randIndexError = kNotScored;
+  /// The same with a pair weighing the product of the faces' areas.
+  double randIndexErrorArea = kNotScored;
+  /// Unweighted, on the labels as they are (not split into pieces).
+  double randIndexErrorLabels = kNotScored;
+  /// `CutDistances::discrepancy`, averaged over the segmentations where it
+  /// is defined.
+  double cutDiscrepancy = kNotScored;
+  /// Hamming distance and its missing / false-alarm rates, area weighted
+  /// (`hammingDistance`, the human segmentation as the truth).
+  double hammingRm = kNotScored, hammingRf = kNotScored, hamming = kNotScored;
+  /// Global and local consistency errors, area weighted (`consistencyError`).
+  double gce = kNotScored, lce = kNotScored;
+};
+
+/// Scores `predicted` (one label per input face) against the human
+/// segmentations `human` of `mesh` (each one 0-based segment per input face).
+/// Returns segmentations = 0 and NaN measures when `human` is empty.
+/// \throw InvalidInput naming the segmentation on a size mismatch.
+HumanScore scoreAgainstHumans(const Mesh& mesh, const Eigen::VectorXi& predicted,
+                              const std::vector<Eigen::VectorXi>& human);
+
+/// Each measure's mean over the scores where it is defined (NaN where it is
+/// nowhere); `segmentations` is the sum.
+HumanScore meanHumanScore(const std::vector<HumanScore>& scores);
+
+// ---------------------------------------------------------------------------
 // A set of shapes
 
 /// The labelings of one shape of the set. Vectors have one entry per input face.
 struct ShapeLabels {
   std::string name;
-  /// Geometry, needed only for the cut discrepancy (NaN when null). Not owned.
+  /// Geometry, needed for the cut discrepancy (NaN when null) and the human
+  /// segmentations. Not owned.
   const Mesh* mesh = nullptr;
   /// Per-input-face areas (`inputFaceAreas`).
   Eigen::VectorXd area;
   Eigen::VectorXi truth;
   Eigen::VectorXi predicted;
+  /// The human segmentations of the mesh (`readHumanSegmentations`), each
+  /// one segment per input face; empty: none (`ShapeScore::human` is NaN).
+  std::vector<Eigen::VectorXi> human;
   /// Set to make the shape count as failed with this message (a loader that
   /// could not read its files); the vectors are then not looked at.
   std::string error;
@@ -221,6 +264,8 @@ struct ShapeScore {
   double cutDiscrepancy = 0;
   double hammingRm = 0, hammingRf = 0, hamming = 0;
   double gce = 0, lce = 0;
+  /// Against the human segmentations (`scoreAgainstHumans`).
+  HumanScore human;
   /// Input faces and their total scored area (truth >= 0).
   int faceCount = 0;
   double scoredArea = 0;
@@ -245,7 +290,8 @@ struct EvaluateOptions {
 /// shapes, so each shape counts equally, as in the paper ("We then average the
 /// labeling accuracies over all shapes", Sec. 5): `accuracy` is the mean of
 /// the per-shape accuracies under the single set mapping. `cutDiscrepancy`
-/// is the mean over the shapes where it is defined.
+/// is the mean over the shapes where it is defined; so is each measure of
+/// `human`, over the shapes that have human segmentations.
 struct SetScore {
   double accuracy = 0;
   double accuracyPerShape = 0;
@@ -253,6 +299,8 @@ struct SetScore {
   double cutDiscrepancy = 0;
   double hammingRm = 0, hammingRf = 0, hamming = 0;
   double gce = 0, lce = 0;
+  /// Means of the shapes' human scores; `human.segmentations` is their sum.
+  HumanScore human;
   int scoredCount = 0;
   int failedCount = 0;
   /// In input order, failed ones included.
@@ -269,17 +317,23 @@ struct SetScore {
 
 /// Scores every shape and the set. Problems with one shape (a set `error`,
 /// vectors of different sizes, a mesh whose inputFaceCount differs, no face
-/// labeled in the truth) make that shape's `error`, not an exception.
+/// labeled in the truth, human segmentations of the wrong size or without
+/// a mesh) make that shape's `error`, not an exception.
 /// Deterministic; shapes are scored in parallel.
 SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptions& options = {});
 
 /// A human-readable table: one row per shape, the means, the failures and
-/// the mapping.
+/// the mapping; then, where shapes have human segmentations, a second table
+/// of their human scores.
 std::string formatScoreTable(const SetScore& score);
 
 /// The score as one line of JSON: {"accuracy":..,"accuracy_per_shape":..,
 /// "rand_index_error":..,"cut_discrepancy":..,"hamming_rm":..,"hamming_rf":..,
-/// "hamming":..,"gce":..,"lce":..,"scored":n,"failed":n,"mapping":[..],
+/// "hamming":..,"gce":..,"lce":..,"human_segmentations":n,
+/// "human_rand_index_error":..,"human_rand_index_error_area":..,
+/// "human_rand_index_error_labels":..,"human_cut_discrepancy":..,
+/// "human_hamming_rm":..,"human_hamming_rf":..,"human_hamming":..,
+/// "human_gce":..,"human_lce":..,"scored":n,"failed":n,"mapping":[..],
 /// "truth_part_names":[..],"shapes":[{"name":..,"accuracy":..,...,"error":..}]}.
 /// NaN is written as null.
 std::string scoreToJson(const SetScore& score);

@@ -38,6 +38,12 @@ std::string shapeProblem(const ShapeLabels& shape) {
   if (shape.mesh && shape.mesh->inputFaceCount != n)
     return "'" + shape.name + "': labels have " + std::to_string(n) + " faces, mesh '" + shape.mesh->source +
            "' has " + std::to_string(shape.mesh->inputFaceCount);
+  if (!shape.human.empty() && !shape.mesh)
+    return "'" + shape.name + "': human segmentations are scored on the mesh, and there is none";
+  for (std::size_t h = 0; h < shape.human.size(); ++h)
+    if (shape.human[h].size() != n)
+      return "'" + shape.name + "': human segmentation " + std::to_string(h) + " has " +
+             std::to_string(shape.human[h].size()) + " faces, the labels " + std::to_string(n);
   return "";
 }
 
@@ -86,6 +92,23 @@ double finiteMean(const std::vector<double>& values) {
 }
 
 }  // namespace
+
+HumanScore meanHumanScore(const std::vector<HumanScore>& scores) {
+  HumanScore mean;
+  if (scores.empty()) return mean;
+  const auto of = [&](double HumanScore::*measure) {
+    std::vector<double> values;
+    for (const HumanScore& s : scores) values.push_back(s.*measure);
+    return finiteMean(values);
+  };
+  for (const HumanScore& s : scores) mean.segmentations += s.segmentations;
+  for (double HumanScore::*measure :
+       {&HumanScore::randIndexError, &HumanScore::randIndexErrorArea, &HumanScore::randIndexErrorLabels,
+        &HumanScore::cutDiscrepancy, &HumanScore::hammingRm, &HumanScore::hammingRf, &HumanScore::hamming,
+        &HumanScore::gce, &HumanScore::lce})
+    mean.*measure = of(measure);
+  return mean;
+}
 
 SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptions& options) {
   const int count = static_cast<int>(shapes.size());
@@ -175,6 +198,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
       score.cutDiscrepancy = options.cutDiscrepancy && shape.mesh
                                  ? cutDiscrepancy(*shape.mesh, shape.truth, shape.predicted)
                                  : kNaN;
+      if (!shape.human.empty()) score.human = scoreAgainstHumans(*shape.mesh, shape.predicted, shape.human);
     } catch (const Error& e) {
       score = unscored(shape.name, "'" + shape.name + "': " + e.what());
     }
@@ -183,12 +207,14 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
 
   // Means over the scored shapes, in shape order.
   std::vector<double> acc, accShape, ri, cd, rm, rf, hd, gce, lce;
+  std::vector<HumanScore> human;
   for (const ShapeScore& s : result.shapes) {
     if (!s.error.empty()) {
       ++result.failedCount;
       continue;
     }
     ++result.scoredCount;
+    if (s.human.segmentations > 0) human.push_back(s.human);
     acc.push_back(s.accuracy);
     accShape.push_back(s.accuracyPerShape);
     ri.push_back(s.randIndexError);
@@ -208,6 +234,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
   result.hamming = finiteMean(hd);
   result.gce = finiteMean(gce);
   result.lce = finiteMean(lce);
+  result.human = meanHumanScore(human);
   return result;
 }
 
@@ -249,6 +276,23 @@ std::string formatScoreTable(const SetScore& score) {
     if (t < static_cast<int>(score.truthPartNames.size())) out << " (" << score.truthPartNames[t] << ")";
   }
   out << (any ? "\n" : " none\n");
+  const bool anyHuman = std::any_of(score.shapes.begin(), score.shapes.end(),
+                                    [](const ShapeScore& s) { return s.human.segmentations > 0; });
+  if (!anyHuman) return out.str();
+  out << "against the human segmentations (each label split into its connected pieces; RI label: as it is):\n"
+      << name("shape") << "  humans RI error  RI area RI label  cut dis  Hamming       Rm       Rf      GCE      LCE\n";
+  const auto humanRow = [&](const std::string& label, const HumanScore& h) {
+    char count[16];
+    std::snprintf(count, sizeof count, "%8d", h.segmentations);
+    out << name(label) << count;
+    for (const double x : {h.randIndexError, h.randIndexErrorArea, h.randIndexErrorLabels, h.cutDiscrepancy, h.hamming,
+                           h.hammingRm, h.hammingRf, h.gce, h.lce})
+      out << ' ' << number(x);
+    out << '\n';
+  };
+  for (const ShapeScore& s : score.shapes)
+    if (s.error.empty() && s.human.segmentations > 0) humanRow(s.name, s.human);
+  humanRow("mean", score.human);
   return out.str();
 }
 
@@ -258,6 +302,18 @@ std::string scoreToJson(const SetScore& score) {
     out << '"' << key << "\":";
     appendJsonNumber(out, x);
     out << ',';
+  };
+  const auto humanFields = [&](const HumanScore& h) {
+    out << "\"human_segmentations\":" << h.segmentations << ',';
+    field("human_rand_index_error", h.randIndexError);
+    field("human_rand_index_error_area", h.randIndexErrorArea);
+    field("human_rand_index_error_labels", h.randIndexErrorLabels);
+    field("human_cut_discrepancy", h.cutDiscrepancy);
+    field("human_hamming_rm", h.hammingRm);
+    field("human_hamming_rf", h.hammingRf);
+    field("human_hamming", h.hamming);
+    field("human_gce", h.gce);
+    field("human_lce", h.lce);
   };
   out << '{';
   field("accuracy", score.accuracy);
@@ -269,6 +325,7 @@ std::string scoreToJson(const SetScore& score) {
   field("hamming", score.hamming);
   field("gce", score.gce);
   field("lce", score.lce);
+  humanFields(score.human);
   out << "\"scored\":" << score.scoredCount << ",\"failed\":" << score.failedCount << ",\"mapping\":[";
   for (std::size_t l = 0; l < score.mapping.size(); ++l) out << (l ? "," : "") << score.mapping[l];
   out << "],\"truth_part_names\":[";
@@ -291,6 +348,7 @@ std::string scoreToJson(const SetScore& score) {
     field("hamming", s.hamming);
     field("gce", s.gce);
     field("lce", s.lce);
+    humanFields(s.human);
     out << "\"faces\":" << s.faceCount << ',';
     field("scored_area", s.scoredArea);
     out << "\"error\":";
