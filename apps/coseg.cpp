@@ -196,13 +196,15 @@ int main(int argc, char** argv) {
       "print every option of the run (the defaults, with the flags given applied) as JSON, and exit");
 
   // coseg eval
-  std::string gtDir, predDir, gtFormat;
+  std::string gtDir, predDir, gtFormat, evalHuman;
   bool json = false;
   auto* eval = app.add_subcommand("eval", "score predicted labels against ground truth");
   eval->add_option("--gt", gtDir, "folder of <id>.off with ground truth")->required();
   eval->add_option("--pred", predDir, "folder of <id>.seg predictions")->required();
   eval->add_option("--gt-format", gtFormat, "labeled, psb or coseg (default: detected)")
       ->check(CLI::IsMember({"labeled", "psb", "coseg"}));
+  eval->add_option("--human", evalHuman,
+                   "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
   eval->add_flag("--json", json, "end with one JSON line");
 
   // coseg describe
@@ -244,6 +246,7 @@ int main(int argc, char** argv) {
       if (gtFormat == "labeled") fo.groundTruthFormat = LabelFormat::Labeled;
       if (gtFormat == "psb") fo.groundTruthFormat = LabelFormat::Psb;
       if (gtFormat == "coseg") fo.groundTruthFormat = LabelFormat::Coseg;
+      fo.humanDir = evalHuman;
       const SetScore score = evaluateFolders(gtDir, predDir, fo);
       std::cout << formatScoreTable(score);
       if (json) std::cout << scoreToJson(score) << "\n";

@@ -26,6 +26,10 @@ struct FolderEvalOptions {
   /// Psb (0-based) if any of them holds a 0 and as Coseg (1-based) if none
   /// does, the same for the whole set.
   std::optional<LabelFormat> groundTruthFormat;
+  /// --human: a folder of the benchmark's human segmentations,
+  /// `<humanDir>/<id>/<id>_<n>.seg` (`readHumanSegmentations`), scored
+  /// against every shape (`ShapeScore::human`); "" = none.
+  std::string humanDir;
   /// The metrics computed.
   EvaluateOptions metrics;
 };
@@ -40,7 +44,11 @@ struct FolderEvalOptions {
 /// A shape whose mesh, truth or prediction cannot be read (missing file,
 /// face-count mismatch, malformed) is reported in its `ShapeScore::error`
 /// and left out of the means; the others are scored.
-/// \throw IoError if G or P is not a folder, or G holds no mesh.
+/// Human segmentations are not per-shape problems: with `humanDir`, a shape
+/// whose mesh loads and whose human segmentations are missing or of the
+/// wrong length is refused with an IoError naming the file, before any
+/// shape is scored.
+/// \throw IoError if G or P is not a folder, or G holds no mesh; or as above.
 SetScore evaluateFolders(const std::string& groundTruthDir, const std::string& predictionDir,
                          const FolderEvalOptions& options = {});
 

@@ -115,6 +115,15 @@ SetScore evaluateFolders(const std::string& groundTruthDir, const std::string& p
     }
   });
 
+  // Human segmentations first: a missing or malformed one refuses the run.
+  if (!options.humanDir.empty()) {
+    if (!fs::is_directory(options.humanDir))
+      throw IoError("human segmentations '" + options.humanDir + "' is not a folder");
+    for (int s = 0; s < count; ++s)
+      if (shapes[s].error.empty())
+        shapes[s].human = readHumanSegmentations(options.humanDir, files[s].id, meshes[s].inputFaceCount);
+  }
+
   // Labels in id order, so that the Labeled vocabulary is the same every run.
   std::vector<std::string> vocabulary;
   for (int s = 0; s < count; ++s) {

@@ -103,6 +103,45 @@ TEST(EvaluateFolders, CosegLayoutAndExplicitFormat) {
   EXPECT_NEAR(shifted.accuracy, 1.0, 1e-12);
 }
 
+// Human segmentations: scored per shape; a missing or wrong-length file
+// refuses the whole evaluation, naming the file.
+TEST(EvaluateFolders, HumanSegmentationsAreScoredOrRefused) {
+  const fs::path root = testing::tempDir("eval_folders_human");
+  const fs::path gt = root / "gt", pred = root / "pred", human = root / "human";
+  for (const fs::path& d : {gt, pred, human / "1", human / "2"}) fs::create_directories(d);
+  const Mesh m = strip4();
+  const Eigen::VectorXi truth = labels({0, 0, 0, 0, 1, 1, 1, 1});
+  for (const char* id : {"1", "2"}) {
+    saveMesh(m, (gt / (std::string(id) + ".off")).string(), MeshFormat::Off);
+    writeSeg((gt / (std::string(id) + ".seg")).string(), truth);
+    writeSeg((pred / (std::string(id) + ".seg")).string(), truth);
+  }
+  writeSeg((human / "1" / "1_0.seg").string(), truth);
+  writeSeg((human / "1" / "1_1.seg").string(), labels({0, 0, 1, 1, 1, 1, 2, 2}));
+  writeSeg((human / "2" / "2_0.seg").string(), truth);
+  FolderEvalOptions options;
+  options.humanDir = human.string();
+  const SetScore s = evaluateFolders(gt.string(), pred.string(), options);
+  ASSERT_EQ(s.scoredCount, 2);
+  EXPECT_EQ(s.shapes[0].human.segmentations, 2);
+  EXPECT_EQ(s.shapes[1].human.segmentations, 1);
+  EXPECT_NEAR(s.shapes[1].human.randIndexError, 0, 1e-12);
+  EXPECT_GT(s.shapes[0].human.randIndexError, 0);
+  EXPECT_EQ(s.human.segmentations, 3);
+  const auto refusal = [&]() -> std::string {
+    try {
+      evaluateFolders(gt.string(), pred.string(), options);
+    } catch (const IoError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  writeText(human / "2" / "2_0.seg", "0\n1\n");
+  EXPECT_NE(refusal().find((human / "2" / "2_0.seg").string() + ": has 2 labels"), std::string::npos) << refusal();
+  fs::remove_all(human / "2");
+  EXPECT_NE(refusal().find((human / "2" / "2_<n>.seg").string()), std::string::npos) << refusal();
+}
+
 TEST(EvaluateFolders, BadFoldersThrow) {
   const fs::path root = testing::tempDir("eval_folders_bad");
   fs::create_directories(root / "empty");
