@@ -233,6 +233,8 @@ int main(int argc, char** argv) {
   bench->add_option("--shapes", benchOptions.maxShapes, "use only the first N shapes of each category");
   bench->add_option("--label-scheme", benchOptions.labelScheme,
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
+  bench->add_option("--human", benchOptions.humanDir,
+                    "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
   addMethodOptions(bench, benchOptions.run);
 
   CLI11_PARSE(app, argc, argv);
@@ -270,23 +272,36 @@ int main(int argc, char** argv) {
     }
     if (*bench) {
       const bool withPaper = !benchOptions.paperCsv.empty();
+      const bool withHuman = !benchOptions.humanDir.empty();
       // The JSON Lines file is rewritten whole (atomically) after each
-      // category, so a reader never sees a half-written line.
+      // category, so a reader never sees a half-written line. It is created
+      // empty first (an unwritable path fails at once), and removed again if
+      // the run fails before its first line. The table's header comes with
+      // its first row, so a refused run prints nothing on stdout.
       std::string jsonLines;
+      bool headerPrinted = false;
       if (!benchJson.empty()) writeFileAtomically(benchJson, "");
-      std::cout << benchTableHeader(withPaper) << std::endl;
       Progress progress(quiet);
-      const auto results = runBench(
-          benchDir, benchOptions,
-          [&](const BenchResult& r) {
-            std::cout << benchTableRow(r, withPaper) << std::endl;
-            if (!benchJson.empty()) {
-              jsonLines += benchJsonLine(r) + "\n";
-              writeFileAtomically(benchJson, jsonLines);
-            }
-          },
-          std::ref(progress));
-      std::cout << benchTableMean(results, withPaper) << std::endl;
+      std::vector<BenchResult> results;
+      try {
+        results = runBench(
+            benchDir, benchOptions,
+            [&](const BenchResult& r) {
+              if (!headerPrinted) std::cout << benchTableHeader(withPaper, withHuman) << std::endl;
+              headerPrinted = true;
+              std::cout << benchTableRow(r, withPaper, withHuman) << std::endl;
+              if (!benchJson.empty()) {
+                jsonLines += benchJsonLine(r) + "\n";
+                writeFileAtomically(benchJson, jsonLines);
+              }
+            },
+            std::ref(progress));
+      } catch (...) {
+        std::error_code ec;
+        if (!benchJson.empty() && jsonLines.empty()) fs::remove(benchJson, ec);
+        throw;
+      }
+      std::cout << benchTableMean(results, withPaper, withHuman) << std::endl;
       return 0;
     }
   } catch (const coseg::Error& e) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "coseg/eval.hpp"
 #include "coseg/pipeline.hpp"
 
 namespace coseg {
@@ -26,6 +27,11 @@ struct BenchOptions {
   /// part that no shape of its category has (unless `maxShapes` leaves shapes
   /// out), is an error.
   std::string labelScheme;
+  /// A folder of the benchmark's human segmentations, `<humanDir>/<id>/<id>_<n>.seg`
+  /// (`readHumanSegmentations`): each category is also scored against them
+  /// (`BenchResult::human`); "" = not. Every file is read before the first
+  /// category runs, so a missing or wrong-length one refuses the whole run.
+  std::string humanDir;
   /// The method's options; clusters is set per category.
   RunOptions run;
 };
@@ -39,7 +45,13 @@ struct BenchResult {
   /// Clusters that hold at least kVanishedShare of the area at the end (the
   /// refinement can empty one).
   int clustersUsed = 0;
+  /// randIndexError is against the semantic labels of the data.
   double accuracy = 0, accuracyPerShape = 0, randIndexError = 0, initialAccuracy = 0;
+  /// Against the human segmentations (`scoreAgainstHumans`, means over the
+  /// shapes), with `BenchOptions::humanDir`; else NaN.
+  HumanScore human;
+  /// The method's time, from loading the category to its score; scoring
+  /// against the human segmentations is not counted.
   double seconds = 0, peakRssMib = 0;
   /// The paper's accuracy (fraction) for this category, NaN if unknown.
   double paperAccuracy = 0;
@@ -50,19 +62,25 @@ std::map<std::string, double> readPaperTable(const std::string& csvPath);
 
 /// Runs every category. `onResult` is called after each one (to print a row
 /// as soon as it is known). \throw IoError for a missing data folder or
-/// category.
+/// category, or (before any category runs) a missing or unreadable human
+/// segmentation, naming the file.
 std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions& options,
                                   const std::function<void(const BenchResult&)>& onResult = {},
                                   const ProgressCallback& progress = {});
 
 /// One JSON object with exactly the keys category, shapes, faces, clusters,
 /// clusters_used, accuracy, accuracy_per_shape, rand_index_error, initial_accuracy, seconds,
-/// peak_rss_mib (accuracies as fractions in [0, 1]).
+/// peak_rss_mib, human_segmentations, human_rand_index_error,
+/// human_rand_index_error_area, human_rand_index_error_labels,
+/// human_cut_discrepancy, human_hamming_rm, human_hamming_rf, human_hamming,
+/// human_gce, human_lce (accuracies and errors as fractions in [0, 1]; the
+/// human measures null without human segmentations).
 std::string benchJsonLine(const BenchResult& r);
 
-/// The table header, one row, and the mean row.
-std::string benchTableHeader(bool withPaper);
-std::string benchTableRow(const BenchResult& r, bool withPaper);
-std::string benchTableMean(const std::vector<BenchResult>& results, bool withPaper);
+/// The table header, one row, and the mean row; `withHuman` adds the main
+/// measures against the human segmentations.
+std::string benchTableHeader(bool withPaper, bool withHuman = false);
+std::string benchTableRow(const BenchResult& r, bool withPaper, bool withHuman = false);
+std::string benchTableMean(const std::vector<BenchResult>& results, bool withPaper, bool withHuman = false);
 
 }  // namespace coseg

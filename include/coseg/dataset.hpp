@@ -48,6 +48,11 @@ std::map<std::string, PartMerge> readLabelScheme(const std::string& csvPath);
 /// has no part names (COSEG and PSB `.seg` files are numbered only).
 std::vector<std::string> mergeParts(LabeledSet& set, const PartMerge& merge);
 
+/// The mesh files of the labeled set in `dir` (`dir/shapes/` where it
+/// exists), in natural order; `maxShapes` > 0 keeps the first ones: the
+/// shapes `loadLabeledSet` reads. \throw IoError.
+std::vector<std::string> labeledSetMeshFiles(const std::string& dir, int maxShapes = 0);
+
 /// Reads a labeled set from `dir`; `maxShapes` > 0 keeps the first ones.
 /// \throw IoError naming the file at fault.
 LabeledSet loadLabeledSet(const std::string& dir, int maxShapes = 0);
@@ -60,10 +65,13 @@ std::vector<Eigen::VectorXi> loadGroundTruthFor(const std::string& gtDir, const 
 
 /// Scores per-triangle labelings of `meshes` (as coSegment returns them)
 /// against per-input-face `truth` with evaluateSet; `names` may be empty.
-/// The cut discrepancy, the one slow metric, only when asked for.
+/// The cut discrepancy, the one slow metric, only when asked for. `human`,
+/// empty or one entry per shape, holds each shape's human segmentations
+/// (`ShapeLabels::human`).
 SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
                              const std::vector<Eigen::VectorXi>& triangleLabels,
-                             const std::vector<std::string>& names = {}, bool cutDiscrepancy = false);
+                             const std::vector<std::string>& names = {}, bool cutDiscrepancy = false,
+                             const std::vector<std::vector<Eigen::VectorXi>>& human = {});
 
 /// scoreTriangleLabels(meshes, truth, triangleLabels).accuracy (Eq. 8, one
 /// mapping for the set), computing nothing else: the scorer that `coseg run

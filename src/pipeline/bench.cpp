@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "coseg/bench.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -43,6 +45,30 @@ std::map<std::string, double> readPaperTable(const std::string& csvPath) {
   return table;
 }
 
+namespace {
+
+// The human segmentations of every shape of a category, in shape order.
+// \throw IoError naming the first file at fault, in shape order.
+std::vector<std::vector<Eigen::VectorXi>> readCategoryHumans(const std::string& humanDir,
+                                                              const std::vector<std::string>& meshFiles,
+                                                              const std::vector<Mesh>* meshes) {
+  std::vector<std::vector<Eigen::VectorXi>> human(meshFiles.size());
+  std::vector<std::string> problem(meshFiles.size());
+  tbb::parallel_for(std::size_t(0), meshFiles.size(), [&](std::size_t i) {
+    try {
+      const int faces = meshes ? (*meshes)[i].inputFaceCount : loadMesh(meshFiles[i]).inputFaceCount;
+      human[i] = readHumanSegmentations(humanDir, fs::path(meshFiles[i]).stem().string(), faces);
+    } catch (const Error& e) {
+      problem[i] = e.what();
+    }
+  });
+  for (const std::string& p : problem)
+    if (!p.empty()) throw IoError(p);
+  return human;
+}
+
+}  // namespace
+
 std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions& options,
                                   const std::function<void(const BenchResult&)>& onResult,
                                   const ProgressCallback& progress) {
@@ -64,6 +90,14 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
   for (const auto& entry : scheme)  // a misspelt category would merge nothing, silently
     if (!fs::is_directory(fs::path(dataDir) / entry.first))
       throw IoError(options.labelScheme + ": category " + entry.first + " is not a folder of " + dataDir);
+  if (!options.humanDir.empty()) {
+    // Every file once up front (the meshes only for their face counts), so
+    // that a bad one refuses the run before any category has run.
+    if (!fs::is_directory(options.humanDir, ec)) throw IoError(options.humanDir + ": not a folder of human segmentations");
+    for (const auto& category : categories)
+      readCategoryHumans(options.humanDir, labeledSetMeshFiles((fs::path(dataDir) / category).string(), options.maxShapes),
+                         nullptr);
+  }
 
   std::vector<BenchResult> results;
   for (const auto& category : categories) {
@@ -101,6 +135,10 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     r.initialAccuracy = result.initialAccuracy;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.peakRssMib = peakRssMib();
+    if (!options.humanDir.empty()) {
+      const auto human = readCategoryHumans(options.humanDir, set.meshFiles, &set.meshes);
+      r.human = scoreTriangleLabels(set.meshes, set.truth, result.labels, set.names, false, human).human;
+    }
     auto p = paper.find(category);
     r.paperAccuracy = p == paper.end() ? std::numeric_limits<double>::quiet_NaN() : p->second;
     results.push_back(r);
@@ -122,30 +160,49 @@ std::string benchJsonLine(const BenchResult& r) {
   j["initial_accuracy"] = std::isfinite(r.initialAccuracy) ? nlohmann::ordered_json(r.initialAccuracy) : nlohmann::ordered_json(nullptr);
   j["seconds"] = r.seconds;
   j["peak_rss_mib"] = r.peakRssMib;
+  const auto number = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr); };
+  j["human_segmentations"] = r.human.segmentations;
+  j["human_rand_index_error"] = number(r.human.randIndexError);
+  j["human_rand_index_error_area"] = number(r.human.randIndexErrorArea);
+  j["human_rand_index_error_labels"] = number(r.human.randIndexErrorLabels);
+  j["human_cut_discrepancy"] = number(r.human.cutDiscrepancy);
+  j["human_hamming_rm"] = number(r.human.hammingRm);
+  j["human_hamming_rf"] = number(r.human.hammingRf);
+  j["human_hamming"] = number(r.human.hamming);
+  j["human_gce"] = number(r.human.gce);
+  j["human_lce"] = number(r.human.lce);
   return j.dump();
 }
 
 namespace {
 std::string pct(double v) { return std::isfinite(v) ? fmt::format("{:.1f}", 100 * v) : std::string("-"); }
+std::string fixed3(double v) { return std::isfinite(v) ? fmt::format("{:.3f}", v) : std::string("-"); }
 }  // namespace
 
-std::string benchTableHeader(bool withPaper) {
+std::string benchTableHeader(bool withPaper, bool withHuman) {
   std::string h = fmt::format("{:<10} {:>6} {:>8} {:>3} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8}", "category", "shapes",
                               "faces", "k", "used", "acc%", "acc/sh%", "RIerr%", "init%", "seconds", "MiB");
   if (withPaper) h += fmt::format(" {:>7}", "paper%");
+  if (withHuman)
+    h += fmt::format(" {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}", "hRI%", "hRIa%", "hRIl%", "hCD", "hHD%", "hGCE%",
+                     "hLCE%");
   return h;
 }
 
-std::string benchTableRow(const BenchResult& r, bool withPaper) {
+std::string benchTableRow(const BenchResult& r, bool withPaper, bool withHuman) {
   std::string s = fmt::format("{:<10} {:>6} {:>8.0f} {:>3} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8.1f} {:>8.0f}", r.category, r.shapes,
                               r.faces, r.clusters > 0 ? std::to_string(r.clusters) : std::string("-"),
                               r.clusters > 0 ? std::to_string(r.clustersUsed) : std::string("-"), pct(r.accuracy), pct(r.accuracyPerShape), pct(r.randIndexError),
                               pct(r.initialAccuracy), r.seconds, r.peakRssMib);
   if (withPaper) s += fmt::format(" {:>7}", pct(r.paperAccuracy));
+  if (withHuman)
+    s += fmt::format(" {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}", pct(r.human.randIndexError),
+                     pct(r.human.randIndexErrorArea), pct(r.human.randIndexErrorLabels), fixed3(r.human.cutDiscrepancy),
+                     pct(r.human.hamming), pct(r.human.gce), pct(r.human.lce));
   return s;
 }
 
-std::string benchTableMean(const std::vector<BenchResult>& results, bool withPaper) {
+std::string benchTableMean(const std::vector<BenchResult>& results, bool withPaper, bool withHuman) {
   BenchResult m;
   m.category = "mean";
   double paperSum = 0;
@@ -165,7 +222,10 @@ std::string benchTableMean(const std::vector<BenchResult>& results, bool withPap
     }
   }
   m.paperAccuracy = paperCount ? paperSum / paperCount : std::numeric_limits<double>::quiet_NaN();
-  return benchTableRow(m, withPaper);
+  std::vector<HumanScore> human;
+  for (const auto& r : results) human.push_back(r.human);
+  m.human = meanHumanScore(human);
+  return benchTableRow(m, withPaper, withHuman);
 }
 
 }  // namespace coseg

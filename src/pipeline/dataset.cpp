@@ -66,10 +66,15 @@ std::vector<ShapeLabels> shapeLabels(const char* caller, const std::vector<Mesh>
 
 SetScore scoreTriangleLabels(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
                              const std::vector<Eigen::VectorXi>& triangleLabels, const std::vector<std::string>& names,
-                             bool cutDiscrepancy) {
+                             bool cutDiscrepancy, const std::vector<std::vector<Eigen::VectorXi>>& human) {
+  if (!human.empty() && human.size() != meshes.size())
+    throw InvalidInput("scoreTriangleLabels: " + std::to_string(meshes.size()) + " meshes, human segmentations for " +
+                       std::to_string(human.size()));
   EvaluateOptions options;
   options.cutDiscrepancy = cutDiscrepancy;
-  return evaluateSet(shapeLabels("scoreTriangleLabels", meshes, truth, triangleLabels, names), options);
+  std::vector<ShapeLabels> shapes = shapeLabels("scoreTriangleLabels", meshes, truth, triangleLabels, names);
+  for (size_t i = 0; i < human.size(); ++i) shapes[i].human = human[i];
+  return evaluateSet(shapes, options);
 }
 
 double setAccuracy(const std::vector<Mesh>& meshes, const std::vector<Eigen::VectorXi>& truth,
@@ -153,13 +158,18 @@ std::vector<std::string> mergeParts(LabeledSet& set, const PartMerge& merge) {
   return missing;
 }
 
-LabeledSet loadLabeledSet(const std::string& dir, int maxShapes) {
-  LabeledSet set;
+std::vector<std::string> labeledSetMeshFiles(const std::string& dir, int maxShapes) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw IoError(dir + ": not a folder");
   const fs::path shapesDir = fs::is_directory(fs::path(dir) / "shapes") ? fs::path(dir) / "shapes" : fs::path(dir);
-  set.meshFiles = collectMeshFiles({shapesDir.string()});
-  if (maxShapes > 0 && static_cast<int>(set.meshFiles.size()) > maxShapes) set.meshFiles.resize(maxShapes);
+  std::vector<std::string> files = collectMeshFiles({shapesDir.string()});
+  if (maxShapes > 0 && static_cast<int>(files.size()) > maxShapes) files.resize(maxShapes);
+  return files;
+}
+
+LabeledSet loadLabeledSet(const std::string& dir, int maxShapes) {
+  LabeledSet set;
+  set.meshFiles = labeledSetMeshFiles(dir, maxShapes);
   for (const auto& f : set.meshFiles) set.names.push_back(fs::path(f).stem().string());
   set.meshes.resize(set.meshFiles.size());
   tbb::parallel_for(size_t(0), set.meshFiles.size(), [&](size_t i) { set.meshes[i] = loadMesh(set.meshFiles[i]); });
