@@ -40,7 +40,12 @@ foreach(stage ${_stages})
 endforeach()
 
 # The smoke benchmark on real data: CI fails when quality drops. The floor is
-# a few points under what the defaults measure (about 98%: Cup and Teddy).
+# a few points under what the defaults measure (about 98%: Cup and Teddy);
+# the ceiling on the mean Rand index error against the human segmentations
+# (labels split into connected pieces) a little above it (about 6%).
 set(COSEG_SMOKE_FLOOR "0.94" CACHE STRING "Minimum mean accuracy of the CI smoke benchmark")
-add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $<TARGET_FILE:coseg> ${COSEG_PSB_DIR} ${COSEG_SMOKE_FLOOR})
+set(COSEG_SMOKE_HUMAN_CEILING "0.07" CACHE STRING
+    "Maximum mean Rand index error against the human segmentations in the CI smoke benchmark")
+add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $<TARGET_FILE:coseg> ${COSEG_PSB_DIR}
+                                  ${COSEG_SMOKE_FLOOR} ${COSEG_PSB_HUMAN_DIR} ${COSEG_SMOKE_HUMAN_CEILING})
 set_tests_properties(smoke_bench PROPERTIES FIXTURES_REQUIRED psb SKIP_RETURN_CODE 77 TIMEOUT 1800)
