@@ -7,6 +7,10 @@ MERGED.jsonl, optional, is a run of `coseg bench --label-scheme` on the
 categories whose labels the scheme merges; its table shows those categories
 beside the first run, with the mean over all categories recomputed.
 
+Where BENCH.jsonl comes from `coseg bench --human`, a second table gives the
+measures against the benchmark's human segmentations, with the paper's
+Fig. 10 means beside ours.
+
 The table is made from the measured JSON only, never typed by hand, with the
 paper's Table 1 beside it and the machine it ran on.
 """
@@ -38,6 +42,63 @@ def machine():
     return f"{cpu}, {os.cpu_count()} cores{mem}, {platform.system()} {platform.release()}"
 
 
+# The paper's Fig. 10: mean Rand index error over its PSB categories (the
+# paper gives no per-category values).
+PAPER_FIG10_RAND_INDEX_ERROR = {"Meng et al. 2013": 10.8, "Huang et al. 2011": 10.1}
+
+HUMAN_COLUMNS = [  # (key, heading, percent?)
+    ("human_rand_index_error", "Rand index error %", True),
+    ("human_rand_index_error_area", "RI error % (area)", True),
+    ("human_rand_index_error_labels", "RI error % (labels as they are)", True),
+    ("human_cut_discrepancy", "cut discrepancy", False),
+    ("human_hamming", "Hamming %", True),
+    ("human_hamming_rm", "Rm %", True),
+    ("human_hamming_rf", "Rf %", True),
+    ("human_gce", "GCE %", True),
+    ("human_lce", "LCE %", True),
+]
+
+
+def human_table(rows):
+    """The measures against the human segmentations, where the rows have them."""
+    rows = [r for r in rows if r.get("human_rand_index_error") is not None]
+    if not rows:
+        return []
+
+    def cell(v, percent):
+        if v is None:
+            return "-"
+        return f"{100 * v:.1f}" if percent else f"{v:.3f}"
+
+    def mean(key):
+        values = [r[key] for r in rows if r.get(key) is not None]
+        return sum(values) / len(values) if values else None
+
+    out = ["", "## Against the human segmentations (Chen et al. 2009)", "",
+           "The Princeton Segmentation Benchmark's own measures, against the segmentations that people drew",
+           "for each mesh (5 to 18 per mesh), each averaged over a mesh's segmentations and then over the",
+           "category's shapes. Each co-segmentation label is split into its connected pieces first (the human",
+           "segments are regions; a label covering four legs is four pieces); 'labels as they are' skips that",
+           "split. The Rand index error counts pairs of faces as Chen et al. define it (and weighted by area);",
+           "Hamming distance and consistency errors are area weighted; the cut discrepancy uses geodesic",
+           "distances along the mesh edges over the mean distance to the centroid. See docs/eval.md.", "",
+           "| category | shapes | segmentations | " + " | ".join(h for _, h, _ in HUMAN_COLUMNS) + " |",
+           "|---|---:|---:|" + "---:|" * len(HUMAN_COLUMNS)]
+    for r in rows:
+        out.append(f"| {r['category']} | {r['shapes']} | {r.get('human_segmentations', '-')} | " +
+                   " | ".join(cell(r.get(k), p) for k, _, p in HUMAN_COLUMNS) + " |")
+    out.append(f"| **mean** | {sum(r['shapes'] for r in rows)} | {sum(r.get('human_segmentations', 0) for r in rows)} | " +
+               " | ".join((f"**{cell(mean(k), p)}**" if k == "human_rand_index_error" else cell(mean(k), p))
+                          for k, _, p in HUMAN_COLUMNS) + " |")
+    ours = mean("human_rand_index_error")
+    labels = mean("human_rand_index_error_labels")
+    paper = ", ".join(f"{v:.1f}% for {k}" for k, v in PAPER_FIG10_RAND_INDEX_ERROR.items())
+    out += ["", f"Mean Rand index error against the human segmentations: **{100 * ours:.1f}%** here over "
+            f"{len(rows)} categories ({100 * labels:.1f}% on the labels as they are). The paper's Fig. 10 gives only "
+            f"means over its PSB categories: {paper} (lower is better)."]
+    return out
+
+
 def main():
     if len(sys.argv) not in (4, 6):
         sys.exit(__doc__)
@@ -59,7 +120,7 @@ def main():
            "label mapping for the whole category, averaged over its shapes; 'per shape' maps each shape",
            "separately. k is the number of ground-truth labels in the category; one fixed set of defaults;",
            "'used' is the number of clusters that hold at least 0.1% of the area at the end (the refinement can empty one).", "",
-           "| category | shapes | faces | k | used | accuracy % | per shape % | Rand index error % | initial % | seconds | peak MiB | paper % |",
+           "| category | shapes | faces | k | used | accuracy % | per shape % | Rand index error % (semantic labels) | initial % | seconds | peak MiB | paper % |",
            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     def pct(v):
         return "-" if v is None else f"{100 * v:.1f}"
@@ -79,6 +140,7 @@ def main():
         out.append("")
         out.append(f"{n} categories. The paper reports 90.5% mean accuracy over these 15 categories "
                    "(91.6% over its 23) and about 8 minutes per 20-shape category on a 2010 dual-core CPU.")
+    out += human_table(rows)
     if len(sys.argv) == 6 and rows:
         merged = {r["category"]: r for r in (json.loads(line) for line in open(sys.argv[4]) if line.strip())}
         base = {r["category"]: r for r in rows}
