@@ -107,6 +107,43 @@ int runDemo(const std::string& out, const std::string& kind, int shapes, uint64_
   return 0;
 }
 
+/// `coseg bench`: the table on stdout, row by row, and the JSON Lines file.
+int runBenchCommand(const std::string& dataDir, const BenchOptions& options, const std::string& jsonPath,
+                    bool quiet) {
+  const bool withPaper = !options.paperCsv.empty();
+  const bool withHuman = !options.humanDir.empty();
+  // The JSON Lines file is rewritten whole (atomically) after each
+  // category, so a reader never sees a half-written line. It is created
+  // empty first (an unwritable path fails at once), and removed again if
+  // the run fails before its first line. The table's header comes with
+  // its first row, so a refused run prints nothing on stdout.
+  std::string jsonLines;
+  bool headerPrinted = false;
+  if (!jsonPath.empty()) writeFileAtomically(jsonPath, "");
+  Progress progress(quiet);
+  std::vector<BenchResult> results;
+  try {
+    results = runBench(
+        dataDir, options,
+        [&](const BenchResult& r) {
+          if (!headerPrinted) std::cout << benchTableHeader(withPaper, withHuman) << std::endl;
+          headerPrinted = true;
+          std::cout << benchTableRow(r, withPaper, withHuman) << std::endl;
+          if (!jsonPath.empty()) {
+            jsonLines += benchJsonLine(r) + "\n";
+            writeFileAtomically(jsonPath, jsonLines);
+          }
+        },
+        std::ref(progress));
+  } catch (...) {
+    std::error_code ec;
+    if (!jsonPath.empty() && jsonLines.empty()) fs::remove(jsonPath, ec);
+    throw;
+  }
+  std::cout << benchTableMean(results, withPaper, withHuman) << std::endl;
+  return 0;
+}
+
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
            int threads, bool render, bool report, bool quiet) {
   // Check every input before any heavy work.
@@ -270,40 +307,7 @@ int main(int argc, char** argv) {
       std::cout << "coseg render: wrote " << renderOut << "\n";
       return 0;
     }
-    if (*bench) {
-      const bool withPaper = !benchOptions.paperCsv.empty();
-      const bool withHuman = !benchOptions.humanDir.empty();
-      // The JSON Lines file is rewritten whole (atomically) after each
-      // category, so a reader never sees a half-written line. It is created
-      // empty first (an unwritable path fails at once), and removed again if
-      // the run fails before its first line. The table's header comes with
-      // its first row, so a refused run prints nothing on stdout.
-      std::string jsonLines;
-      bool headerPrinted = false;
-      if (!benchJson.empty()) writeFileAtomically(benchJson, "");
-      Progress progress(quiet);
-      std::vector<BenchResult> results;
-      try {
-        results = runBench(
-            benchDir, benchOptions,
-            [&](const BenchResult& r) {
-              if (!headerPrinted) std::cout << benchTableHeader(withPaper, withHuman) << std::endl;
-              headerPrinted = true;
-              std::cout << benchTableRow(r, withPaper, withHuman) << std::endl;
-              if (!benchJson.empty()) {
-                jsonLines += benchJsonLine(r) + "\n";
-                writeFileAtomically(benchJson, jsonLines);
-              }
-            },
-            std::ref(progress));
-      } catch (...) {
-        std::error_code ec;
-        if (!benchJson.empty() && jsonLines.empty()) fs::remove(benchJson, ec);
-        throw;
-      }
-      std::cout << benchTableMean(results, withPaper, withHuman) << std::endl;
-      return 0;
-    }
+    if (*bench) return runBenchCommand(benchDir, benchOptions, benchJson, quiet);
   } catch (const coseg::Error& e) {
     std::cerr << "coseg: " << e.what() << "\n";
     return 1;
