@@ -114,6 +114,43 @@ int runDemo(const std::string& out, const std::string& kind, int shapes, uint64_
   return 0;
 }
 
+/// `coseg bench`: the table on stdout, row by row, and the JSON Lines file.
+int runBenchCommand(const std::string& dataDir, const BenchOptions& options, const std::string& jsonPath,
+                    bool quiet) {
+  const bool withPaper = !options.paperCsv.empty();
+  const bool withHuman = !options.humanDir.empty();
+  // The JSON Lines file is rewritten whole (atomically) after each
+  // category, so a reader never sees a half-written line. It is created
+  // empty first (an unwritable path fails at once), and removed again if
+  // the run fails before its first line. The table's header comes with
+  // its first row, so a refused run prints nothing on stdout.
+  std::string jsonLines;
+  bool headerPrinted = false;
+  if (!jsonPath.empty()) writeFileAtomically(jsonPath, "");
+  Progress progress(quiet);
+  std::vector<BenchResult> results;
+  try {
+    results = runBench(
+        dataDir, options,
+        [&](const BenchResult& r) {
+          if (!headerPrinted) std::cout << benchTableHeader(withPaper, withHuman) << std::endl;
+          headerPrinted = true;
+          std::cout << benchTableRow(r, withPaper, withHuman) << std::endl;
+          if (!jsonPath.empty()) {
+            jsonLines += benchJsonLine(r) + "\n";
+            writeFileAtomically(jsonPath, jsonLines);
+          }
+        },
+        std::ref(progress));
+  } catch (...) {
+    std::error_code ec;
+    if (!jsonPath.empty() && jsonLines.empty()) fs::remove(jsonPath, ec);
+    throw;
+  }
+  std::cout << benchTableMean(results, withPaper, withHuman) << std::endl;
+  return 0;
+}
+
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
            int threads, bool render, bool report, bool quiet) {
   // Check every input before any heavy work.
@@ -203,13 +240,15 @@ int main(int argc, char** argv) {
       "print every option of the run (the defaults, with the flags given applied) as JSON, and exit");
 
   // coseg eval
-  std::string gtDir, predDir, gtFormat;
+  std::string gtDir, predDir, gtFormat, evalHuman;
   bool json = false;
   auto* eval = app.add_subcommand("eval", "score predicted labels against ground truth");
   eval->add_option("--gt", gtDir, "folder of <id>.off with ground truth")->required();
   eval->add_option("--pred", predDir, "folder of <id>.seg predictions")->required();
   eval->add_option("--gt-format", gtFormat, "labeled, psb or coseg (default: detected)")
       ->check(CLI::IsMember({"labeled", "psb", "coseg"}));
+  eval->add_option("--human", evalHuman,
+                   "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
   eval->add_flag("--json", json, "end with one JSON line");
 
   // coseg describe
@@ -238,6 +277,8 @@ int main(int argc, char** argv) {
   bench->add_option("--shapes", benchOptions.maxShapes, "use only the first N shapes of each category");
   bench->add_option("--label-scheme", benchOptions.labelScheme,
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
+  bench->add_option("--human", benchOptions.humanDir,
+                    "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
   addMethodOptions(bench, benchOptions.run);
 
   CLI11_PARSE(app, argc, argv);
@@ -251,6 +292,7 @@ int main(int argc, char** argv) {
       if (gtFormat == "labeled") fo.groundTruthFormat = LabelFormat::Labeled;
       if (gtFormat == "psb") fo.groundTruthFormat = LabelFormat::Psb;
       if (gtFormat == "coseg") fo.groundTruthFormat = LabelFormat::Coseg;
+      fo.humanDir = evalHuman;
       const SetScore score = evaluateFolders(gtDir, predDir, fo);
       std::cout << formatScoreTable(score);
       if (json) std::cout << scoreToJson(score) << "\n";
@@ -272,27 +314,7 @@ int main(int argc, char** argv) {
       std::cout << "coseg render: wrote " << renderOut << "\n";
       return 0;
     }
-    if (*bench) {
-      const bool withPaper = !benchOptions.paperCsv.empty();
-      // The JSON Lines file is rewritten whole (atomically) after each
-      // category, so a reader never sees a half-written line.
-      std::string jsonLines;
-      if (!benchJson.empty()) writeFileAtomically(benchJson, "");
-      std::cout << benchTableHeader(withPaper) << std::endl;
-      Progress progress(quiet);
-      const auto results = runBench(
-          benchDir, benchOptions,
-          [&](const BenchResult& r) {
-            std::cout << benchTableRow(r, withPaper) << std::endl;
-            if (!benchJson.empty()) {
-              jsonLines += benchJsonLine(r) + "\n";
-              writeFileAtomically(benchJson, jsonLines);
-            }
-          },
-          std::ref(progress));
-      std::cout << benchTableMean(results, withPaper) << std::endl;
-      return 0;
-    }
+    if (*bench) return runBenchCommand(benchDir, benchOptions, benchJson, quiet);
   } catch (const coseg::Error& e) {
     std::cerr << "coseg: " << e.what() << "\n";
     return 1;

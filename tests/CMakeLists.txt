@@ -7,7 +7,9 @@ include(GoogleTest)
 # where it is absent, as on a user's machine.
 set(COSEG_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared benchmark data")
 set(COSEG_PSB_DIR "${PROJECT_BINARY_DIR}/psb")
-add_test(NAME unpack_psb COMMAND ${PROJECT_SOURCE_DIR}/scripts/unpack-data.sh ${COSEG_SHARED_DATA} ${COSEG_PSB_DIR})
+set(COSEG_PSB_HUMAN_DIR "${PROJECT_BINARY_DIR}/psb-human")
+add_test(NAME unpack_psb COMMAND ${PROJECT_SOURCE_DIR}/scripts/unpack-data.sh ${COSEG_SHARED_DATA} ${COSEG_PSB_DIR}
+                                 ${COSEG_PSB_HUMAN_DIR})
 set_tests_properties(unpack_psb PROPERTIES FIXTURES_SETUP psb)
 
 # tests/<stage>/test_*.cpp: one executable per file, linked to its stage.
@@ -21,6 +23,7 @@ foreach(stage ${_stages})
       add_executable(${_exe} ${src})
       target_include_directories(${_exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
       target_compile_definitions(${_exe} PRIVATE COSEG_PSB_DIR="${COSEG_PSB_DIR}"
+                                 COSEG_PSB_HUMAN_DIR="${COSEG_PSB_HUMAN_DIR}"
                                  COSEG_SHARED_DATA="${COSEG_SHARED_DATA}"
                                  COSEG_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                  COSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -37,7 +40,12 @@ foreach(stage ${_stages})
 endforeach()
 
 # The smoke benchmark on real data: CI fails when quality drops. The floor is
-# a few points under what the defaults measure (about 98%: Cup and Teddy).
+# a few points under what the defaults measure (about 98%: Cup and Teddy);
+# the ceiling on the mean Rand index error against the human segmentations
+# (labels split into connected pieces) a little above it (about 6%).
 set(COSEG_SMOKE_FLOOR "0.94" CACHE STRING "Minimum mean accuracy of the CI smoke benchmark")
-add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $<TARGET_FILE:coseg> ${COSEG_PSB_DIR} ${COSEG_SMOKE_FLOOR})
+set(COSEG_SMOKE_HUMAN_CEILING "0.07" CACHE STRING
+    "Maximum mean Rand index error against the human segmentations in the CI smoke benchmark")
+add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $<TARGET_FILE:coseg> ${COSEG_PSB_DIR}
+                                  ${COSEG_SMOKE_FLOOR} ${COSEG_PSB_HUMAN_DIR} ${COSEG_SMOKE_HUMAN_CEILING})
 set_tests_properties(smoke_bench PROPERTIES FIXTURES_REQUIRED psb SKIP_RETURN_CODE 77 TIMEOUT 1800)

@@ -19,12 +19,16 @@
 /// - Every measure is area weighted: a face counts with its area, a pair of
 ///   faces with the product of their areas.
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "coseg/mesh.hpp"
 
 namespace coseg {
+
+/// The value of a measure that was not computed.
+inline constexpr double kNotScored = std::numeric_limits<double>::quiet_NaN();
 
 // ---------------------------------------------------------------------------
 // Building blocks
@@ -121,32 +125,112 @@ struct ConsistencyError {
 ConsistencyError consistencyError(const Eigen::VectorXd& area, const Eigen::VectorXi& truth,
                                   const Eigen::VectorXi& predicted);
 
-/// Options for `cutDiscrepancy`.
-struct CutDiscrepancyOptions {
-  /// Spacing of the sample points placed along each cut edge, relative to
-  /// the bounding-box diagonal; every cut edge gets at least one (its midpoint).
-  double sampleSpacing = 0.002;
-};
-
-/// Cut discrepancy (Chen et al. 2009, Sec. 4.1):
-///   CD = (DCD(P => T) + DCD(T => P)) / avgRadius,
-/// DCD(X => Y) the mean, over points sampled uniformly along the cut edges of
-/// X (weighted by edge length), of the distance to the nearest point on the
-/// cut edges of Y, and avgRadius the mean Euclidean distance from a surface
-/// point to the surface's area centroid.
-///
-/// Differences from Chen: distances are Euclidean (exact point-to-segment
-/// distances, found with a bounding-volume tree), not geodesic along the
-/// surface, so CD is not changed by how far apart the surface is but can be
-/// smaller across a thin gap.
+/// The cuts of labelings of one mesh and the geodesic distances between them,
+/// for the cut discrepancy (Chen et al. 2009, Sec. 4.1). Built once per mesh
+/// (its edges and their lengths), it serves any number of labelings: one
+/// shortest-path solve per cut.
 ///
 /// A cut edge of a labeling is a mesh edge between two triangles of positive
-/// area, both scored (truth >= 0), with different labels. Returns 0 when
-/// neither labeling has a cut and NaN when exactly one has none (undefined).
-/// \pre truth, predicted have mesh.inputFaceCount entries.
-/// \throw InvalidInput on a size mismatch or a non-positive sampleSpacing.
-double cutDiscrepancy(const Mesh& mesh, const Eigen::VectorXi& truth, const Eigen::VectorXi& predicted,
-                      const CutDiscrepancyOptions& options = {});
+/// area, both scored, whose labels differ (any two of its triangles, on a
+/// non-manifold edge). Geodesic distances are shortest paths along the mesh
+/// edges (Dijkstra, through every edge of the mesh), from every vertex to
+/// the nearest vertex of a cut: they never underestimate the distance along
+/// the surface, and overestimate it by a few percent where the path runs
+/// across the grain of the triangles.
+///
+/// Thread safety: const methods may be called concurrently.
+class CutDistances {
+ public:
+  explicit CutDistances(const Mesh& mesh);
+
+  /// The cut of one labeling.
+  struct Cut {
+    /// Indices of the cut edges (into the mesh's edges, ascending).
+    std::vector<int> edges;
+    /// #V: the geodesic distance of each vertex to the nearest vertex of the
+    /// cut; +infinity on a component the cut does not reach; empty when
+    /// there is no cut.
+    Eigen::VectorXd distance;
+  };
+
+  /// \param labels one label per input face.
+  /// \param scored per input face, negative where the face is left out (as a
+  ///        truth labeling marks unlabeled faces); empty: every face counts.
+  /// \throw InvalidInput on a size mismatch.
+  Cut cut(const Eigen::VectorXi& labels, const Eigen::VectorXi& scored = {}) const;
+
+  /// CD(a, b) = (DCD(a => b) + DCD(b => a)) / avgRadius, DCD(x => y) the mean,
+  /// over the points of x's cut edges (by length), of their geodesic distance
+  /// to y's cut, with the distance linear along each edge between its two
+  /// vertices' values (so an edge of both cuts is at 0). Points on a
+  /// component y's cut does not reach have no distance and are left out.
+  /// 0 when neither has a cut; NaN when exactly one has none, or no point of
+  /// one reaches the other.
+  double discrepancy(const Cut& a, const Cut& b) const;
+
+  /// avgRadius: the mean Euclidean distance from a point of the surface to
+  /// its area centroid (3-point rule per triangle, exact for quadratics).
+  double averageRadius() const { return averageRadius_; }
+
+ private:
+  int vertexCount_ = 0, inputFaceCount_ = 0;
+  std::vector<int> triangleInputFace_;
+  Eigen::VectorXd triangleArea_;
+  /// Undirected edges: endpoints, length, and their triangles (CSR).
+  std::vector<int> edgeU_, edgeV_;
+  std::vector<double> edgeLength_;
+  std::vector<int> edgeTriangleOffset_, edgeTriangle_;
+  /// Vertex adjacency through the edges (CSR): neighbour and edge index.
+  std::vector<int> vertexOffset_, vertexNeighbor_, vertexEdge_;
+  double averageRadius_ = 0;
+
+  double directional(const Cut& from, const Cut& to) const;
+};
+
+/// Cut discrepancy of a prediction against a truth labeling (both one label
+/// per input face; faces with truth < 0 are left out of both cuts):
+/// `CutDistances(mesh).discrepancy` of the two cuts.
+/// \throw InvalidInput on a size mismatch.
+double cutDiscrepancy(const Mesh& mesh, const Eigen::VectorXi& truth, const Eigen::VectorXi& predicted);
+
+// ---------------------------------------------------------------------------
+// The human segmentations of the benchmark
+
+/// A labeling scored against the several segmentations that people drew for
+/// its mesh (Chen et al. 2009): each measure is computed against every human
+/// segmentation and averaged over them. The labeling is compared as its
+/// connected pieces (`connectedPieces`), since human segments are regions: a
+/// label covering four legs is four segments. NaN where not computed.
+struct HumanScore {
+  /// Human segmentations scored against (0: none, every measure NaN).
+  int segmentations = 0;
+  /// 1 - Rand index over the pairs of input faces, each pair counting 1,
+  /// as Chen defines it.
+  double randIndexError = kNotScored;
+  /// The same with a pair weighing the product of the faces' areas.
+  double randIndexErrorArea = kNotScored;
+  /// Unweighted, on the labels as they are (not split into pieces).
+  double randIndexErrorLabels = kNotScored;
+  /// `CutDistances::discrepancy`, averaged over the segmentations where it
+  /// is defined.
+  double cutDiscrepancy = kNotScored;
+  /// Hamming distance and its missing / false-alarm rates, area weighted
+  /// (`hammingDistance`, the human segmentation as the truth).
+  double hammingRm = kNotScored, hammingRf = kNotScored, hamming = kNotScored;
+  /// Global and local consistency errors, area weighted (`consistencyError`).
+  double gce = kNotScored, lce = kNotScored;
+};
+
+/// Scores `predicted` (one label per input face) against the human
+/// segmentations `human` of `mesh` (each one 0-based segment per input face).
+/// Returns segmentations = 0 and NaN measures when `human` is empty.
+/// \throw InvalidInput naming the segmentation on a size mismatch.
+HumanScore scoreAgainstHumans(const Mesh& mesh, const Eigen::VectorXi& predicted,
+                              const std::vector<Eigen::VectorXi>& human);
+
+/// Each measure's mean over the scores where it is defined (NaN where it is
+/// nowhere); `segmentations` is the sum.
+HumanScore meanHumanScore(const std::vector<HumanScore>& scores);
 
 // ---------------------------------------------------------------------------
 // A set of shapes
@@ -154,12 +238,16 @@ double cutDiscrepancy(const Mesh& mesh, const Eigen::VectorXi& truth, const Eige
 /// The labelings of one shape of the set. Vectors have one entry per input face.
 struct ShapeLabels {
   std::string name;
-  /// Geometry, needed only for the cut discrepancy (NaN when null). Not owned.
+  /// Geometry, needed for the cut discrepancy (NaN when null) and the human
+  /// segmentations. Not owned.
   const Mesh* mesh = nullptr;
   /// Per-input-face areas (`inputFaceAreas`).
   Eigen::VectorXd area;
   Eigen::VectorXi truth;
   Eigen::VectorXi predicted;
+  /// The human segmentations of the mesh (`readHumanSegmentations`), each
+  /// one segment per input face; empty: none (`ShapeScore::human` is NaN).
+  std::vector<Eigen::VectorXi> human;
   /// Set to make the shape count as failed with this message (a loader that
   /// could not read its files); the vectors are then not looked at.
   std::string error;
@@ -176,6 +264,8 @@ struct ShapeScore {
   double cutDiscrepancy = 0;
   double hammingRm = 0, hammingRf = 0, hamming = 0;
   double gce = 0, lce = 0;
+  /// Against the human segmentations (`scoreAgainstHumans`).
+  HumanScore human;
   /// Input faces and their total scored area (truth >= 0).
   int faceCount = 0;
   double scoredArea = 0;
@@ -189,7 +279,6 @@ struct EvaluateOptions {
   /// Compute the cut discrepancy (the only metric that needs geometry and
   /// time: about as long as loading the mesh).
   bool cutDiscrepancy = true;
-  CutDiscrepancyOptions cut;
   /// Only the set mapping and Eq. 8's accuracy (SetScore::accuracy and each
   /// shape's accuracy); every other measure is NaN. What a scorer called at
   /// every refinement iteration needs: on PSB Chair the full set of
@@ -201,7 +290,8 @@ struct EvaluateOptions {
 /// shapes, so each shape counts equally, as in the paper ("We then average the
 /// labeling accuracies over all shapes", Sec. 5): `accuracy` is the mean of
 /// the per-shape accuracies under the single set mapping. `cutDiscrepancy`
-/// is the mean over the shapes where it is defined.
+/// is the mean over the shapes where it is defined; so is each measure of
+/// `human`, over the shapes that have human segmentations.
 struct SetScore {
   double accuracy = 0;
   double accuracyPerShape = 0;
@@ -209,6 +299,8 @@ struct SetScore {
   double cutDiscrepancy = 0;
   double hammingRm = 0, hammingRf = 0, hamming = 0;
   double gce = 0, lce = 0;
+  /// Means of the shapes' human scores; `human.segmentations` is their sum.
+  HumanScore human;
   int scoredCount = 0;
   int failedCount = 0;
   /// In input order, failed ones included.
@@ -225,17 +317,23 @@ struct SetScore {
 
 /// Scores every shape and the set. Problems with one shape (a set `error`,
 /// vectors of different sizes, a mesh whose inputFaceCount differs, no face
-/// labeled in the truth) make that shape's `error`, not an exception.
+/// labeled in the truth, human segmentations of the wrong size or without
+/// a mesh) make that shape's `error`, not an exception.
 /// Deterministic; shapes are scored in parallel.
 SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptions& options = {});
 
 /// A human-readable table: one row per shape, the means, the failures and
-/// the mapping.
+/// the mapping; then, where shapes have human segmentations, a second table
+/// of their human scores.
 std::string formatScoreTable(const SetScore& score);
 
 /// The score as one line of JSON: {"accuracy":..,"accuracy_per_shape":..,
 /// "rand_index_error":..,"cut_discrepancy":..,"hamming_rm":..,"hamming_rf":..,
-/// "hamming":..,"gce":..,"lce":..,"scored":n,"failed":n,"mapping":[..],
+/// "hamming":..,"gce":..,"lce":..,"human_segmentations":n,
+/// "human_rand_index_error":..,"human_rand_index_error_area":..,
+/// "human_rand_index_error_labels":..,"human_cut_discrepancy":..,
+/// "human_hamming_rm":..,"human_hamming_rf":..,"human_hamming":..,
+/// "human_gce":..,"human_lce":..,"scored":n,"failed":n,"mapping":[..],
 /// "truth_part_names":[..],"shapes":[{"name":..,"accuracy":..,...,"error":..}]}.
 /// NaN is written as null.
 std::string scoreToJson(const SetScore& score);
