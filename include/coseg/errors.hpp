@@ -35,4 +35,29 @@ class SolverError : public Error {
   using Error::Error;
 };
 
+/// The caller's cancellation flag was set (Ctrl-C in the CLI or in Python):
+/// the run stopped between two steps and returns nothing.
+class Cancelled : public Error {
+ public:
+  Cancelled() : Error("interrupted") {}
+};
+
+/// The exit status of the `coseg` tool for each kind of failure: one table
+/// for every subcommand (docs/cli.md, "Exit codes").
+enum class ExitCode : int {
+  Ok = 0,
+  BadInput = 1,       ///< InvalidInput, and any error not listed below
+  Usage = 2,          ///< a flag or argument the command line does not take
+  Io = 3,             ///< IoError, std::filesystem::filesystem_error
+  OutOfMemory = 4,    ///< std::bad_alloc
+  Solver = 5,         ///< SolverError
+  Interrupted = 130,  ///< Cancelled: 128 + SIGINT; the tool exits 143 (128 + SIGTERM) on SIGTERM
+};
+
+/// The exit code for an exception caught at the top of a program:
+/// IoError and std::filesystem::filesystem_error -> Io, std::bad_alloc ->
+/// OutOfMemory, SolverError -> Solver, Cancelled -> Interrupted, anything
+/// else -> BadInput.
+ExitCode exitCodeFor(const std::exception& e);
+
 }  // namespace coseg
