@@ -7,6 +7,7 @@
 /// `coseg run` needs around it: collecting inputs, the descriptor cache, and
 /// writing the outputs.
 #include <Eigen/Core>
+#include <atomic>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -83,6 +84,17 @@ using ProgressCallback = std::function<void(const std::string& stage, int done, 
 /// against ground truth; used to record accuracy per iteration.
 using SetScorer = std::function<double(const std::vector<Eigen::VectorXi>&)>;
 
+/// A flag another thread or a signal handler sets to stop a run. The entry
+/// points below that take one read it between steps (between shapes,
+/// between the stages of a shape, between the initial co-segmentation and
+/// the refinement, and between restarts) and then throw Cancelled; a step
+/// under way (one shape's descriptors, one refinement) runs to its end.
+/// Null: the run cannot be stopped.
+using CancelFlag = std::atomic<bool>;
+
+/// \throw Cancelled when `cancel` is set.
+void throwIfCancelled(const CancelFlag* cancel);
+
 /// What the per-shape stages compute for one mesh: its dual graph, per-face
 /// descriptors and primitive patches.
 struct PreparedShape {
@@ -107,11 +119,11 @@ void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& optio
 
 /// Runs the per-shape stages on every mesh (in parallel, deterministically).
 /// `seconds`, when given, receives the wall time of the graph, descriptor
-/// and patch stages.
+/// and patch stages. \throw Cancelled when `cancel` is set (CancelFlag).
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress = {},
                                          const std::vector<std::string>& meshFiles = {},
-                                         StageSeconds* seconds = nullptr);
+                                         StageSeconds* seconds = nullptr, const CancelFlag* cancel = nullptr);
 
 /// The iterative refinement alone (paper, section 5) of prepared shapes from
 /// the per-triangle labels `start` (-1 = unlabeled), with options.refine and
@@ -122,19 +134,19 @@ RefineResult refinePrepared(const std::vector<PreparedShape>& shapes, const std:
 
 /// The set-wide stages (initial co-segmentation and refinement) on shapes
 /// already prepared with `prepareShapes`; lets several settings of those
-/// stages share one preparation.
+/// stages share one preparation. \throw Cancelled when `cancel` is set.
 CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& shapes,
                                  const RunOptions& options, const SetScorer& scorer = {},
-                                 const ProgressCallback& progress = {});
+                                 const ProgressCallback& progress = {}, const CancelFlag* cancel = nullptr);
 
 /// Co-segments `meshes` into `options.clusters` parts.
 /// `meshFiles`, when not empty, gives the file each mesh came from (for the
 /// descriptor cache key).
 /// \throw InvalidInput for fewer than 2 shapes, k < 2, or k above the
-///        patches available.
+///        patches available; Cancelled when `cancel` is set (CancelFlag).
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options,
                          const SetScorer& scorer = {}, const ProgressCallback& progress = {},
-                         const std::vector<std::string>& meshFiles = {});
+                         const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr);
 
 /// The mesh files named by `inputs`: each a mesh file, or a folder whose mesh
 /// files (.off .obj .ply .stl) are taken in natural name order ("2" before

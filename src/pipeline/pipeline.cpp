@@ -142,6 +142,10 @@ FaceDescriptors cachedDescriptors(const Mesh& mesh, const DualGraph& graph, cons
   return d;
 }
 
+void throwIfCancelled(const CancelFlag* cancel) {
+  if (cancel && cancel->load(std::memory_order_relaxed)) throw Cancelled();
+}
+
 void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& options) {
   const int n = static_cast<int>(meshes.size());
   if (n < 2) throw InvalidInput("co-segmentation needs at least 2 shapes, got " + std::to_string(n));
@@ -166,7 +170,7 @@ DescriptorOptions neededDescriptors(const RunOptions& options) {
 
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
-                                         StageSeconds* seconds) {
+                                         StageSeconds* seconds, const CancelFlag* cancel) {
   const int n = static_cast<int>(meshes.size());
   if (!meshFiles.empty() && static_cast<int>(meshFiles.size()) != n)
     throw InvalidInput("prepareShapes: " + std::to_string(meshFiles.size()) + " file names for " + std::to_string(n) + " meshes");
@@ -178,13 +182,16 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
   if (progress) progress("shapes", 0, n);
   // Shapes run in parallel; each stage is deterministic, so order does not matter.
   tbb::parallel_for(0, n, [&](int i) {
+    throwIfCancelled(cancel);
     auto a = std::chrono::steady_clock::now();
     shapes[i].graph = buildDualGraph(meshes[i]);
     tg[i] = secondsSince(a);
+    throwIfCancelled(cancel);
     a = std::chrono::steady_clock::now();
     shapes[i].descriptors = cachedDescriptors(meshes[i], shapes[i].graph, descriptorOptions,
                                               meshFiles.empty() ? std::string() : meshFiles[i], options.descriptorCache);
     td[i] = secondsSince(a);
+    throwIfCancelled(cancel);
     a = std::chrono::steady_clock::now();
     shapes[i].patches = overSegment(meshes[i], shapes[i].graph, options.patches, options.seed + static_cast<uint64_t>(i));
     tp[i] = secondsSince(a);
@@ -220,18 +227,20 @@ RefineResult refinePrepared(const std::vector<PreparedShape>& prepared, const st
 }
 
 CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
-                                 const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress) {
+                                 const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
+                                 const CancelFlag* cancel) {
   validateRunOptions(meshes, options);
-  return runRestarts(meshes, prepared, options, scorer, progress);
+  return runRestarts(meshes, prepared, options, scorer, progress, cancel);
 }
 
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options, const SetScorer& scorer,
-                         const ProgressCallback& progress, const std::vector<std::string>& meshFiles) {
+                         const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
+                         const CancelFlag* cancel) {
   const auto t0 = std::chrono::steady_clock::now();
   validateRunOptions(meshes, options);
   StageSeconds perShape;
-  const std::vector<PreparedShape> prepared = prepareShapes(meshes, options, progress, meshFiles, &perShape);
-  CoSegmentation out = runRestarts(meshes, prepared, options, scorer, progress);
+  const std::vector<PreparedShape> prepared = prepareShapes(meshes, options, progress, meshFiles, &perShape, cancel);
+  CoSegmentation out = runRestarts(meshes, prepared, options, scorer, progress, cancel);
   out.seconds.graph = perShape.graph;
   out.seconds.descriptors = perShape.descriptors;
   out.seconds.patches = perShape.patches;

@@ -24,7 +24,7 @@ struct Run {
 /// One run at `seed`: the initial co-segmentation, then the refinement.
 Run runOnce(const std::vector<InitialShape>& initialShapes, const std::vector<PreparedShape>& prepared,
             const RunOptions& options, std::uint64_t seed, const SetScorer& scorer, const ProgressCallback& progress,
-            const std::string& suffix, StageSeconds& seconds) {
+            const std::string& suffix, StageSeconds& seconds, const CancelFlag* cancel) {
   Run run;
   auto a = std::chrono::steady_clock::now();
   if (progress) progress("initial" + suffix, 0, 1);
@@ -33,6 +33,7 @@ Run runOnce(const std::vector<InitialShape>& initialShapes, const std::vector<Pr
   run.initialLabels = initialCoSegmentation(initialShapes, common, options.initial).labels;
   seconds.initial += secondsSince(a);
   if (progress) progress("initial" + suffix, 1, 1);
+  throwIfCancelled(cancel);
 
   a = std::chrono::steady_clock::now();
   if (options.iterations > 0) {
@@ -53,7 +54,8 @@ Run runOnce(const std::vector<InitialShape>& initialShapes, const std::vector<Pr
 }  // namespace
 
 CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
-                           const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress) {
+                           const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
+                           const CancelFlag* cancel) {
   const int n = static_cast<int>(meshes.size());
   if (static_cast<int>(prepared.size()) != n)
     throw InvalidInput("coSegmentPrepared: " + std::to_string(prepared.size()) + " prepared shapes for " +
@@ -78,10 +80,11 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
   const int runs = options.restarts;
   double bestCrease = -1;
   for (int r = 0; r < runs; ++r) {
+    throwIfCancelled(cancel);
     const std::uint64_t seed =
         r == 0 ? options.seed : random::deriveSeed(options.seed, random::salt::kRestart + static_cast<std::uint64_t>(r));
     const std::string suffix = runs > 1 ? " " + std::to_string(r + 1) + "/" + std::to_string(runs) : "";
-    Run run = runOnce(initialShapes, prepared, options, seed, scorer, progress, suffix, out.seconds);
+    Run run = runOnce(initialShapes, prepared, options, seed, scorer, progress, suffix, out.seconds, cancel);
     CoSegmentation::Restart record;
     record.seed = seed;
     record.crease = creaseScore(graphs, run.labels);

@@ -12,7 +12,10 @@ namespace coseg {
 /// 4) and the refinement (section 5), each run with its own seed (the first
 /// with options.seed, run r >= 1 with deriveSeed(seed, kRestart + r)), and
 /// keeps the first run of highest crease score. \pre validateRunOptions.
+/// \throw Cancelled when `cancel` is set, checked before each run and
+/// between its two stages.
 CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
-                           const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress);
+                           const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
+                           const CancelFlag* cancel);
 
 }  // namespace coseg

@@ -89,6 +89,48 @@ TEST(Pipeline, RejectsWhatItCannotDo) {
   EXPECT_THROW(coSegment({family[0].mesh, family[1].mesh}, o), InvalidInput);
 }
 
+// A run stops at the first step boundary after its flag is set: the stages
+// after it never start, and Cancelled says why nothing is returned.
+TEST(Pipeline, CancelFlagStopsTheRunBetweenSteps) {
+  SyntheticOptions so;
+  so.shapes = 2;
+  so.maxFaces = 2000;
+  const auto family = syntheticFamily(so);
+  const std::vector<Mesh> meshes{family[0].mesh, family[1].mesh};
+  RunOptions o;
+  o.clusters = 3;
+  o.descriptorCache.clear();
+  // Set when `stopAt` is reported done; every stage reported is recorded.
+  auto runUntil = [&](const std::string& stopAt, std::vector<std::string>& started) {
+    CancelFlag cancel{false};
+    ProgressCallback progress = [&](const std::string& stage, int done, int total) {
+      if (done == 0) started.push_back(stage);
+      if (stage == stopAt && done == total) cancel = true;
+    };
+    EXPECT_THROW(coSegment(meshes, o, {}, progress, {}, &cancel), Cancelled) << "stop at " << stopAt;
+  };
+  std::vector<std::string> started;
+  runUntil("shapes", started);
+  EXPECT_EQ(started, (std::vector<std::string>{"shapes"}));
+  started.clear();
+  runUntil("initial 1/3", started);
+  EXPECT_EQ(started, (std::vector<std::string>{"shapes", "initial 1/3"})) << "the refinement must not start";
+  started.clear();
+  runUntil("refine 1/3", started);
+  EXPECT_EQ(started, (std::vector<std::string>{"shapes", "initial 1/3", "refine 1/3"})) << "no second restart";
+
+  // Set before the call: not one shape is prepared.
+  CancelFlag set{true};
+  int shapesDone = 0;
+  ProgressCallback count = [&](const std::string& stage, int done, int) { shapesDone += stage == "shapes" && done > 0; };
+  EXPECT_THROW(prepareShapes(meshes, o, count, {}, nullptr, &set), Cancelled);
+  EXPECT_EQ(shapesDone, 0);
+  // A flag left clear changes nothing: the labels are those of a run without one.
+  CancelFlag clear{false};
+  o.restarts = 1;
+  EXPECT_EQ(coSegment(meshes, o, {}, {}, {}, &clear).labels, coSegment(meshes, o).labels);
+}
+
 TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
   SyntheticOptions so;
   so.kind = SyntheticKind::Animal;
