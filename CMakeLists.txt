@@ -21,6 +21,7 @@ find_package(TBB REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(TinyGLTF REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
@@ -44,6 +45,9 @@ function(coseg_stage name)
 endfunction()
 
 coseg_stage(mesh Eigen3::Eigen TBB::tbb)
+# glTF is read by one file of the mesh stage (gltf_io.cpp) through Debian's
+# shared libtinygltf; no header of ours includes tiny_gltf.h.
+target_link_libraries(coseg_mesh PRIVATE TinyGLTF::TinyGLTF)
 coseg_stage(descriptors coseg_mesh embree Spectra::Spectra TBB::tbb)
 coseg_stage(patches coseg_mesh coseg_descriptors Spectra::Spectra PkgConfig::MAXFLOW TBB::tbb)
 coseg_stage(initial coseg_mesh coseg_descriptors coseg_patches TBB::tbb)

@@ -9,7 +9,7 @@ OUT   ?= coseg-out
 # Everything the build, the tests and the report need, as Debian packages.
 PACKAGES = cmake ninja-build g++ pkg-config make zstd \
   libeigen3-dev libspectra-dev libembree-dev libmaxflow-dev libtbb-dev \
-  libcli11-dev nlohmann-json3-dev libstb-dev libspdlog-dev libfmt-dev \
+  libcli11-dev nlohmann-json3-dev libstb-dev libspdlog-dev libfmt-dev libtinygltf-dev \
   libgtest-dev libgmock-dev libbenchmark-dev chromium
 
 .PHONY: run test build deps bench clean

@@ -42,8 +42,11 @@ struct LoadOptions {
   bool mergeDuplicateVertices = true;
 };
 
-/// Loads OFF, OBJ, PLY (ASCII or binary) or STL (ASCII or binary), chosen by
-/// the file's extension (case-insensitive).
+/// Loads OFF, OBJ, PLY (ASCII or binary), STL (ASCII or binary) or glTF 2.0
+/// (.gltf with its buffers, or .glb), chosen by the file's extension
+/// (case-insensitive). A glTF file gives every triangle of the mesh
+/// primitives of its default scene, placed by their nodes' transforms, as
+/// one mesh; each triangle is an input face, in scene order (docs/mesh.md).
 /// \throw IoError naming the file and what is wrong: unreadable path, unknown
 ///        extension, truncated data, wrong counts, indices out of range,
 ///        NaN/infinite coordinates, an empty mesh.

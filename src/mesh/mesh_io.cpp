@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Loading and saving meshes: OFF, OBJ, PLY (ASCII, binary little/big endian)
-// and STL (ASCII, binary). Every failure is an IoError "PATH: what is wrong".
+// and STL (ASCII, binary); glTF through gltf_io.cpp. Every failure is an
+// IoError "PATH: what is wrong".
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
@@ -17,6 +18,7 @@
 
 #include "coseg/errors.hpp"
 #include "coseg/mesh.hpp"
+#include "mesh/gltf_io.hpp"
 
 namespace coseg {
 namespace {
@@ -27,10 +29,15 @@ std::string lowerExtension(const std::string& path) {
   return ext;
 }
 
-std::string readWholeFile(const std::string& path) {
+void requireReadableFile(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw IoError(path + ": no such file");
   if (std::filesystem::is_directory(path, ec)) throw IoError(path + ": is a folder, not a mesh file");
+  if (!std::ifstream(path, std::ios::binary)) throw IoError(path + ": cannot open for reading (permissions?)");
+}
+
+std::string readWholeFile(const std::string& path) {
+  requireReadableFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open for reading (permissions?)");
   std::ostringstream ss;
@@ -534,12 +541,26 @@ Mesh triangulate(const Polygons& p, const std::string& path, const LoadOptions& 
   return m;
 }
 
+// Each glTF triangle is an input face.
+Polygons fromTriangles(const detail::TriangleSoup& soup) {
+  Polygons p;
+  p.xyz = soup.xyz;
+  p.index = soup.triangles;
+  p.start.reserve(soup.triangles.size() / 3 + 1);
+  for (size_t t = 0; t < soup.triangles.size() / 3; ++t) p.start.push_back(static_cast<int>(3 * (t + 1)));
+  return p;
+}
+
 }  // namespace
 
 Mesh loadMesh(const std::string& path, const LoadOptions& options) {
   const std::string ext = lowerExtension(path);
+  if (ext == ".gltf" || ext == ".glb") {
+    requireReadableFile(path);  // the same messages as every format's
+    return triangulate(fromTriangles(detail::readGltf(path)), path, options);
+  }
   if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
-    throw IoError(path + ": unknown mesh extension '" + ext + "' (expected .off, .obj, .ply or .stl)");
+    throw IoError(path + ": unknown mesh extension '" + ext + "' (expected .off, .obj, .ply, .stl, .gltf or .glb)");
   const std::string data = readWholeFile(path);
   if (data.empty()) throw IoError(path + ": empty file");
   Polygons p;

@@ -1,0 +1,198 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// glTF 2.0 through Debian's libtinygltf, behind this one file.
+#include "mesh/gltf_io.hpp"
+
+#include <tiny_gltf.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+
+#include "coseg/errors.hpp"
+
+namespace coseg::detail {
+namespace {
+
+// Images are not needed for geometry: accept them without decoding.
+bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
+  return true;
+}
+
+std::string oneLine(std::string text) {
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  for (size_t at = text.find('\n'); at != std::string::npos; at = text.find('\n', at)) text.replace(at, 1, "; ");
+  return text;
+}
+
+/// Reads accessor elements as doubles, checking that they lie in their buffer.
+class AccessorReader {
+ public:
+  AccessorReader(const tinygltf::Model& model, int index, const std::string& what, const std::string& path) {
+    if (index < 0 || index >= static_cast<int>(model.accessors.size()))
+      throw IoError(path + ": " + what + " refers to accessor " + std::to_string(index) + ", which does not exist");
+    const tinygltf::Accessor& a = model.accessors[index];
+    if (a.sparse.isSparse) throw IoError(path + ": " + what + " uses a sparse accessor, which coseg does not read");
+    if (a.bufferView < 0 || a.bufferView >= static_cast<int>(model.bufferViews.size()))
+      throw IoError(path + ": " + what + ": accessor " + std::to_string(index) + " has no buffer view");
+    const tinygltf::BufferView& view = model.bufferViews[a.bufferView];
+    if (view.buffer < 0 || view.buffer >= static_cast<int>(model.buffers.size()))
+      throw IoError(path + ": " + what + ": buffer view " + std::to_string(a.bufferView) + " has no buffer");
+    const std::vector<unsigned char>& buffer = model.buffers[view.buffer].data;
+    componentType_ = a.componentType;
+    componentSize_ = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
+    components_ = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
+    const int stride = a.ByteStride(view);
+    if (componentSize_ <= 0 || components_ <= 0 || stride <= 0)
+      throw IoError(path + ": " + what + ": accessor " + std::to_string(index) + " has an invalid type");
+    count_ = a.count;
+    normalized_ = a.normalized;
+    stride_ = static_cast<size_t>(stride);
+    const size_t begin = view.byteOffset + a.byteOffset;
+    const size_t end = count_ == 0 ? begin : begin + (count_ - 1) * stride_ + components_ * componentSize_;
+    if (end > view.byteOffset + view.byteLength || end > buffer.size())
+      throw IoError(path + ": " + what + ": accessor " + std::to_string(index) + " reaches past its buffer");
+    data_ = buffer.data() + begin;
+  }
+  size_t count() const { return count_; }
+  int components() const { return components_; }
+  double operator()(size_t element, int component) const {
+    const unsigned char* p = data_ + element * stride_ + component * componentSize_;
+    switch (componentType_) {
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: return load<float>(p, 0);
+      case TINYGLTF_COMPONENT_TYPE_DOUBLE: return load<double>(p, 0);
+      case TINYGLTF_COMPONENT_TYPE_BYTE: return load<int8_t>(p, 127.0);
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return load<uint8_t>(p, 255.0);
+      case TINYGLTF_COMPONENT_TYPE_SHORT: return load<int16_t>(p, 32767.0);
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return load<uint16_t>(p, 65535.0);
+      case TINYGLTF_COMPONENT_TYPE_INT: return load<int32_t>(p, 0);
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return load<uint32_t>(p, 0);
+    }
+    return 0;
+  }
+
+ private:
+  /// A value of type T; integers scaled to [-1, 1] or [0, 1] when the
+  /// accessor is normalized (KHR_mesh_quantization).
+  template <typename T>
+  double load(const unsigned char* p, double normalizer) const {
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    const double x = static_cast<double>(v);
+    return normalized_ && normalizer > 0 ? std::max(x / normalizer, -1.0) : x;
+  }
+  const unsigned char* data_ = nullptr;
+  size_t count_ = 0, stride_ = 0;
+  int componentType_ = 0, componentSize_ = 0, components_ = 0;
+  bool normalized_ = false;
+};
+
+Eigen::Affine3d nodeTransform(const tinygltf::Node& node) {
+  Eigen::Affine3d t = Eigen::Affine3d::Identity();
+  if (node.matrix.size() == 16) {
+    Eigen::Matrix4d m;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m(r, c) = node.matrix[4 * c + r];  // column-major
+    t.matrix() = m;
+    return t;
+  }
+  if (node.translation.size() == 3) t.translate(Eigen::Vector3d(node.translation[0], node.translation[1], node.translation[2]));
+  if (node.rotation.size() == 4)  // x, y, z, w
+    t.rotate(Eigen::Quaterniond(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]).normalized());
+  if (node.scale.size() == 3) t.scale(Eigen::Vector3d(node.scale[0], node.scale[1], node.scale[2]));
+  return t;
+}
+
+/// Appends the triangles of one primitive, placed by `world`.
+void addPrimitive(const tinygltf::Model& model, const tinygltf::Primitive& primitive, const Eigen::Affine3d& world,
+                  const std::string& where, const std::string& path, TriangleSoup& soup) {
+  const int mode = primitive.mode < 0 ? TINYGLTF_MODE_TRIANGLES : primitive.mode;
+  if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN)
+    return;  // points and lines have no faces
+  const auto position = primitive.attributes.find("POSITION");
+  if (position == primitive.attributes.end()) throw IoError(path + ": " + where + " has no POSITION attribute");
+  const AccessorReader xyz(model, position->second, where + " POSITION", path);
+  if (xyz.components() != 3) throw IoError(path + ": " + where + " POSITION is not a 3-vector");
+  const int first = static_cast<int>(soup.xyz.size() / 3);
+  for (size_t v = 0; v < xyz.count(); ++v) {
+    const Eigen::Vector3d p = world * Eigen::Vector3d(xyz(v, 0), xyz(v, 1), xyz(v, 2));
+    soup.xyz.insert(soup.xyz.end(), {p.x(), p.y(), p.z()});
+  }
+  std::vector<long long> corner;
+  if (primitive.indices >= 0) {
+    const AccessorReader indices(model, primitive.indices, where + " indices", path);
+    for (size_t i = 0; i < indices.count(); ++i) {
+      const double index = indices(i, 0);
+      if (!(index >= 0 && index < static_cast<double>(xyz.count())))
+        throw IoError(path + ": " + where + " index " + std::to_string(i) + " refers to vertex " +
+                      std::to_string(static_cast<long long>(index)) + ", but there are " + std::to_string(xyz.count()));
+      corner.push_back(static_cast<long long>(index));
+    }
+  } else {
+    for (size_t v = 0; v < xyz.count(); ++v) corner.push_back(static_cast<long long>(v));
+  }
+  const bool mirrored = world.linear().determinant() < 0;
+  auto addTriangle = [&](long long a, long long b, long long c) {
+    if (mirrored) std::swap(b, c);
+    soup.triangles.insert(soup.triangles.end(), {first + static_cast<int>(a), first + static_cast<int>(b), first + static_cast<int>(c)});
+  };
+  const size_t n = corner.size();
+  if (mode == TINYGLTF_MODE_TRIANGLES) {
+    for (size_t i = 0; i + 2 < n; i += 3) addTriangle(corner[i], corner[i + 1], corner[i + 2]);
+  } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+    for (size_t i = 0; i + 2 < n; ++i)
+      i % 2 == 0 ? addTriangle(corner[i], corner[i + 1], corner[i + 2]) : addTriangle(corner[i + 1], corner[i], corner[i + 2]);
+  } else {
+    for (size_t i = 1; i + 1 < n; ++i) addTriangle(corner[0], corner[i], corner[i + 1]);
+  }
+}
+
+void addNode(const tinygltf::Model& model, int index, const Eigen::Affine3d& parent, std::vector<bool>& onPath,
+             const std::string& path, TriangleSoup& soup) {
+  if (index < 0 || index >= static_cast<int>(model.nodes.size()))
+    throw IoError(path + ": the scene refers to node " + std::to_string(index) + ", which does not exist");
+  if (onPath[index]) throw IoError(path + ": node " + std::to_string(index) + " is its own ancestor");
+  onPath[index] = true;
+  const tinygltf::Node& node = model.nodes[index];
+  const Eigen::Affine3d world = parent * nodeTransform(node);
+  if (node.mesh >= 0) {
+    if (node.mesh >= static_cast<int>(model.meshes.size()))
+      throw IoError(path + ": node " + std::to_string(index) + " refers to mesh " + std::to_string(node.mesh) +
+                    ", which does not exist");
+    const auto& primitives = model.meshes[node.mesh].primitives;
+    for (size_t p = 0; p < primitives.size(); ++p)
+      addPrimitive(model, primitives[p], world,
+                   "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(p), path, soup);
+  }
+  for (int child : node.children) addNode(model, child, world, onPath, path, soup);
+  onPath[index] = false;
+}
+
+}  // namespace
+
+TriangleSoup readGltf(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw IoError(path + ": no such file");
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(skipImage, nullptr);
+  tinygltf::Model model;
+  std::string error, warning;
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  const bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
+                                : loader.LoadASCIIFromFile(&model, &error, &warning, path);
+  if (!ok) throw IoError(path + ": not a readable glTF 2.0 file: " + oneLine(error.empty() ? "unknown error" : error));
+  for (const std::string& required : model.extensionsRequired)
+    if (required == "KHR_draco_mesh_compression" || required == "EXT_meshopt_compression")
+      throw IoError(path + ": its meshes are compressed (" + required + "), which coseg does not read");
+  if (model.scenes.empty()) throw IoError(path + ": the glTF file has no scene");
+  const int scene = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size()) ? model.defaultScene : 0;
+  TriangleSoup soup;
+  std::vector<bool> onPath(model.nodes.size(), false);
+  for (int node : model.scenes[scene].nodes) addNode(model, node, Eigen::Affine3d::Identity(), onPath, path, soup);
+  if (soup.triangles.empty())
+    throw IoError(path + ": scene " + std::to_string(scene) + " has no triangle (no mesh, or only points and lines)");
+  return soup;
+}
+
+}  // namespace coseg::detail
