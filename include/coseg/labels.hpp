@@ -79,4 +79,13 @@ std::vector<int> vanishedClusters(const std::vector<double>& shares, double minS
 /// its input face. \pre inputFaceLabels.size() == mesh.inputFaceCount. \throw IoError.
 void writeLabeledPly(const std::string& path, const Mesh& mesh, const Eigen::VectorXi& inputFaceLabels);
 
+/// Writes `path` (`<stem>.obj`: the triangles, in mesh order) and beside it
+/// `<stem>.mtl` with one material per label present, `part<l>` with the
+/// diffuse colour labelColor(l) (`unlabeled`, grey, for negative labels), so
+/// that tools that ignore PLY colours (Blender's and many viewers' OBJ
+/// import) show the parts. Each triangle takes its input face's label; a
+/// `usemtl` line starts each run of triangles of one label.
+/// \pre inputFaceLabels.size() == mesh.inputFaceCount. \throw IoError.
+void writeLabeledObj(const std::string& path, const Mesh& mesh, const Eigen::VectorXi& inputFaceLabels);
+
 }  // namespace coseg

@@ -13,6 +13,14 @@
 namespace coseg {
 namespace {
 
+std::string materialName(int label) { return label < 0 ? "unlabeled" : "part" + std::to_string(label); }
+
+std::string shortestDouble(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
 std::string readText(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw IoError(path + ": no such file");
@@ -202,6 +210,38 @@ void writeLabeledPly(const std::string& path, const Mesh& mesh, const Eigen::Vec
     colors.row(t) << c[0], c[1], c[2];
   }
   saveMesh(mesh, path, MeshFormat::PlyBinary, &colors);
+}
+
+void writeLabeledObj(const std::string& path, const Mesh& mesh, const Eigen::VectorXi& inputFaceLabels) {
+  if (inputFaceLabels.size() != mesh.inputFaceCount)
+    throw InvalidInput(path + ": " + std::to_string(inputFaceLabels.size()) + " labels for a mesh of " +
+                       std::to_string(mesh.inputFaceCount) + " faces");
+  const std::filesystem::path objPath(path);
+  const std::string mtlName = objPath.stem().string() + ".mtl";
+  std::vector<int> present(inputFaceLabels.data(), inputFaceLabels.data() + inputFaceLabels.size());
+  std::sort(present.begin(), present.end());
+  present.erase(std::unique(present.begin(), present.end()), present.end());
+  std::string mtl = "# coseg: one material per part, coloured as in the .ply and the renders\n";
+  for (int l : present) {
+    const auto c = labelColor(l);
+    mtl += "newmtl " + materialName(l) + "\nKa 0 0 0\nKd " + shortestDouble(c[0] / 255.0) + " " +
+           shortestDouble(c[1] / 255.0) + " " + shortestDouble(c[2] / 255.0) + "\nKs 0 0 0\nd 1\nillum 1\n";
+  }
+  std::string obj = "# coseg: " + std::to_string(mesh.triangleCount()) + " triangles, materials by part\nmtllib " +
+                    mtlName + "\n";
+  for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
+    obj += "v " + shortestDouble(mesh.V(v, 0)) + " " + shortestDouble(mesh.V(v, 1)) + " " + shortestDouble(mesh.V(v, 2)) + "\n";
+  int current = 0;
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t) {
+    const int l = inputFaceLabels[mesh.inputFace[t]];
+    if (t == 0 || l != current) obj += "usemtl " + materialName(l) + "\n";
+    current = l;
+    obj += "f " + std::to_string(mesh.F(t, 0) + 1) + " " + std::to_string(mesh.F(t, 1) + 1) + " " +
+           std::to_string(mesh.F(t, 2) + 1) + "\n";
+  }
+  // The materials first, so that the .obj never names a missing .mtl.
+  writeFileAtomically((objPath.parent_path() / mtlName).string(), mtl);
+  writeFileAtomically(path, obj);
 }
 
 }  // namespace coseg
