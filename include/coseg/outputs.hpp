@@ -3,8 +3,8 @@
 /// \file outputs.hpp
 /// What `coseg run` writes: per shape `<stem>.seg` (0-based, one label per
 /// input face) and `<stem>.ply` (binary, faces coloured by label), and
-/// `coseg.json` describing the run. Optionally PNG renders, a contact sheet
-/// and `report.html`.
+/// `coseg.json` describing the run. Optionally `<stem>.obj` + `<stem>.mtl`,
+/// PNG renders, a contact sheet and `report.html`.
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -19,15 +19,28 @@ struct OutputOptions {
   bool render = false;
   /// Write `report.html` (implies render).
   bool report = false;
+  /// Write `<stem>.obj` with `<stem>.mtl`, one material per part, for tools
+  /// that ignore the PLY's face colours.
+  bool obj = false;
 };
+
+/// The record of a run that coseg.json holds (docs/output.md), without the
+/// names of the files writeRunOutputs adds: `runOptions` as "options", per
+/// shape its faces, triangles, patches and area per label, the clusters
+/// used, per iteration and restart the records of `result`, the seconds per
+/// stage and the peak memory. Python's `cosegment` returns it as a dict.
+nlohmann::json runReportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
+                             const CoSegmentation& result, const nlohmann::json& runOptions);
 
 /// Writes the outputs of a run into `outDir` (created if needed). Every file
 /// is written to a temporary name and renamed into place.
 /// `runOptions` is stored as given in coseg.json ("options").
+/// \return what coseg.json holds: runReportJson plus the files written
+///         ("contact_sheet", "report").
 /// \throw IoError if the folder or a file cannot be written.
-void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
-                     const std::vector<Mesh>& meshes, const CoSegmentation& result,
-                     const nlohmann::json& runOptions, const OutputOptions& options = {});
+nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
+                               const std::vector<Mesh>& meshes, const CoSegmentation& result,
+                               const nlohmann::json& runOptions, const OutputOptions& options = {});
 
 /// Peak resident memory of this process in MiB (VmHWM), and a reset of that
 /// peak where the kernel allows it (so each benchmark category gets its own).

@@ -33,20 +33,10 @@ namespace {
 nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 }  // namespace
 
-void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
-                     const CoSegmentation& result, const nlohmann::json& runOptions, const OutputOptions& options) {
-  std::error_code ec;
-  fs::create_directories(outDir, ec);
-  if (ec || !fs::is_directory(outDir)) throw IoError(outDir + ": cannot create the output folder");
+nlohmann::json runReportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
+                             const CoSegmentation& result, const nlohmann::json& runOptions) {
   const int n = static_cast<int>(meshes.size());
   const int k = runOptions.value("clusters", 0);
-  std::vector<Eigen::VectorXi> faceLabels(n);
-  tbb::parallel_for(0, n, [&](int i) {
-    faceLabels[i] = toInputFaces(meshes[i], result.labels[i]);
-    writeSeg((fs::path(outDir) / (names[i] + ".seg")).string(), faceLabels[i]);
-    writeLabeledPly((fs::path(outDir) / (names[i] + ".ply")).string(), meshes[i], faceLabels[i]);
-  });
-
   nlohmann::json j;
   j["options"] = runOptions;
   j["shapes"] = nlohmann::json::array();
@@ -85,6 +75,25 @@ void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& 
                   {"patches", result.seconds.patches}, {"initial", result.seconds.initial},
                   {"refine", result.seconds.refine},   {"total", result.seconds.total}};
   j["peak_rss_mib"] = peakRssMib();
+  return j;
+}
+
+nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
+                               const std::vector<Mesh>& meshes, const CoSegmentation& result,
+                               const nlohmann::json& runOptions, const OutputOptions& options) {
+  std::error_code ec;
+  fs::create_directories(outDir, ec);
+  if (ec || !fs::is_directory(outDir)) throw IoError(outDir + ": cannot create the output folder");
+  const int n = static_cast<int>(meshes.size());
+  const int k = runOptions.value("clusters", 0);
+  std::vector<Eigen::VectorXi> faceLabels(n);
+  tbb::parallel_for(0, n, [&](int i) {
+    faceLabels[i] = toInputFaces(meshes[i], result.labels[i]);
+    writeSeg((fs::path(outDir) / (names[i] + ".seg")).string(), faceLabels[i]);
+    writeLabeledPly((fs::path(outDir) / (names[i] + ".ply")).string(), meshes[i], faceLabels[i]);
+    if (options.obj) writeLabeledObj((fs::path(outDir) / (names[i] + ".obj")).string(), meshes[i], faceLabels[i]);
+  });
+  nlohmann::json j = runReportJson(names, meshes, result, runOptions);
 
   if (options.render || options.report) {
     std::vector<Image> tiles(n);
@@ -107,6 +116,7 @@ void writeRunOutputs(const std::string& outDir, const std::vector<std::string>& 
     j["report"] = "report.html";
   }
   writeFileAtomically((fs::path(outDir) / "coseg.json").string(), j.dump(2) + "\n");
+  return j;
 }
 
 }  // namespace coseg

@@ -221,9 +221,16 @@ TEST(RunOutputs, CosegJsonNamesTheClustersThatVanished) {
     r.labels.push_back(l);
   }
   const std::filesystem::path dir = coseg::testing::tempDir("run_outputs_unused");
-  writeRunOutputs(dir.string(), {"a", "b"}, meshes, r, nlohmann::json{{"clusters", 4}});
+  const nlohmann::json written = writeRunOutputs(dir.string(), {"a", "b"}, meshes, r, nlohmann::json{{"clusters", 4}});
   std::ifstream in(dir / "coseg.json");
   const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(written, j) << "writeRunOutputs returns what coseg.json holds";
+  // The record alone, without writing: the same but for the peak memory,
+  // which the writing may have raised.
+  nlohmann::json record = runReportJson({"a", "b"}, meshes, r, nlohmann::json{{"clusters", 4}}), file = j;
+  record.erase("peak_rss_mib");
+  file.erase("peak_rss_mib");
+  EXPECT_EQ(record, file);
   EXPECT_EQ(j.at("clusters_used").get<int>(), 2);
   EXPECT_EQ(j.at("vanished_clusters").get<std::vector<int>>(), (std::vector<int>{1, 3}));
   const auto share = j.at("cluster_share").get<std::vector<double>>();
