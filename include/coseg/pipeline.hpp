@@ -148,11 +148,19 @@ CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& opti
                          const SetScorer& scorer = {}, const ProgressCallback& progress = {},
                          const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr);
 
-/// The mesh files named by `inputs`: each a mesh file, or a folder whose mesh
-/// files (.off .obj .ply .stl) are taken in natural name order ("2" before
-/// "10"). \throw IoError for a path that does not exist, an unknown
-/// extension, or a folder with no mesh.
+/// The mesh files named by `inputs`: each a mesh file, a folder whose mesh
+/// files (.off .obj .ply .stl .gltf .glb) are taken in natural name order
+/// ("2" before "10"), or `@LIST`: a text file naming one mesh file or folder
+/// per line (blank lines and `#` comments skipped; relative paths are taken
+/// from the list's folder), as large collections are kept.
+/// \throw IoError for a path that does not exist, an unknown extension, a
+/// folder with no mesh, or a list with none (naming the list and the line).
 std::vector<std::string> collectMeshFiles(const std::vector<std::string>& inputs);
+
+/// The descriptor cache of `coseg run` and Python's `cosegment` when none is
+/// given: $XDG_CACHE_HOME/coseg/descriptors, else ~/.cache/coseg/descriptors;
+/// "" (no cache) when neither variable is set.
+std::string defaultDescriptorCacheDir();
 
 /// Orders strings naturally: digit runs compare as numbers.
 bool naturalLess(const std::string& a, const std::string& b);

@@ -41,7 +41,37 @@ std::string lowerExtension(const fs::path& p) {
   return e;
 }
 
-bool isMeshExtension(const std::string& e) { return e == ".off" || e == ".obj" || e == ".ply" || e == ".stl"; }
+const std::string kMeshExtensions = ".off, .obj, .ply, .stl, .gltf or .glb";
+
+bool isMeshExtension(const std::string& e) {
+  return e == ".off" || e == ".obj" || e == ".ply" || e == ".stl" || e == ".gltf" || e == ".glb";
+}
+
+/// The entries of a mesh list (`@LIST`): one path per line, blank lines and
+/// lines starting with '#' skipped, relative paths taken from the list's
+/// folder. \throw IoError naming the list (and the line) at fault.
+std::vector<std::string> readMeshList(const std::string& list) {
+  std::error_code ec;
+  if (!fs::is_regular_file(list, ec)) throw IoError("@" + list + ": no such mesh list");
+  std::ifstream in(list);
+  if (!in) throw IoError(list + ": cannot open the mesh list for reading");
+  std::vector<std::string> entries;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+    const size_t start = line.find_first_not_of(" \t");
+    if (start == std::string::npos || line[start] == '#') continue;
+    const fs::path entry = fs::path(line.substr(start));
+    const std::string path = entry.is_absolute() ? entry.string() : (fs::path(list).parent_path() / entry).string();
+    if (!fs::exists(path, ec) || (!fs::is_directory(path, ec) && !isMeshExtension(lowerExtension(path))))
+      throw IoError(list + ": line " + std::to_string(number) + ": " + path +
+                    (fs::exists(path, ec) ? ": not a mesh file (" + kMeshExtensions + ")" : ": no such file or folder"));
+    entries.push_back(path);
+  }
+  if (in.bad()) throw IoError(list + ": read error");
+  if (entries.empty()) throw IoError(list + ": the mesh list names no mesh");
+  return entries;
+}
 
 }  // namespace
 
@@ -71,25 +101,40 @@ bool naturalLess(const std::string& a, const std::string& b) {
 
 std::vector<std::string> collectMeshFiles(const std::vector<std::string>& inputs) {
   std::vector<std::string> files;
-  for (const auto& in : inputs) {
+  // A mesh file, or a folder's mesh files in natural name order.
+  auto collect = [&files](const std::string& in) {
     std::error_code ec;
     if (!fs::exists(in, ec)) throw IoError(in + ": no such file or folder");
     if (fs::is_directory(in, ec)) {
       std::vector<std::string> found;
       for (const auto& e : fs::directory_iterator(in))
         if (e.is_regular_file() && isMeshExtension(lowerExtension(e.path()))) found.push_back(e.path().string());
-      if (found.empty()) throw IoError(in + ": folder holds no mesh file (.off, .obj, .ply, .stl)");
+      if (found.empty()) throw IoError(in + ": folder holds no mesh file (" + kMeshExtensions + ")");
       std::sort(found.begin(), found.end(), [](const std::string& x, const std::string& y) {
         return naturalLess(fs::path(x).filename().string(), fs::path(y).filename().string());
       });
       files.insert(files.end(), found.begin(), found.end());
     } else {
       if (!isMeshExtension(lowerExtension(in)))
-        throw IoError(in + ": unknown mesh extension '" + lowerExtension(in) + "' (expected .off, .obj, .ply or .stl)");
+        throw IoError(in + ": unknown mesh extension '" + lowerExtension(in) + "' (expected " + kMeshExtensions + ")");
       files.push_back(in);
+    }
+  };
+  for (const auto& in : inputs) {
+    if (!in.empty() && in[0] == '@') {
+      // A list names files and folders, not other lists.
+      for (const std::string& entry : readMeshList(in.substr(1))) collect(entry);
+    } else {
+      collect(in);
     }
   }
   return files;
+}
+
+std::string defaultDescriptorCacheDir() {
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return std::string(xdg) + "/coseg/descriptors";
+  if (const char* home = std::getenv("HOME"); home && *home) return std::string(home) + "/.cache/coseg/descriptors";
+  return "";
 }
 
 std::string descriptorOptionsText(const DescriptorOptions& o) {
