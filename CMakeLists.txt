@@ -79,8 +79,19 @@ target_compile_definitions(coseg_render PRIVATE COSEG_THREE_JS="${COSEG_THREE_JS
 coseg_stage(pipeline coseg_mesh coseg_descriptors coseg_patches coseg_initial coseg_refine coseg_eval
             coseg_synthetic coseg_render nlohmann_json::nlohmann_json fmt::fmt TBB::tbb)
 
+# version() and gitCommit() (version.hpp): the commit is read at every build
+# by cmake/version.cmake, which rewrites version.cpp only when it changes.
+set(COSEG_VERSION_CPP ${PROJECT_BINARY_DIR}/generated/version.cpp)
+add_custom_target(coseg_version_source
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${COSEG_VERSION_CPP}
+          -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${COSEG_VERSION_CPP} VERBATIM)
+add_library(coseg_version STATIC ${COSEG_VERSION_CPP})
+add_dependencies(coseg_version coseg_version_source)
+target_include_directories(coseg_version PUBLIC ${PROJECT_SOURCE_DIR}/include)
+
 add_library(coseg_core INTERFACE)
-target_link_libraries(coseg_core INTERFACE coseg_pipeline)
+target_link_libraries(coseg_core INTERFACE coseg_pipeline coseg_version)
 add_library(coseg::core ALIAS coseg_core)
 
 add_executable(coseg apps/coseg.cpp)

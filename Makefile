@@ -6,11 +6,13 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 OUT   ?= coseg-out
 
-# Everything the build, the tests and the report need, as Debian packages.
+# Everything the build, the tests and the report need, as Debian packages;
+# meshlab under xvfb checks that MeshLab reads the coloured PLY.
 PACKAGES = cmake ninja-build g++ pkg-config make zstd \
   libeigen3-dev libspectra-dev libembree-dev libmaxflow-dev libtbb-dev \
   libcli11-dev nlohmann-json3-dev libstb-dev libspdlog-dev libfmt-dev libtinygltf-dev \
-  libgtest-dev libgmock-dev libbenchmark-dev chromium
+  libgtest-dev libgmock-dev libbenchmark-dev chromium \
+  meshlab xvfb xauth libgl1-mesa-dri
 
 .PHONY: run test build deps bench clean
 

@@ -7,8 +7,10 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -30,22 +32,30 @@
 #include "coseg/outputs.hpp"
 #include "coseg/pipeline.hpp"
 #include "coseg/render.hpp"
+#include "coseg/run_inputs.hpp"
 #include "coseg/synthetic.hpp"
+#include "coseg/version.hpp"
 
 namespace fs = std::filesystem;
 using namespace coseg;
 
 namespace {
 
-/// Progress on stderr: an updating counter on a terminal, plain lines otherwise.
+/// Progress on stderr: on a terminal one updating line per stage (a bar,
+/// items done of all, seconds since the start), plain lines otherwise.
 class Progress {
  public:
-  explicit Progress(bool quiet) : quiet_(quiet), tty_(::isatty(2)) {}
+  explicit Progress(bool quiet) : quiet_(quiet), tty_(::isatty(2)), start_(std::chrono::steady_clock::now()) {}
   void operator()(const std::string& stage, int done, int total) {
     if (quiet_) return;
     std::lock_guard<std::mutex> lock(mutex_);
     if (tty_) {
-      std::cerr << fmt::format("\r{:<10} {:>4}/{:<4}", stage, done, total) << (done == total ? "\n" : "") << std::flush;
+      constexpr int kWidth = 24;
+      const int filled = total > 0 ? std::clamp(kWidth * done / total, 0, kWidth) : kWidth;
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+      std::cerr << fmt::format("\r{:<12} [{}{}] {:>4}/{:<4} {:7.1f} s", stage, std::string(filled, '#'),
+                               std::string(kWidth - filled, '.'), done, total, seconds)
+                << (done == total ? "\n" : "") << std::flush;
     } else if (done == total || done == 0 || stage != last_) {
       std::cerr << fmt::format("coseg: {} {}/{}\n", stage, done, total);
     }
@@ -54,16 +64,38 @@ class Progress {
 
  private:
   bool quiet_, tty_;
+  std::chrono::steady_clock::time_point start_;
   std::mutex mutex_;
   std::string last_;
 };
 
-/// The default descriptor cache: $XDG_CACHE_HOME/coseg/descriptors, or
-/// ~/.cache/coseg/descriptors; none when neither variable is set.
-std::string defaultDescriptorCache() {
-  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return std::string(xdg) + "/coseg/descriptors";
-  if (const char* home = std::getenv("HOME"); home && *home) return std::string(home) + "/.cache/coseg/descriptors";
-  return "";
+/// What the global --quiet and --verbose ask for.
+struct Chatter {
+  bool quiet = false, verbose = false;
+};
+
+/// Set by SIGINT and SIGTERM while `coseg run` works; the library reads it
+/// between steps (CancelFlag, pipeline.hpp). A second signal ends the
+/// process at once.
+CancelFlag gCancel{false};
+volatile std::sig_atomic_t gSignal = 0;
+
+extern "C" void onSignal(int signal) {
+  if (gSignal != 0) {
+    std::signal(signal, SIG_DFL);
+    std::raise(signal);
+    return;
+  }
+  gSignal = signal;
+  gCancel.store(true);
+}
+
+void catchInterrupts() {
+  struct sigaction action {};
+  action.sa_handler = onSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
 }
 
 nlohmann::json optionsJson(const RunOptions& o, int threads) {
@@ -95,53 +127,66 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }
 
-int runDemo(const std::string& out, const std::string& kind, int shapes, uint64_t seed) {
+int runDemo(const std::string& out, const std::string& kind, int shapes, uint64_t seed, const Chatter& chatter) {
   SyntheticOptions so;
   so.kind = parseSyntheticKind(kind);
   so.shapes = shapes;
   so.seed = seed;
   const auto family = syntheticFamily(so);
   writeFamily(family, out);
-  std::cout << "coseg demo: wrote " << family.size() << " " << kind << " shapes (" << family.front().partNames.size()
+  if (!chatter.quiet)
+    std::cout << "coseg demo: wrote " << family.size() << " " << kind << " shapes (" << family.front().partNames.size()
             << " parts) to " << out << "\n";
   return 0;
 }
 
+/// --verbose: per restart its seed and crease score, per iteration its
+/// energy, and the seconds per stage.
+void printRunDetails(const CoSegmentation& result) {
+  for (size_t r = 0; r < result.restarts.size(); ++r)
+    std::cerr << fmt::format("coseg: restart {}: seed {}, crease {:.4f}, energy {:.6g}{}\n", r + 1,
+                             result.restarts[r].seed, result.restarts[r].crease, result.restarts[r].energy,
+                             static_cast<int>(r) == result.chosenRestart ? " (kept)" : "");
+  for (size_t i = 0; i < result.iterations.size(); ++i)
+    std::cerr << fmt::format("coseg: iteration {}: energy {:.6g}, changed area {:.4f}, {} clusters\n", i + 1,
+                             result.iterations[i].energy, result.iterations[i].changedArea,
+                             result.iterations[i].activeClusters);
+  const StageSeconds& s = result.seconds;
+  std::cerr << fmt::format("coseg: seconds: graph {:.1f}, descriptors {:.1f}, patches {:.1f}, initial {:.1f}, "
+                           "refine {:.1f}, total {:.1f}\n",
+                           s.graph, s.descriptors, s.patches, s.initial, s.refine, s.total);
+}
+
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
-           int threads, bool render, bool report, bool quiet) {
+           int threads, const OutputOptions& outputs, const Chatter& chatter) {
   // Check every input before any heavy work.
-  const std::vector<std::string> files = collectMeshFiles(inputs);
-  if (files.size() < 2) throw InvalidInput("co-segmentation needs at least 2 shapes; " + std::to_string(files.size()) + " given");
-  std::vector<Mesh> meshes(files.size());
-  std::vector<std::string> names;
-  for (size_t i = 0; i < files.size(); ++i) {
-    meshes[i] = loadMesh(files[i]);
-    names.push_back(fs::path(files[i]).stem().string());
+  RunInputs shapes;
+  for (const std::string& input : inputs) addMeshFiles(shapes, input);
+  checkRunInputs(shapes);
+  if (chatter.verbose)
+    for (const Mesh& m : shapes.meshes)
+      std::cerr << fmt::format("coseg: {}: {} faces, {} triangles, {} vertices\n", m.source, m.inputFaceCount,
+                               m.triangleCount(), m.vertexCount());
+  const SetScorer scorer = gt.empty() ? SetScorer() : groundTruthScorer(gt, shapes);
+  const std::vector<Mesh>& meshes = shapes.meshes;
+  Progress progress(chatter.quiet);
+  catchInterrupts();
+  const CoSegmentation result = coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel);
+  writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), outputs);
+  if (chatter.verbose) printRunDetails(result);
+  if (!chatter.quiet) {
+    std::cout << fmt::format("coseg run: {} shapes, k = {}, {} iterations, {:.1f} s", meshes.size(), o.clusters,
+                             result.iterations.size(), result.seconds.total);
+    if (!gt.empty() && !result.iterations.empty() && std::isfinite(result.iterations.back().accuracy))
+      std::cout << fmt::format(", accuracy {:.1f}% (initial {:.1f}%)", 100 * result.iterations.back().accuracy,
+                               100 * result.initialAccuracy);
+    else if (!gt.empty())
+      std::cout << fmt::format(", accuracy {:.1f}%", 100 * result.initialAccuracy);
+    const bool render = outputs.render || outputs.report;
+    std::cout << "\ncoseg run: wrote " << out << "/ (" << meshes.size() << " .seg + .ply"
+              << (outputs.obj ? " + .obj/.mtl" : "") << ", coseg.json" << (render ? ", PNG renders" : "")
+              << (outputs.report ? ", report.html" : "") << ")\n";
   }
-  for (size_t i = 0; i < names.size(); ++i)
-    for (size_t j = i + 1; j < names.size(); ++j)
-      if (names[i] == names[j])
-        throw InvalidInput(files[j] + ": two inputs are named '" + names[i] + "'; their outputs would collide");
-  SetScorer scorer;
-  std::vector<Eigen::VectorXi> truth;
-  if (!gt.empty()) {
-    truth = loadGroundTruthFor(gt, names, meshes);
-    scorer = [&](const std::vector<Eigen::VectorXi>& labels) {
-      return setAccuracy(meshes, truth, labels);
-    };
-  }
-  Progress progress(quiet);
-  const CoSegmentation result = coSegment(meshes, o, scorer, std::ref(progress), files);
-  writeRunOutputs(out, names, meshes, result, optionsJson(o, threads), OutputOptions{render, report});
-  std::cout << fmt::format("coseg run: {} shapes, k = {}, {} iterations, {:.1f} s", meshes.size(), o.clusters,
-                           result.iterations.size(), result.seconds.total);
-  if (!gt.empty() && !result.iterations.empty() && std::isfinite(result.iterations.back().accuracy))
-    std::cout << fmt::format(", accuracy {:.1f}% (initial {:.1f}%)", 100 * result.iterations.back().accuracy,
-                             100 * result.initialAccuracy);
-  else if (!gt.empty())
-    std::cout << fmt::format(", accuracy {:.1f}%", 100 * result.initialAccuracy);
-  std::cout << "\ncoseg run: wrote " << out << "/ (" << meshes.size() << " .seg + .ply, coseg.json"
-            << (render || report ? ", PNG renders" : "") << (report ? ", report.html" : "") << ")\n";
   const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, o.clusters));
   if (!vanished.empty())
     std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold at least {}% of the area; {} {} "
@@ -156,10 +201,16 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
 int main(int argc, char** argv) {
   CLI::App app{"coseg: unsupervised co-segmentation of a family of 3D shapes (Meng et al. 2013)"};
   app.require_subcommand(1);
+  // Global options may come before or after the subcommand.
+  app.fallthrough();
   int threads = 0;
-  bool quiet = false;
+  Chatter chatter;
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
-  app.add_flag("-q,--quiet", quiet, "no progress on stderr");
+  auto* quiet = app.add_flag("-q,--quiet", chatter.quiet, "errors and warnings only: no progress, no summary");
+  app.add_flag("-v,--verbose", chatter.verbose, "also each mesh read, each restart and iteration, seconds per stage")
+      ->excludes(quiet);
+  app.set_version_flag("--version", std::string("coseg ") + version() + " (commit " + gitCommit() + ")",
+                       "print the version and the commit, and exit");
 
   // coseg demo
   std::string demoOut = "coseg-demo", demoKind = "goblet";
@@ -170,20 +221,25 @@ int main(int argc, char** argv) {
   demo->add_option("--kind", demoKind, "goblet, table or animal")->capture_default_str();
   demo->add_option("-n,--shapes", demoShapes, "number of shapes")->capture_default_str()->check(CLI::Range(1, 1000));
   demo->add_option("--seed", demoSeed, "seed")->capture_default_str();
+  demo->footer("Example:\n  coseg demo --kind animal -n 10 -o family/");
 
   // coseg run
   RunOptions runOptions;
-  runOptions.descriptorCache = defaultDescriptorCache();
+  runOptions.descriptorCache = defaultDescriptorCacheDir();
   std::vector<std::string> inputs;
   std::string runOut = "coseg-out", runGt;
-  bool render = false, report = false;
+  OutputOptions outputs;
   auto* run = app.add_subcommand("run", "co-segment a set of meshes");
-  run->add_option("inputs", inputs, "mesh files or folders of meshes (taken in name order)")->required();
+  run->add_option("inputs", inputs,
+                  "mesh files (.off .obj .ply .stl .gltf .glb), folders of them (taken in name order), or @LIST: "
+                  "a text file naming one mesh file or folder per line")
+      ->required();
   run->add_option("-k,--clusters", runOptions.clusters, "number of parts")->required()->check(CLI::Range(2, 64));
   run->add_option("-o,--out", runOut, "output folder")->capture_default_str();
   run->add_option("--gt", runGt, "folder with ground truth (<id>_labels.txt, <id>.seg or gt/<id>.seg): score every iteration");
-  run->add_flag("--render", render, "write a PNG per shape and a contact sheet");
-  run->add_flag("--report", report, "write report.html (implies --render)");
+  run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");
+  run->add_flag("--report", outputs.report, "write report.html (implies --render)");
+  run->add_flag("--obj", outputs.obj, "also write <stem>.obj + <stem>.mtl, one material per part");
   addMethodOptions(run, runOptions);
   // Defined last, so that its callback runs after the other flags are set,
   // and before the required inputs and -k are checked.
@@ -194,6 +250,8 @@ int main(int argc, char** argv) {
         throw CLI::Success();
       },
       "print every option of the run (the defaults, with the flags given applied) as JSON, and exit");
+  run->footer("Examples:\n  coseg run family/ -k 3 -o out/ --gt family/ --report\n"
+              "  coseg run @chairs.txt -k 4 --obj -o chairs-out/");
 
   // coseg eval
   std::string gtDir, predDir, gtFormat;
@@ -204,6 +262,7 @@ int main(int argc, char** argv) {
   eval->add_option("--gt-format", gtFormat, "labeled, psb or coseg (default: detected)")
       ->check(CLI::IsMember({"labeled", "psb", "coseg"}));
   eval->add_flag("--json", json, "end with one JSON line");
+  eval->footer("Example:\n  coseg eval --gt family/ --pred out/ --json");
 
   // coseg describe
   std::string describeMesh, describeOut;
@@ -211,6 +270,7 @@ int main(int argc, char** argv) {
   auto* describe = app.add_subcommand("describe", "write the per-face descriptors of a mesh");
   describe->add_option("mesh", describeMesh, "mesh file")->required();
   describe->add_option("-o,--out", describeOut, "output file")->required();
+  describe->footer("Example:\n  coseg describe mesh.off -o mesh.desc");
 
   // coseg render
   std::string renderMesh, renderSeg, renderOut;
@@ -218,10 +278,11 @@ int main(int argc, char** argv) {
   renderCmd->add_option("mesh", renderMesh, "mesh file")->required();
   renderCmd->add_option("seg", renderSeg, ".seg file (0-based, one label per face)")->required();
   renderCmd->add_option("-o,--out", renderOut, "PNG file")->required();
+  renderCmd->footer("Example:\n  coseg render mesh.off out/mesh.seg -o mesh.png");
 
   // coseg bench
   BenchOptions benchOptions;
-  benchOptions.run.descriptorCache = defaultDescriptorCache();
+  benchOptions.run.descriptorCache = defaultDescriptorCacheDir();
   std::string benchDir, benchJson;
   auto* bench = app.add_subcommand("bench", "run the method on every category of a labeled data set");
   bench->add_option("data", benchDir, "folder of category folders")->required();
@@ -232,13 +293,21 @@ int main(int argc, char** argv) {
   bench->add_option("--label-scheme", benchOptions.labelScheme,
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
   addMethodOptions(bench, benchOptions.run);
+  bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
+  app.footer("Examples:\n  coseg demo -o family/\n  coseg run family/ -k 3 -o out/ --gt family/\n"
+             "  coseg <subcommand> --help\n\nExit codes (every subcommand): 0 ok, 1 bad input, 2 usage, 3 I/O, "
+             "4 not enough memory, 5 solver failure, 130 / 143 interrupted (SIGINT / SIGTERM)");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : static_cast<int>(ExitCode::Usage);
+  }
   try {
     tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
-    if (*demo) return runDemo(demoOut, demoKind, demoShapes, demoSeed);
-    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, render || report, report, quiet);
+    if (*demo) return runDemo(demoOut, demoKind, demoShapes, demoSeed, chatter);
+    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, outputs, chatter);
     if (*eval) {
       FolderEvalOptions fo;
       if (gtFormat == "labeled") fo.groundTruthFormat = LabelFormat::Labeled;
@@ -254,7 +323,8 @@ int main(int argc, char** argv) {
       const DualGraph graph = buildDualGraph(mesh);
       const FaceDescriptors d = computeDescriptors(mesh, graph, describeOptions);
       writeDescriptors(describeOut, d, descriptorOptionsText(describeOptions));
-      std::cout << "coseg describe: " << d.columns() << " descriptor columns for " << mesh.triangleCount()
+      if (!chatter.quiet)
+        std::cout << "coseg describe: " << d.columns() << " descriptor columns for " << mesh.triangleCount()
                 << " triangles written to " << describeOut << "\n";
       return 0;
     }
@@ -262,7 +332,8 @@ int main(int argc, char** argv) {
       const Mesh mesh = loadMesh(renderMesh);
       const FaceLabels labels = readLabels(renderSeg, LabelFormat::Psb, mesh.inputFaceCount);
       writePng(renderLabeledMesh(mesh, toTriangles(mesh, labels.label), RenderOptions{}), renderOut);
-      std::cout << "coseg render: wrote " << renderOut << "\n";
+      if (!chatter.quiet)
+        std::cout << "coseg render: wrote " << renderOut << "\n";
       return 0;
     }
     if (*bench) {
@@ -272,7 +343,7 @@ int main(int argc, char** argv) {
       std::string jsonLines;
       if (!benchJson.empty()) writeFileAtomically(benchJson, "");
       std::cout << benchTableHeader(withPaper) << std::endl;
-      Progress progress(quiet);
+      Progress progress(chatter.quiet);
       const auto results = runBench(
           benchDir, benchOptions,
           [&](const BenchResult& r) {
@@ -286,12 +357,19 @@ int main(int argc, char** argv) {
       std::cout << benchTableMean(results, withPaper) << std::endl;
       return 0;
     }
+  } catch (const Cancelled&) {
+    // Nothing was written: the outputs are written after the last step.
+    std::cerr << "coseg: interrupted by " << (gSignal == SIGTERM ? "SIGTERM" : "SIGINT") << "; nothing written\n";
+    return 128 + (gSignal != 0 ? static_cast<int>(gSignal) : SIGINT);
   } catch (const coseg::Error& e) {
     std::cerr << "coseg: " << e.what() << "\n";
-    return 1;
+    return static_cast<int>(exitCodeFor(e));
+  } catch (const std::bad_alloc& e) {
+    std::cerr << "coseg: not enough memory (" << e.what() << ")\n";
+    return static_cast<int>(ExitCode::OutOfMemory);
   } catch (const std::exception& e) {
     std::cerr << "coseg: error: " << e.what() << "\n";
-    return 1;
+    return static_cast<int>(exitCodeFor(e));
   }
   return 0;
 }

@@ -4,6 +4,7 @@
 // same inputs and seed give identical labels at 1 and 2 threads.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdlib>
 #include <fstream>
 #include <set>
@@ -11,7 +12,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/gltf_files.hpp"
 #include "common/test_data.hpp"
+#include "coseg/labels.hpp"
+#include "coseg/mesh.hpp"
 
 namespace fs = std::filesystem;
 
@@ -240,4 +244,266 @@ TEST_F(Cli, EvalReportsAMissingPredictionAsAnError) {
   const Result r = runCoseg("eval --gt " + (dir / "family").string() + " --pred " + (dir / "pred").string(), dir);
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.out.find("no prediction"), std::string::npos) << r.out;
+}
+
+namespace {
+
+std::string shellQuote(const std::string& s) { return "'" + s + "'"; }
+
+// The per-face colours of a binary little-endian PLY whose faces are
+// `list uchar int vertex_indices` followed by uchar properties, red first.
+std::vector<std::array<int, 3>> plyFaceColours(const fs::path& file) {
+  const std::string data = slurp(file);
+  const size_t end = data.find("end_header\n");
+  if (end == std::string::npos) return {};
+  std::istringstream header(data.substr(0, end));
+  long long vertices = 0, faces = 0;
+  int vertexBytes = 0, faceProperties = 0;
+  std::string line, element;
+  while (std::getline(header, line)) {
+    std::istringstream words(line);
+    std::string key, type, name;
+    words >> key;
+    if (key == "element") {
+      long long count = 0;
+      words >> element >> count;
+      if (element == "vertex") vertices = count;
+      if (element == "face") faces = count;
+    } else if (key == "property" && element == "vertex") {
+      words >> type;
+      vertexBytes += type == "double" ? 8 : type == "uchar" ? 1 : 4;
+    } else if (key == "property" && element == "face") {
+      words >> type;
+      if (type != "list") ++faceProperties;
+    }
+  }
+  std::vector<std::array<int, 3>> colours;
+  size_t at = end + 11 + static_cast<size_t>(vertices) * vertexBytes;
+  for (long long f = 0; f < faces && at < data.size(); ++f) {
+    at += 1 + 4 * static_cast<unsigned char>(data[at]);
+    colours.push_back({static_cast<unsigned char>(data[at]), static_cast<unsigned char>(data[at + 1]),
+                       static_cast<unsigned char>(data[at + 2])});
+    at += faceProperties;
+  }
+  return colours;
+}
+
+std::vector<int> readSeg(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<int> labels;
+  for (int l; in >> l;) labels.push_back(l);
+  return labels;
+}
+
+}  // namespace
+
+TEST_F(Cli, ExitCodesFollowOneTableForEverySubcommand) {
+  const std::string family = (dir / "family").string();
+  EXPECT_EQ(runCoseg("--help", dir).status, 0);
+  // 2: the command line itself is wrong.
+  EXPECT_EQ(runCoseg("run " + family, dir).status, 2) << "no -k";
+  EXPECT_EQ(runCoseg("run " + family + " -k 3 --iterations 500", dir).status, 2);
+  EXPECT_EQ(runCoseg("eval --gt " + family, dir).status, 2) << "no --pred";
+  EXPECT_EQ(runCoseg("describe --no-such-flag x.off -o y", dir).status, 2);
+  EXPECT_EQ(runCoseg("", dir).status, 2) << "no subcommand";
+  // 1: input the method cannot work with.
+  Result r = runCoseg("run " + (dir / "family" / "goblet_00.off").string() + " -k 3", dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  writeText(dir / "flat.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
+  r = runCoseg("describe " + (dir / "flat.off").string() + " -o " + (dir / "flat.desc").string(), dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  // 3: files that cannot be read or written.
+  EXPECT_EQ(runCoseg("run " + (dir / "nothing-here").string() + " " + family + " -k 3", dir).status, 3);
+  EXPECT_EQ(runCoseg("describe " + (dir / "none.off").string() + " -o x.desc", dir).status, 3);
+  EXPECT_EQ(runCoseg("render " + (dir / "none.off").string() + " x.seg -o x.png", dir).status, 3);
+  writeText(dir / "blocker", "a file where the output folder should go");
+  r = runCoseg("-q run " + family + " -k 3 --iterations 0 --restarts 1 -o " + (dir / "blocker").string(), dir);
+  EXPECT_EQ(r.status, 3) << r.err;
+  // 4: a mesh whose header asks for more memory than the process may have.
+  writeText(dir / "huge.off", "OFF\n150000000 1 0\n0 0 0\n");
+  r = runCoseg("describe " + (dir / "huge.off").string() + " -o x.desc", dir);
+  EXPECT_EQ(r.status, 3) << "with memory enough it is only truncated: " << r.err;
+  const std::string limited = "ulimit -v 1000000; " + std::string(COSEG_BINARY_DIR) + "/coseg describe " +
+                              (dir / "huge.off").string() + " -o x.desc 2>" + (dir / "stderr").string();
+  const int rc = std::system(("sh -c " + shellQuote(limited)).c_str());
+  EXPECT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 4) << slurp(dir / "stderr");
+  EXPECT_NE(slurp(dir / "stderr").find("coseg: not enough memory"), std::string::npos) << slurp(dir / "stderr");
+}
+
+TEST_F(Cli, VersionNamesTheReleaseAndTheCommit) {
+  const Result r = runCoseg("--version", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("coseg 0.", 0), 0u) << r.out;
+  if (!fs::exists(fs::path(COSEG_SOURCE_DIR) / ".git")) GTEST_SKIP() << "not a git checkout: the commit is 'unknown'";
+  const int rc = std::system(("git -C " + std::string(COSEG_SOURCE_DIR) + " rev-parse --short=12 HEAD >" +
+                              (dir / "head").string() + " 2>/dev/null").c_str());
+  ASSERT_EQ(rc, 0);
+  std::string head = slurp(dir / "head");
+  head.erase(head.find_last_not_of("\n") + 1);
+  EXPECT_NE(r.out.find("(commit " + head), std::string::npos) << r.out << " vs HEAD " << head;
+}
+
+TEST_F(Cli, EverySubcommandHasHelpWithAnExample) {
+  for (const std::string sub : {"demo", "run", "eval", "describe", "render", "bench"}) {
+    const Result r = runCoseg(sub + " --help", dir);
+    EXPECT_EQ(r.status, 0) << sub;
+    const size_t example = r.out.find("Example");
+    ASSERT_NE(example, std::string::npos) << sub << ":\n" << r.out;
+    EXPECT_NE(r.out.find("coseg " + sub + " ", example), std::string::npos) << sub << ":\n" << r.out;
+  }
+  const Result top = runCoseg("--help", dir);
+  EXPECT_NE(top.out.find("Exit codes"), std::string::npos) << top.out;
+}
+
+TEST_F(Cli, QuietSaysNothingAndVerboseSaysWhatHappened) {
+  const std::string family = (dir / "family").string();
+  Result r = runCoseg("run " + family + " -k 3 --restarts 2 --quiet -o " + (dir / "q").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err, "");
+  r = runCoseg("-v run " + family + " -k 3 --restarts 2 -o " + (dir / "v").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("coseg run: 4 shapes, k = 3"), std::string::npos) << r.out;
+  for (const char* what : {"goblet_03.off: ", " triangles, ", "restart 1: seed 1, crease ", "restart 2: seed ",
+                           "iteration 1: energy ", "seconds: graph ", "coseg: shapes 4/4"})
+    EXPECT_NE(r.err.find(what), std::string::npos) << what << " in\n" << r.err;
+  EXPECT_EQ(occurrences(r.err, "(kept)"), 1) << r.err;
+  EXPECT_EQ(slurp(dir / "q" / "goblet_00.seg"), slurp(dir / "v" / "goblet_00.seg"));
+  EXPECT_EQ(runCoseg("-q -v demo -o " + (dir / "x").string(), dir).status, 2) << "--quiet and --verbose exclude each other";
+}
+
+TEST_F(Cli, ProgressIsABarOnATerminalAndLinesOtherwise) {
+  // script(1) gives the run a pseudo-terminal.
+  const std::string cmd = std::string(COSEG_BINARY_DIR) + "/coseg run " + (dir / "family").string() +
+                          " -k 3 --restarts 1 -o " + (dir / "tty").string();
+  const int rc = std::system(("script -qec " + shellQuote(cmd) + " /dev/null >" + (dir / "tty.txt").string()).c_str());
+  ASSERT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 0) << slurp(dir / "tty.txt");
+  const std::string screen = slurp(dir / "tty.txt");
+  EXPECT_NE(screen.find("\rshapes       [........................]    0/4   "), std::string::npos) << screen;
+  EXPECT_NE(screen.find("\rshapes       [########################]    4/4   "), std::string::npos) << screen;
+  EXPECT_NE(screen.find("\rrefine       [########################]    1/1   "), std::string::npos) << screen;
+  EXPECT_NE(screen.find(" s\r\n"), std::string::npos) << "the elapsed seconds end each finished bar: " << screen;
+  const Result plain = runCoseg("run " + (dir / "family").string() + " -k 3 --restarts 1 -o " + (dir / "plain").string(), dir);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_NE(plain.err.find("coseg: shapes 0/4\ncoseg: shapes 4/4\n"), std::string::npos) << plain.err;
+  EXPECT_EQ(plain.err.find('\r'), std::string::npos) << plain.err;
+}
+
+TEST_F(Cli, MeshListsNameTheShapesOfARun) {
+  // A list in its own folder, with relative names, a comment and a blank line.
+  fs::create_directories(dir / "lists");
+  writeText(dir / "lists" / "goblets.txt",
+            "# the demo family\n../family/goblet_00.off\n\n   ../family/goblet_01.off\n" + (dir / "family" / "goblet_02.off").string() +
+                "\n../family/goblet_03.off\n");
+  Result r = runCoseg("-q run @" + (dir / "lists" / "goblets.txt").string() + " -k 3 -o " + (dir / "listed").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 -o " + (dir / "folder").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (int i = 0; i < 4; ++i) {
+    const std::string seg = "goblet_0" + std::to_string(i) + ".seg";
+    EXPECT_EQ(slurp(dir / "listed" / seg), slurp(dir / "folder" / seg)) << seg;
+  }
+  writeText(dir / "lists" / "typo.txt", "../family/goblet_00.off\n# next\n../family/goblet_9.off\n");
+  r = runCoseg("-q run @" + (dir / "lists" / "typo.txt").string() + " -k 3 -o " + (dir / "typo").string(), dir);
+  EXPECT_EQ(r.status, 3);
+  EXPECT_NE(r.err.find("typo.txt: line 3: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("goblet_9.off: no such file or folder"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  writeText(dir / "lists" / "empty.txt", "# nothing yet\n\n");
+  r = runCoseg("-q run @" + (dir / "lists" / "empty.txt").string() + " -k 3", dir);
+  EXPECT_EQ(r.status, 3);
+  EXPECT_NE(r.err.find("empty.txt: the mesh list names no mesh"), std::string::npos) << r.err;
+  r = runCoseg("-q run @" + (dir / "lists" / "absent.txt").string() + " -k 3", dir);
+  EXPECT_EQ(r.status, 3);
+  EXPECT_NE(r.err.find("absent.txt: no such mesh list"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "typo"));
+}
+
+// A signal stops a run at its next step: the exit code is 128 + the signal,
+// and nothing is written. 50 restarts would take a minute; the run must end
+// within seconds of the signal.
+TEST_F(Cli, SigintAndSigtermStopARunAndWriteNothing) {
+  for (const auto& [name, code] : std::vector<std::pair<std::string, int>>{{"INT", 130}, {"TERM", 143}}) {
+    const fs::path out = dir / ("out-" + name), err = dir / ("err-" + name);
+    const std::string script =
+        std::string(COSEG_BINARY_DIR) + "/coseg run " + (dir / "family").string() + " -k 3 --restarts 50 --no-cache -o " +
+        out.string() + " 2>" + err.string() + " & pid=$!; i=0; " +
+        "while ! grep -q \"initial 1/50 1/1\" " + err.string() + " && [ $i -lt 600 ]; do sleep 0.1; i=$((i+1)); done; " +
+        "start=$(date +%s%N); kill -" + name + " $pid; wait $pid; rc=$?; " +
+        "echo $rc $(( ($(date +%s%N) - start) / 1000000 )) >" + (dir / "rc").string();
+    ASSERT_EQ(std::system(("sh -c " + shellQuote(script)).c_str()), 0);
+    std::istringstream result(slurp(dir / "rc"));
+    int rc = -1, milliseconds = -1;
+    result >> rc >> milliseconds;
+    EXPECT_EQ(rc, code) << name << ": " << slurp(err);
+    EXPECT_LT(milliseconds, 15000) << name << ": the run went on after the signal";
+    const std::string text = slurp(err);
+    EXPECT_NE(text.find("coseg: interrupted by SIG" + name + "; nothing written\n"), std::string::npos) << text;
+    EXPECT_FALSE(fs::exists(out)) << name;
+  }
+}
+
+TEST_F(Cli, ObjExportAndMeshLabReadsThePlyColours) {
+  Result r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --restarts 1 --obj -o " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (int i = 0; i < 4; ++i)
+    for (const char* ext : {".obj", ".mtl"})
+      EXPECT_TRUE(fs::exists(dir / "out" / ("goblet_0" + std::to_string(i) + ext))) << i << ext;
+  const std::vector<int> labels = readSeg(dir / "out" / "goblet_00.seg");
+  const std::vector<std::array<int, 3>> ours = plyFaceColours(dir / "out" / "goblet_00.ply");
+  ASSERT_EQ(ours.size(), labels.size());
+  for (size_t f = 0; f < labels.size(); ++f) {
+    const auto c = coseg::labelColor(labels[f]);
+    ASSERT_EQ(ours[f], (std::array<int, 3>{c[0], c[1], c[2]})) << "face " << f;
+  }
+  // MeshLab (meshlabserver, run under Xvfb) opens the PLY with its face
+  // colours: it writes back what it read. (Debian 12's MeshLab 2020.09
+  // aborts on every OBJ file, Debian bug #1054006, so the OBJ is checked by
+  // the labels test alone.)
+  if (std::system("command -v meshlabserver >/dev/null && command -v xvfb-run >/dev/null") != 0)
+    GTEST_SKIP() << "meshlabserver or xvfb-run not installed (make test installs them)";
+  for (const char* input : {"goblet_00.ply"}) {
+    const fs::path back = dir / (std::string("meshlab-") + input + ".ply");
+    const std::string cmd = "cd " + (dir / "out").string() + " && xvfb-run -a meshlabserver -i " + input + " -o " +
+                            back.string() + " -m fc >" + (dir / "meshlab.log").string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "meshlab.log");
+    const std::vector<std::array<int, 3>> theirs = plyFaceColours(back);
+    ASSERT_EQ(theirs.size(), ours.size()) << input << ": " << slurp(dir / "meshlab.log");
+    int differ = 0;
+    for (size_t f = 0; f < ours.size(); ++f) differ += theirs[f] != ours[f];
+    EXPECT_EQ(differ, 0) << input << ": faces whose colour MeshLab read differently";
+  }
+}
+
+TEST_F(Cli, GltfInputGivesTheLabelsOfTheSameMeshInOff) {
+  // The demo shapes at float precision, once as OFF and once as GLB.
+  fs::create_directories(dir / "off");
+  fs::create_directories(dir / "glb");
+  for (int i = 0; i < 4; ++i) {
+    const std::string stem = "goblet_0" + std::to_string(i);
+    coseg::Mesh m = coseg::loadMesh((dir / "family" / (stem + ".off")).string());
+    std::vector<float> xyz;
+    for (Eigen::Index v = 0; v < m.V.rows(); ++v)
+      for (int c = 0; c < 3; ++c) xyz.push_back(static_cast<float>(m.V(v, c)));
+    for (Eigen::Index v = 0; v < m.V.rows(); ++v)
+      for (int c = 0; c < 3; ++c) m.V(v, c) = xyz[3 * v + c];
+    std::vector<uint32_t> triangles(m.F.data(), m.F.data() + m.F.size());
+    for (Eigen::Index t = 0; t < m.F.rows(); ++t)
+      for (int c = 0; c < 3; ++c) triangles[3 * t + c] = static_cast<uint32_t>(m.F(t, c));
+    coseg::saveMesh(m, (dir / "off" / (stem + ".off")).string(), coseg::MeshFormat::Off);
+    coseg::testing::GltfFile glb;
+    glb.addPositions(xyz);
+    glb.addIndices(triangles);
+    glb.writeGlb((dir / "glb" / (stem + ".glb")).string(),
+                 R"("scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}])");
+  }
+  Result r = runCoseg("-q run " + (dir / "off").string() + " -k 3 --restarts 1 -o " + (dir / "from-off").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = runCoseg("-q run " + (dir / "glb").string() + " -k 3 --restarts 1 -o " + (dir / "from-glb").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (int i = 0; i < 4; ++i) {
+    const std::string seg = "goblet_0" + std::to_string(i) + ".seg";
+    EXPECT_FALSE(slurp(dir / "from-glb" / seg).empty()) << seg;
+    EXPECT_EQ(slurp(dir / "from-glb" / seg), slurp(dir / "from-off" / seg)) << seg;
+  }
 }
