@@ -13,6 +13,11 @@ endif()
 option(COSEG_BUILD_TESTS "Build the test suite" ON)
 option(COSEG_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
+# Static libraries that a shared object (the Python module, a user's plugin)
+# can link.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
+
 # Dependencies: Debian packages only, found here; nothing is downloaded.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Spectra REQUIRED)
@@ -30,18 +35,22 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 # One static library per pipeline stage (src/<stage>/*.cpp), so that a stage
 # and its tests build without the others; coseg::core gathers them all.
+# Installed as coseg::<stage> (cosegConfig.cmake, below).
+set(COSEG_PUBLIC_INCLUDE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 function(coseg_stage name)
   file(GLOB _srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   if(_srcs)
     add_library(coseg_${name} STATIC ${_srcs})
-    target_include_directories(coseg_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include
+    target_include_directories(coseg_${name} PUBLIC ${COSEG_PUBLIC_INCLUDE}
                                PRIVATE ${PROJECT_SOURCE_DIR}/src)
     target_link_libraries(coseg_${name} PUBLIC ${ARGN})
   else()
     add_library(coseg_${name} INTERFACE)
-    target_include_directories(coseg_${name} INTERFACE ${PROJECT_SOURCE_DIR}/include)
+    target_include_directories(coseg_${name} INTERFACE ${COSEG_PUBLIC_INCLUDE})
     target_link_libraries(coseg_${name} INTERFACE ${ARGN})
   endif()
+  set_target_properties(coseg_${name} PROPERTIES EXPORT_NAME ${name})
+  set_property(GLOBAL APPEND PROPERTY COSEG_LIBRARIES coseg_${name})
 endfunction()
 
 coseg_stage(mesh Eigen3::Eigen TBB::tbb)
@@ -88,14 +97,37 @@ add_custom_target(coseg_version_source
   BYPRODUCTS ${COSEG_VERSION_CPP} VERBATIM)
 add_library(coseg_version STATIC ${COSEG_VERSION_CPP})
 add_dependencies(coseg_version coseg_version_source)
-target_include_directories(coseg_version PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_include_directories(coseg_version PUBLIC ${COSEG_PUBLIC_INCLUDE})
+set_target_properties(coseg_version PROPERTIES EXPORT_NAME version)
 
 add_library(coseg_core INTERFACE)
 target_link_libraries(coseg_core INTERFACE coseg_pipeline coseg_version)
+set_target_properties(coseg_core PROPERTIES EXPORT_NAME core)
 add_library(coseg::core ALIAS coseg_core)
 
 add_executable(coseg apps/coseg.cpp)
 target_link_libraries(coseg PRIVATE coseg::core CLI11::CLI11 fmt::fmt)
+
+# cmake --install build --prefix P: the tool, the headers, the static
+# libraries with P/lib/cmake/coseg/cosegConfig.cmake (find_package(coseg),
+# target coseg::core) and three.js.
+include(CMakePackageConfigHelpers)
+get_property(_coseg_libraries GLOBAL PROPERTY COSEG_LIBRARIES)
+install(TARGETS coseg RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ${_coseg_libraries} coseg_version coseg_core EXPORT cosegTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/coseg DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(COSEG_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/coseg)
+install(EXPORT cosegTargets NAMESPACE coseg:: DESTINATION ${COSEG_CMAKE_DIR})
+configure_package_config_file(cmake/cosegConfig.cmake.in ${PROJECT_BINARY_DIR}/cosegConfig.cmake
+                              INSTALL_DESTINATION ${COSEG_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/cosegConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/cosegConfig.cmake ${PROJECT_BINARY_DIR}/cosegConfigVersion.cmake
+        DESTINATION ${COSEG_CMAKE_DIR})
+if(NPM_EXECUTABLE)
+  # findThreeJs (report.hpp) looks in <bin>/../share/coseg.
+  install(FILES ${COSEG_THREE_JS} DESTINATION ${CMAKE_INSTALL_DATADIR}/coseg)
+endif()
 
 if(COSEG_BUILD_TESTS)
   enable_testing()

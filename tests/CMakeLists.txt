@@ -41,3 +41,10 @@ endforeach()
 set(COSEG_SMOKE_FLOOR "0.94" CACHE STRING "Minimum mean accuracy of the CI smoke benchmark")
 add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $<TARGET_FILE:coseg> ${COSEG_PSB_DIR} ${COSEG_SMOKE_FLOOR})
 set_tests_properties(smoke_bench PROPERTIES FIXTURES_REQUIRED psb SKIP_RETURN_CODE 77 TIMEOUT 1800)
+
+# The installed CMake package: a project in tests/consumer finds it with
+# find_package(coseg) in a fresh prefix; see tests/consumer/run.sh.
+add_test(NAME cmake_consumer
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR}/test-tmp/consumer)
+set_tests_properties(cmake_consumer PROPERTIES TIMEOUT 1800)
