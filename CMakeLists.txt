@@ -12,6 +12,12 @@ endif()
 
 option(COSEG_BUILD_TESTS "Build the test suite" ON)
 option(COSEG_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(COSEG_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+# Debian's interpreter, whose numpy the module is for (docs/python.md); a
+# pyenv or venv python3 earlier on PATH is not the target.
+set(COSEG_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python interpreter the module is built for")
+set(COSEG_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
+    "Where the Python module installs, relative to the prefix (Debian's python3 reads /usr/lib/python3/dist-packages)")
 
 # Static libraries that a shared object (the Python module, a user's plugin)
 # can link.
@@ -108,9 +114,13 @@ add_library(coseg::core ALIAS coseg_core)
 add_executable(coseg apps/coseg.cpp)
 target_link_libraries(coseg PRIVATE coseg::core CLI11::CLI11 fmt::fmt)
 
+if(COSEG_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
 # cmake --install build --prefix P: the tool, the headers, the static
 # libraries with P/lib/cmake/coseg/cosegConfig.cmake (find_package(coseg),
-# target coseg::core) and three.js.
+# target coseg::core), the Python module (python/CMakeLists.txt) and three.js.
 include(CMakePackageConfigHelpers)
 get_property(_coseg_libraries GLOBAL PROPERTY COSEG_LIBRARIES)
 install(TARGETS coseg RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,12 +6,14 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 OUT   ?= coseg-out
 
-# Everything the build, the tests and the report need, as Debian packages;
-# meshlab under xvfb checks that MeshLab reads the coloured PLY.
+# Everything the build, the tests and the report need, as Debian packages:
+# the Python module is built with pybind11 for Debian's python3 and numpy;
+# meshlab under xvfb checks that MeshLab reads the coloured PLY and OBJ.
 PACKAGES = cmake ninja-build g++ pkg-config make zstd \
   libeigen3-dev libspectra-dev libembree-dev libmaxflow-dev libtbb-dev \
   libcli11-dev nlohmann-json3-dev libstb-dev libspdlog-dev libfmt-dev libtinygltf-dev \
   libgtest-dev libgmock-dev libbenchmark-dev chromium \
+  python3-dev python3-numpy python3-pytest pybind11-dev python3-pybind11 \
   meshlab xvfb xauth libgl1-mesa-dri
 
 .PHONY: run test build deps bench clean

@@ -42,9 +42,19 @@ set(COSEG_SMOKE_FLOOR "0.94" CACHE STRING "Minimum mean accuracy of the CI smoke
 add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $<TARGET_FILE:coseg> ${COSEG_PSB_DIR} ${COSEG_SMOKE_FLOOR})
 set_tests_properties(smoke_bench PROPERTIES FIXTURES_REQUIRED psb SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
+# The Python module under pytest (tests/python), with Debian's python3.
+if(COSEG_BUILD_PYTHON)
+  add_test(NAME python_module
+           COMMAND ${COSEG_PYTHON} -m pytest -q -p no:cacheprovider --basetemp=${PROJECT_BINARY_DIR}/test-tmp/pytest
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES TIMEOUT 1800
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;COSEG_EXE=$<TARGET_FILE:coseg>")
+  set(_consumer_python ${COSEG_PYTHON})
+endif()
+
 # The installed CMake package: a project in tests/consumer finds it with
 # find_package(coseg) in a fresh prefix; see tests/consumer/run.sh.
 add_test(NAME cmake_consumer
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR}/test-tmp/consumer)
+                 ${PROJECT_BINARY_DIR}/test-tmp/consumer ${_consumer_python})
 set_tests_properties(cmake_consumer PROPERTIES TIMEOUT 1800)

@@ -1,0 +1,220 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The Python module `coseg` (docs/python.md): numpy arrays in and out, the
+// library's errors as Python exceptions, heavy work without the GIL.
+#include <pybind11/stl.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <filesystem>
+#include <optional>
+
+#include "convert.hpp"
+#include "coseg/descriptors.hpp"
+#include "coseg/dual_graph.hpp"
+#include "coseg/errors.hpp"
+#include "coseg/eval.hpp"
+#include "coseg/outputs.hpp"
+#include "coseg/run_inputs.hpp"
+#include "coseg/version.hpp"
+
+namespace coseg::python {
+namespace {
+
+/// A path argument: None -> nullopt; str or os.PathLike -> its text.
+std::optional<std::string> optionalPath(const py::object& obj) {
+  if (obj.is_none()) return std::nullopt;
+  return py::str(py::module_::import("os").attr("fspath")(obj)).cast<std::string>();
+}
+
+/// Loads the path items (in the worker) and returns every mesh.
+std::vector<Mesh> loadItems(std::vector<MeshItem>& items, const CancelFlag* cancel) {
+  std::vector<Mesh> meshes;
+  for (MeshItem& item : items) {
+    throwIfCancelled(cancel);
+    if (auto* path = std::get_if<std::string>(&item)) meshes.push_back(loadMesh(*path));
+    else meshes.push_back(std::move(std::get<Mesh>(item)));
+  }
+  return meshes;
+}
+
+py::tuple loadMeshPy(const py::object& path) {
+  const std::string file = *optionalPath(path);
+  Mesh mesh;
+  runInterruptibly([&](const CancelFlag*) { mesh = loadMesh(file); });
+  return meshArrays(mesh);
+}
+
+py::tuple descriptorsPy(const py::object& V, const py::object& F) {
+  const Mesh mesh = meshFromArrays(V, F, "descriptors");
+  FaceDescriptors d;
+  runInterruptibly([&](const CancelFlag*) { d = computeDescriptors(mesh, buildDualGraph(mesh), DescriptorOptions{}); });
+  return py::make_tuple(toNumpy(d.values), d.names);
+}
+
+py::array_t<double> faceAreasPy(const py::object& mesh) {
+  std::vector<MeshItem> items{meshItem(mesh, "mesh")};
+  Eigen::VectorXd areas;
+  runInterruptibly([&](const CancelFlag* cancel) { areas = inputFaceAreas(loadItems(items, cancel).front()); });
+  return toNumpy(areas);
+}
+
+struct MethodArgs {
+  int k;
+  std::uint64_t seed;
+  int iterations, restarts, patches;
+  double smoothness;
+  int splitMerge;
+  double context;
+  py::object cache, gt, out;
+  bool render, report, obj;
+  int threads;
+};
+
+RunOptions runOptionsFrom(const MethodArgs& a) {
+  RunOptions o;
+  o.clusters = a.k;
+  o.seed = a.seed;
+  o.iterations = a.iterations;
+  o.restarts = a.restarts;
+  o.patches.patches = a.patches;
+  o.refine.smoothness = a.smoothness;
+  o.refine.splitMergeCandidates = a.splitMerge;
+  o.refine.contextWeight = a.context;
+  o.descriptorCache = optionalPath(a.cache).value_or("");
+  return o;
+}
+
+py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
+  if (py::isinstance<py::str>(meshes)) throw InvalidInput("meshes: expected a list of paths or (V, F) pairs, got a str");
+  if (a.threads < 0) throw InvalidInput("--threads must be >= 0, got " + std::to_string(a.threads));
+  const RunOptions options = runOptionsFrom(a);
+  const std::optional<std::string> gt = optionalPath(a.gt), out = optionalPath(a.out);
+  std::vector<MeshItem> items;
+  for (size_t i = 0; i < py::len(meshes); ++i) items.push_back(meshItem(meshes[i], "meshes[" + std::to_string(i) + "]"));
+  std::vector<Eigen::VectorXi> labels;
+  nlohmann::json report;
+  runInterruptibly([&](const CancelFlag* cancel) {
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                                a.threads > 0 ? a.threads : tbb::info::default_concurrency());
+    RunInputs inputs;
+    for (size_t i = 0; i < items.size(); ++i) {
+      throwIfCancelled(cancel);
+      if (auto* path = std::get_if<std::string>(&items[i])) addMeshFiles(inputs, *path);
+      else addMesh(inputs, std::move(std::get<Mesh>(items[i])), "shape" + std::to_string(i));
+    }
+    checkRunInputs(inputs);
+    const SetScorer scorer = gt ? groundTruthScorer(*gt, inputs) : SetScorer();
+    const CoSegmentation result = coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel);
+    nlohmann::json optionsJson = runOptionsJson(options);
+    optionsJson["threads"] = a.threads;
+    report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson,
+                                   OutputOptions{a.render, a.report, a.obj})
+                 : runReportJson(inputs.names, inputs.meshes, result, optionsJson);
+    for (size_t i = 0; i < inputs.meshes.size(); ++i) labels.push_back(toInputFaces(inputs.meshes[i], result.labels[i]));
+  });
+  py::list perShape;
+  for (const Eigen::VectorXi& l : labels) perShape.append(toNumpy(l));
+  return py::make_tuple(perShape, toPython(report));
+}
+
+py::object evaluatePy(const py::sequence& labels, const py::sequence& truth, const py::sequence& areas,
+                      const py::object& meshes, const py::object& names) {
+  const size_t n = py::len(labels);
+  if (py::len(truth) != n || py::len(areas) != n)
+    throw InvalidInput("evaluate: " + std::to_string(n) + " labelings, " + std::to_string(py::len(truth)) +
+                       " truths and " + std::to_string(py::len(areas)) + " area vectors; one of each per shape");
+  std::vector<ShapeLabels> shapes(n);
+  for (size_t i = 0; i < n; ++i) {
+    const std::string at = "[" + std::to_string(i) + "]";
+    shapes[i].name = names.is_none() ? "shape" + std::to_string(i) : py::str(names[py::int_(i)]).cast<std::string>();
+    shapes[i].predicted = intVector(labels[i], "labels" + at);
+    shapes[i].truth = intVector(truth[i], "truth" + at);
+    shapes[i].area = realVector(areas[i], "areas" + at);
+    if (shapes[i].truth.size() != shapes[i].predicted.size() || shapes[i].area.size() != shapes[i].predicted.size())
+      throw InvalidInput("evaluate: shape " + std::to_string(i) + ": labels" + at + " has " +
+                         std::to_string(shapes[i].predicted.size()) + " entries, truth" + at + " " +
+                         std::to_string(shapes[i].truth.size()) + " and areas" + at + " " +
+                         std::to_string(shapes[i].area.size()) + "; one per face");
+  }
+  std::vector<MeshItem> items;
+  if (!meshes.is_none()) {
+    if (py::len(meshes) != n)
+      throw InvalidInput("evaluate: " + std::to_string(py::len(meshes)) + " meshes for " + std::to_string(n) + " shapes");
+    for (size_t i = 0; i < n; ++i) items.push_back(meshItem(meshes[py::int_(i)], "meshes[" + std::to_string(i) + "]"));
+  }
+  std::string json;
+  runInterruptibly([&](const CancelFlag* cancel) {
+    const std::vector<Mesh> loaded = loadItems(items, cancel);
+    for (size_t i = 0; i < loaded.size(); ++i) shapes[i].mesh = &loaded[i];
+    EvaluateOptions options;
+    options.cutDiscrepancy = !loaded.empty();
+    json = scoreToJson(evaluateSet(shapes, options));
+  });
+  return toPython(nlohmann::json::parse(json));
+}
+
+void translateErrors(std::exception_ptr failure) {
+  try {
+    if (failure) std::rethrow_exception(failure);
+  } catch (const InvalidInput& e) {
+    PyErr_SetString(PyExc_ValueError, e.what());
+  } catch (const IoError& e) {
+    PyErr_SetString(PyExc_OSError, e.what());
+  } catch (const std::filesystem::filesystem_error& e) {
+    PyErr_SetString(PyExc_OSError, e.what());
+  } catch (const Cancelled& e) {
+    PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
+  }
+}
+
+}  // namespace
+}  // namespace coseg::python
+
+PYBIND11_MODULE(coseg, m) {
+  using namespace coseg;
+  using namespace coseg::python;
+  namespace py = pybind11;
+  m.doc() =
+      "Unsupervised co-segmentation of a family of 3D meshes (Meng et al. 2013): numpy arrays in and out. "
+      "See docs/python.md.";
+  m.attr("__version__") = version();
+  m.attr("__commit__") = gitCommit();
+  py::register_exception<SolverError>(m, "SolverError", PyExc_RuntimeError);
+  py::register_exception_translator(translateErrors);
+
+  m.def("load_mesh", &loadMeshPy, py::arg("path"),
+        "Reads a mesh file (OFF, OBJ, PLY, STL, glTF/GLB) and returns (V, F): V float64 #V x 3, F int32 #F x 3 "
+        "(polygons fan-triangulated, coincident vertices merged). Raises OSError naming the file.");
+  m.def("descriptors", &descriptorsPy, py::arg("V"), py::arg("F"),
+        "Per-face descriptors of the mesh (V #V x 3, F #F x 3 triangles) with the default options, as "
+        "`coseg describe` computes them: returns (values float64 #F x d, names: d column names).");
+  m.def("face_areas", &faceAreasPy, py::arg("mesh"),
+        "Per-face areas (float64) of `mesh`, a path or a (V, F) pair: one per face of the file (a polygon's "
+        "triangles summed), as `coseg eval` weighs them.");
+
+  const RunOptions defaults;
+  m.def(
+      "cosegment",
+      [](const py::sequence& meshes, int k, std::uint64_t seed, int iterations, int restarts, int patches,
+         double smoothness, int splitMerge, double context, const py::object& cache, const py::object& gt,
+         const py::object& out, bool render, bool report, bool obj, int threads) {
+        return cosegmentPy(meshes, MethodArgs{k, seed, iterations, restarts, patches, smoothness, splitMerge, context,
+                                              cache, gt, out, render, report, obj, threads});
+      },
+      py::arg("meshes"), py::arg("k"), py::kw_only(), py::arg("seed") = defaults.seed,
+      py::arg("iterations") = defaults.iterations, py::arg("restarts") = defaults.restarts,
+      py::arg("patches") = defaults.patches.patches, py::arg("smoothness") = defaults.refine.smoothness,
+      py::arg("split_merge") = defaults.refine.splitMergeCandidates, py::arg("context") = defaults.refine.contextWeight,
+      py::arg("cache") = defaultDescriptorCacheDir(), py::arg("gt") = py::none(), py::arg("out") = py::none(),
+      py::arg("render") = false, py::arg("report") = false, py::arg("obj") = false, py::arg("threads") = 0,
+      "Co-segments `meshes` into k parts, like `coseg run`; each keyword is the flag of the same name "
+      "(split_merge is --split-merge; cache=None is --no-cache). `meshes` is a list of paths (mesh files, "
+      "folders, @lists) and (V, F) pairs. Returns (labels, report): per shape an int32 array of one label per "
+      "input face, in input order; report is what coseg.json holds, as a dict. With out=, the files of "
+      "`coseg run -o` are written too. The GIL is released while it works; Ctrl-C stops it between steps.");
+  m.def("evaluate", &evaluatePy, py::arg("labels"), py::arg("truth"), py::arg("areas"), py::kw_only(),
+        py::arg("meshes") = py::none(), py::arg("names") = py::none(),
+        "Scores per-shape labelings against ground truth, as `coseg eval --json`: labels, truth and areas are "
+        "lists with one 1-D array per shape, one entry per face (truth < 0: unlabeled). The cut discrepancy "
+        "needs the geometry: pass meshes= (paths or (V, F) pairs), else it is None. Returns the same dict.");
+}
