@@ -196,21 +196,48 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"coseg: unsupervised co-segmentation of a family of 3D shapes (Meng et al. 2013)"};
-  app.require_subcommand(1);
-  // Global options may come before or after the subcommand.
+/// The global options: they may come before or after the subcommand.
+void addGlobalOptions(CLI::App& app, int& threads, Chatter& chatter) {
   app.fallthrough();
-  int threads = 0;
-  Chatter chatter;
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   auto* quiet = app.add_flag("-q,--quiet", chatter.quiet, "errors and warnings only: no progress, no summary");
   app.add_flag("-v,--verbose", chatter.verbose, "also each mesh read, each restart and iteration, seconds per stage")
       ->excludes(quiet);
   app.set_version_flag("--version", std::string("coseg ") + version() + " (commit " + gitCommit() + ")",
                        "print the version and the commit, and exit");
+}
+
+/// One line on stderr for what stopped a subcommand, and its exit code.
+int reportFailure(const std::exception_ptr& failure) {
+  try {
+    std::rethrow_exception(failure);
+  } catch (const Cancelled&) {
+    // Nothing was written: the outputs are written after the last step.
+    std::cerr << "coseg: interrupted by " << (gSignal == SIGTERM ? "SIGTERM" : "SIGINT") << "; nothing written\n";
+    return 128 + (gSignal != 0 ? static_cast<int>(gSignal) : SIGINT);
+  } catch (const coseg::Error& e) {
+    std::cerr << "coseg: " << e.what() << "\n";
+    return static_cast<int>(exitCodeFor(e));
+  } catch (const std::bad_alloc& e) {
+    std::cerr << "coseg: not enough memory (" << e.what() << ")\n";
+    return static_cast<int>(ExitCode::OutOfMemory);
+  } catch (const std::exception& e) {
+    std::cerr << "coseg: error: " << e.what() << "\n";
+    return static_cast<int>(exitCodeFor(e));
+  } catch (...) {
+    std::cerr << "coseg: error: an unknown exception\n";
+    return static_cast<int>(ExitCode::BadInput);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"coseg: unsupervised co-segmentation of a family of 3D shapes (Meng et al. 2013)"};
+  app.require_subcommand(1);
+  int threads = 0;
+  Chatter chatter;
+  addGlobalOptions(app, threads, chatter);
 
   // coseg demo
   std::string demoOut = "coseg-demo", demoKind = "goblet";
@@ -357,19 +384,8 @@ int main(int argc, char** argv) {
       std::cout << benchTableMean(results, withPaper) << std::endl;
       return 0;
     }
-  } catch (const Cancelled&) {
-    // Nothing was written: the outputs are written after the last step.
-    std::cerr << "coseg: interrupted by " << (gSignal == SIGTERM ? "SIGTERM" : "SIGINT") << "; nothing written\n";
-    return 128 + (gSignal != 0 ? static_cast<int>(gSignal) : SIGINT);
-  } catch (const coseg::Error& e) {
-    std::cerr << "coseg: " << e.what() << "\n";
-    return static_cast<int>(exitCodeFor(e));
-  } catch (const std::bad_alloc& e) {
-    std::cerr << "coseg: not enough memory (" << e.what() << ")\n";
-    return static_cast<int>(ExitCode::OutOfMemory);
-  } catch (const std::exception& e) {
-    std::cerr << "coseg: error: " << e.what() << "\n";
-    return static_cast<int>(exitCodeFor(e));
+  } catch (...) {
+    return reportFailure(std::current_exception());
   }
   return 0;
 }
