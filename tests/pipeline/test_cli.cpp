@@ -376,7 +376,9 @@ TEST_F(Cli, ProgressIsABarOnATerminalAndLinesOtherwise) {
   // script(1) gives the run a pseudo-terminal.
   const std::string cmd = std::string(COSEG_BINARY_DIR) + "/coseg run " + (dir / "family").string() +
                           " -k 3 --restarts 1 -o " + (dir / "tty").string();
-  const int rc = std::system(("script -qec " + shellQuote(cmd) + " /dev/null >" + (dir / "tty.txt").string()).c_str());
+  // stdin from /dev/null: with none at all, script(1) runs nothing.
+  const int rc =
+      std::system(("script -qec " + shellQuote(cmd) + " /dev/null </dev/null >" + (dir / "tty.txt").string()).c_str());
   ASSERT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 0) << slurp(dir / "tty.txt");
   const std::string screen = slurp(dir / "tty.txt");
   EXPECT_NE(screen.find("\rshapes       [........................]    0/4   "), std::string::npos) << screen;
