@@ -108,6 +108,46 @@ TEST(Labels, LabeledPlyHasOneColourPerLabel) {
   EXPECT_EQ(static_cast<unsigned char>(s[s.size() - 1]), c[2]);
 }
 
+TEST(Labels, LabeledObjGivesEachTriangleItsPartsMaterial) {
+  const fs::path dir = coseg::testing::tempDir("obj");
+  // A quad (input face 0, two triangles) and a triangle (input face 1).
+  writeText(dir / "in.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nf 1 2 3 4\nf 2 5 3\n");
+  const Mesh m = loadMesh((dir / "in.obj").string());
+  ASSERT_EQ(m.triangleCount(), 3);
+  writeLabeledObj((dir / "parts.obj").string(), m, (Eigen::VectorXi(2) << 4, -1).finished());
+  // The geometry reads back as the same triangles.
+  const Mesh back = loadMesh((dir / "parts.obj").string());
+  EXPECT_EQ(back.V, m.V);
+  EXPECT_EQ(back.F, m.F);
+  // Materials: which one each face line is under, and each one's colour.
+  std::ifstream obj(dir / "parts.obj");
+  std::vector<std::string> faceMaterial;
+  std::string line, current, mtllib;
+  while (std::getline(obj, line)) {
+    if (line.rfind("mtllib ", 0) == 0) mtllib = line.substr(7);
+    if (line.rfind("usemtl ", 0) == 0) current = line.substr(7);
+    if (line.rfind("f ", 0) == 0) faceMaterial.push_back(current);
+  }
+  EXPECT_EQ(mtllib, "parts.mtl");
+  EXPECT_EQ(faceMaterial, (std::vector<std::string>{"part4", "part4", "unlabeled"}));
+  std::ifstream mtl(dir / "parts.mtl");
+  std::map<std::string, std::array<double, 3>> kd;
+  for (std::string name; std::getline(mtl, line);) {
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "newmtl") words >> name;
+    if (key == "Kd") words >> kd[name][0] >> kd[name][1] >> kd[name][2];
+  }
+  ASSERT_EQ(kd.size(), 2u) << "one material per label present";
+  for (const auto& [name, label] : std::vector<std::pair<std::string, int>>{{"part4", 4}, {"unlabeled", -1}})
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(kd[name][c] * 255, labelColor(label)[c], 1e-9) << name;
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 3) << "in.obj, parts.obj, parts.mtl and no temporary file";
+  EXPECT_THROW(writeLabeledObj((dir / "x.obj").string(), m, Eigen::VectorXi::Zero(3)), InvalidInput);
+}
+
 TEST(Labels, HumanSegmentationsInNumericOrderAndErrorsNameTheFile) {
   const fs::path dir = coseg::testing::tempDir("human_segs");
   fs::create_directories(dir / "7");
@@ -156,42 +196,4 @@ TEST(Labels, ConnectedPiecesSplitDisconnectedLabelsOfInputFaces) {
   EXPECT_EQ(connectedPieces(m, g, (Eigen::VectorXi(5) << 3, 3, -1, -1, 3).finished()),
             (Eigen::VectorXi(5) << 0, 0, 1, 1, 2).finished());
   EXPECT_THROW(connectedPieces(m, g, Eigen::VectorXi::Zero(4)), InvalidInput);
-TEST(Labels, LabeledObjGivesEachTriangleItsPartsMaterial) {
-  const fs::path dir = coseg::testing::tempDir("obj");
-  // A quad (input face 0, two triangles) and a triangle (input face 1).
-  writeText(dir / "in.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nf 1 2 3 4\nf 2 5 3\n");
-  const Mesh m = loadMesh((dir / "in.obj").string());
-  ASSERT_EQ(m.triangleCount(), 3);
-  writeLabeledObj((dir / "parts.obj").string(), m, (Eigen::VectorXi(2) << 4, -1).finished());
-  // The geometry reads back as the same triangles.
-  const Mesh back = loadMesh((dir / "parts.obj").string());
-  EXPECT_EQ(back.V, m.V);
-  EXPECT_EQ(back.F, m.F);
-  // Materials: which one each face line is under, and each one's colour.
-  std::ifstream obj(dir / "parts.obj");
-  std::vector<std::string> faceMaterial;
-  std::string line, current, mtllib;
-  while (std::getline(obj, line)) {
-    if (line.rfind("mtllib ", 0) == 0) mtllib = line.substr(7);
-    if (line.rfind("usemtl ", 0) == 0) current = line.substr(7);
-    if (line.rfind("f ", 0) == 0) faceMaterial.push_back(current);
-  }
-  EXPECT_EQ(mtllib, "parts.mtl");
-  EXPECT_EQ(faceMaterial, (std::vector<std::string>{"part4", "part4", "unlabeled"}));
-  std::ifstream mtl(dir / "parts.mtl");
-  std::map<std::string, std::array<double, 3>> kd;
-  for (std::string name; std::getline(mtl, line);) {
-    std::istringstream words(line);
-    std::string key;
-    words >> key;
-    if (key == "newmtl") words >> name;
-    if (key == "Kd") words >> kd[name][0] >> kd[name][1] >> kd[name][2];
-  }
-  ASSERT_EQ(kd.size(), 2u) << "one material per label present";
-  for (const auto& [name, label] : std::vector<std::pair<std::string, int>>{{"part4", 4}, {"unlabeled", -1}})
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(kd[name][c] * 255, labelColor(label)[c], 1e-9) << name;
-  int files = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++files;
-  EXPECT_EQ(files, 3) << "in.obj, parts.obj, parts.mtl and no temporary file";
-  EXPECT_THROW(writeLabeledObj((dir / "x.obj").string(), m, Eigen::VectorXi::Zero(3)), InvalidInput);
 }

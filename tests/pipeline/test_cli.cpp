@@ -264,68 +264,6 @@ TEST_F(Cli, EvalReportsAMissingPredictionAsAnError) {
   EXPECT_NE(r.out.find("no prediction"), std::string::npos) << r.out;
 }
 
-// --human on eval and bench: the human measures are reported; a missing or
-// wrong-length human segmentation is refused with one line naming the file,
-// a non-zero exit, and nothing on stdout or in the JSON file.
-TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
-  // Each goblet's truth is its one human segmentation, and its prediction.
-  std::vector<std::string> stems;
-  for (int i = 0; i < 4; ++i) stems.push_back("goblet_0" + std::to_string(i));
-  fs::create_directories(dir / "pred");
-  for (const std::string& stem : stems) {
-    const coseg::Mesh mesh = coseg::loadMesh((dir / "family" / (stem + ".off")).string());
-    const Eigen::VectorXi truth =
-        coseg::readLabels((dir / "family" / (stem + "_labels.txt")).string(), coseg::LabelFormat::Labeled,
-                          mesh.inputFaceCount)
-            .label;
-    fs::create_directories(dir / "human" / stem);
-    coseg::writeSeg((dir / "human" / stem / (stem + "_0.seg")).string(), truth);
-    coseg::writeSeg((dir / "pred" / (stem + ".seg")).string(), truth);
-  }
-  const std::string evalArgs = "eval --gt " + (dir / "family").string() + " --pred " + (dir / "pred").string() +
-                               " --human " + (dir / "human").string() + " --json";
-  Result r = runCoseg(evalArgs, dir);
-  ASSERT_EQ(r.status, 0) << r.err;
-  const nlohmann::json scored = nlohmann::json::parse(r.out.substr(r.out.rfind("\n{") + 1));
-  EXPECT_EQ(scored["human_segmentations"], 4);
-  EXPECT_EQ(scored["shapes"][0]["human_segmentations"], 1);
-  for (const char* key : {"human_rand_index_error", "human_rand_index_error_area", "human_rand_index_error_labels",
-                          "human_cut_discrepancy", "human_hamming", "human_hamming_rm", "human_hamming_rf",
-                          "human_gce", "human_lce"})
-    EXPECT_TRUE(scored[key].is_number()) << key;
-  // The labels as they are against themselves: no error.
-  EXPECT_EQ(scored["human_rand_index_error_labels"], 0.0);
-
-  const std::string benchArgs = "-q bench " + dir.string() + " --categories family --iterations 1 --human " +
-                                (dir / "human").string() + " --json " + (dir / "bench.jsonl").string();
-  r = runCoseg(benchArgs, dir);
-  ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("hRI%"), std::string::npos) << r.out;
-  const nlohmann::json line = nlohmann::json::parse(slurp(dir / "bench.jsonl"));
-  EXPECT_EQ(line["human_segmentations"], 4);
-  EXPECT_TRUE(line["human_rand_index_error"].is_number()) << line;
-  EXPECT_TRUE(line["human_cut_discrepancy"].is_number()) << line;
-
-  const auto expectRefused = [&](const std::string& file) {
-    fs::remove(dir / "bench.jsonl");
-    for (const std::string& args : {evalArgs, benchArgs}) {
-      const Result refused = runCoseg(args, dir);
-      EXPECT_NE(refused.status, 0) << args;
-      EXPECT_EQ(lines(refused.err), 1) << refused.err;
-      EXPECT_NE(refused.err.find(file), std::string::npos) << refused.err;
-      EXPECT_EQ(refused.out, "") << args;
-    }
-    EXPECT_FALSE(fs::exists(dir / "bench.jsonl")) << "a refused bench writes no JSON";
-  };
-  // Wrong length: one label short.
-  const fs::path bad = dir / "human" / "goblet_02" / "goblet_02_0.seg";
-  std::string text = slurp(bad);
-  text.erase(text.rfind('\n', text.size() - 2) + 1);
-  writeText(bad, text);
-  expectRefused(bad.string() + ": has ");
-  // Missing: goblet_02's folder is empty.
-  fs::remove(bad);
-  expectRefused((dir / "human" / "goblet_02" / "goblet_02_<n>.seg").string());
 namespace {
 
 std::string shellQuote(const std::string& s) { return "'" + s + "'"; }
@@ -588,4 +526,68 @@ TEST_F(Cli, GltfInputGivesTheLabelsOfTheSameMeshInOff) {
     EXPECT_FALSE(slurp(dir / "from-glb" / seg).empty()) << seg;
     EXPECT_EQ(slurp(dir / "from-glb" / seg), slurp(dir / "from-off" / seg)) << seg;
   }
+}
+
+// --human on eval and bench: the human measures are reported; a missing or
+// wrong-length human segmentation is refused with one line naming the file,
+// a non-zero exit, and nothing on stdout or in the JSON file.
+TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
+  // Each goblet's truth is its one human segmentation, and its prediction.
+  std::vector<std::string> stems;
+  for (int i = 0; i < 4; ++i) stems.push_back("goblet_0" + std::to_string(i));
+  fs::create_directories(dir / "pred");
+  for (const std::string& stem : stems) {
+    const coseg::Mesh mesh = coseg::loadMesh((dir / "family" / (stem + ".off")).string());
+    const Eigen::VectorXi truth =
+        coseg::readLabels((dir / "family" / (stem + "_labels.txt")).string(), coseg::LabelFormat::Labeled,
+                          mesh.inputFaceCount)
+            .label;
+    fs::create_directories(dir / "human" / stem);
+    coseg::writeSeg((dir / "human" / stem / (stem + "_0.seg")).string(), truth);
+    coseg::writeSeg((dir / "pred" / (stem + ".seg")).string(), truth);
+  }
+  const std::string evalArgs = "eval --gt " + (dir / "family").string() + " --pred " + (dir / "pred").string() +
+                               " --human " + (dir / "human").string() + " --json";
+  Result r = runCoseg(evalArgs, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json scored = nlohmann::json::parse(r.out.substr(r.out.rfind("\n{") + 1));
+  EXPECT_EQ(scored["human_segmentations"], 4);
+  EXPECT_EQ(scored["shapes"][0]["human_segmentations"], 1);
+  for (const char* key : {"human_rand_index_error", "human_rand_index_error_area", "human_rand_index_error_labels",
+                          "human_cut_discrepancy", "human_hamming", "human_hamming_rm", "human_hamming_rf",
+                          "human_gce", "human_lce"})
+    EXPECT_TRUE(scored[key].is_number()) << key;
+  // The labels as they are against themselves: no error.
+  EXPECT_EQ(scored["human_rand_index_error_labels"], 0.0);
+
+  const std::string benchArgs = "-q bench " + dir.string() + " --categories family --iterations 1 --human " +
+                                (dir / "human").string() + " --json " + (dir / "bench.jsonl").string();
+  r = runCoseg(benchArgs, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("hRI%"), std::string::npos) << r.out;
+  const nlohmann::json line = nlohmann::json::parse(slurp(dir / "bench.jsonl"));
+  EXPECT_EQ(line["human_segmentations"], 4);
+  EXPECT_TRUE(line["human_rand_index_error"].is_number()) << line;
+  EXPECT_TRUE(line["human_cut_discrepancy"].is_number()) << line;
+
+  const auto expectRefused = [&](const std::string& file) {
+    fs::remove(dir / "bench.jsonl");
+    for (const std::string& args : {evalArgs, benchArgs}) {
+      const Result refused = runCoseg(args, dir);
+      EXPECT_NE(refused.status, 0) << args;
+      EXPECT_EQ(lines(refused.err), 1) << refused.err;
+      EXPECT_NE(refused.err.find(file), std::string::npos) << refused.err;
+      EXPECT_EQ(refused.out, "") << args;
+    }
+    EXPECT_FALSE(fs::exists(dir / "bench.jsonl")) << "a refused bench writes no JSON";
+  };
+  // Wrong length: one label short.
+  const fs::path bad = dir / "human" / "goblet_02" / "goblet_02_0.seg";
+  std::string text = slurp(bad);
+  text.erase(text.rfind('\n', text.size() - 2) + 1);
+  writeText(bad, text);
+  expectRefused(bad.string() + ": has ");
+  // Missing: goblet_02's folder is empty.
+  fs::remove(bad);
+  expectRefused((dir / "human" / "goblet_02" / "goblet_02_<n>.seg").string());
 }
