@@ -8,9 +8,11 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -104,6 +106,39 @@ nlohmann::json optionsJson(const RunOptions& o, int threads) {
   return j;
 }
 
+/// --seed: a plain non-negative decimal integer that fits 64 bits. CLI11
+/// alone would wrap "-1" and an overflowing value to 2^64-1 (and read a
+/// leading 0 as octal), so the text is checked and rewritten in canonical
+/// decimal before CLI11 converts it.
+CLI::Validator seedText() {
+  return CLI::Validator(
+      [](std::string& text) {
+        uint64_t value = 0;
+        const char* end = text.data() + text.size();
+        const bool digits = !text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+        const auto [at, ec] = std::from_chars(text.data(), end, value);
+        if (!digits || ec != std::errc() || at != end)
+          return "Value " + text + " is not an integer in [0, 18446744073709551615]";
+        text = std::to_string(value);
+        return std::string();
+      },
+      "UINT64");
+}
+
+/// A finite floating-point value in [lo, hi]: CLI::Range lets nan through.
+CLI::Validator finiteIn(double lo, double hi, const std::string& description) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) {
+        double value = 0;
+        if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value) || value < lo || value > hi)
+          return hi == std::numeric_limits<double>::max()
+                     ? fmt::format("Value {} is not a finite number >= {}", text, lo)
+                     : fmt::format("Value {} is not a finite number in [{}, {}]", text, lo, hi);
+        return std::string();
+      },
+      description);
+}
+
 void addMethodOptions(CLI::App* cmd, RunOptions& o) {
   // Applied as soon as it is parsed, so that the other flags, set after
   // parsing, override the preset wherever they stand on the line.
@@ -112,7 +147,7 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
          "method defaults: default (coseg's) or paper (the published method as written; docs/cli.md)")
       ->check(CLI::IsMember({"default", "paper"}))
       ->trigger_on_parse();
-  cmd->add_option("--seed", o.seed, "seed of every randomized step")->capture_default_str();
+  cmd->add_option("--seed", o.seed, "seed of every randomized step")->capture_default_str()->transform(seedText());
   cmd->add_option("--iterations", o.iterations, "maximum refinement iterations (0: initial co-segmentation only)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100));
@@ -121,7 +156,9 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   cmd->add_option("--patches", o.patches.patches, "primitive patches per shape")->capture_default_str()->check(CLI::Range(2, 1000));
-  cmd->add_option("--smoothness", o.refine.smoothness, "weight omega of the smoothness term (Eq. 5)")->capture_default_str();
+  cmd->add_option("--smoothness", o.refine.smoothness, "weight omega of the smoothness term (Eq. 5)")
+      ->capture_default_str()
+      ->check(finiteIn(0.0, std::numeric_limits<double>::max(), "FLOAT >= 0"));
   cmd->add_option("--split-merge", o.refine.splitMergeCandidates,
                   "split-and-merge moves tried per round once the iterations settle (0: the paper's iteration alone)")
       ->capture_default_str()
@@ -129,7 +166,7 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
   cmd->add_option("--context", o.refine.contextWeight,
                   "weight of the label context in the last refinement pass (0: off)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 100.0));
+      ->check(finiteIn(0.0, 100.0, "FLOAT in [0 - 100]"));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }
@@ -203,7 +240,8 @@ void printRunDetails(const CoSegmentation& result) {
 
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
            int threads, const OutputOptions& outputs, const Chatter& chatter) {
-  // Check every input before any heavy work.
+  // Check the output folder and every input before any heavy work.
+  checkOutputFolder(out);
   RunInputs shapes;
   for (const std::string& input : inputs) addMeshFiles(shapes, input);
   checkRunInputs(shapes);
@@ -291,7 +329,7 @@ int main(int argc, char** argv) {
   demo->add_option("-o,--out", demoOut, "output folder")->capture_default_str();
   demo->add_option("--kind", demoKind, "goblet, table or animal")->capture_default_str();
   demo->add_option("-n,--shapes", demoShapes, "number of shapes")->capture_default_str()->check(CLI::Range(1, 1000));
-  demo->add_option("--seed", demoSeed, "seed")->capture_default_str();
+  demo->add_option("--seed", demoSeed, "seed")->capture_default_str()->transform(seedText());
   demo->footer("Example:\n  coseg demo --kind animal -n 10 -o family/");
 
   // coseg run
@@ -362,7 +400,8 @@ int main(int argc, char** argv) {
   bench->add_option("--categories", benchOptions.categories, "comma-separated categories")->delimiter(',');
   bench->add_option("--json", benchJson, "write JSON Lines, one object per category");
   bench->add_option("--paper", benchOptions.paperCsv, "the paper's Table 1 as CSV");
-  bench->add_option("--shapes", benchOptions.maxShapes, "use only the first N shapes of each category");
+  bench->add_option("--shapes", benchOptions.maxShapes, "use only the first N shapes of each category (0: all)")
+      ->check(CLI::Range(0, 1000000));
   bench->add_option("--label-scheme", benchOptions.labelScheme,
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
   bench->add_option("--human", benchOptions.humanDir,
@@ -373,6 +412,10 @@ int main(int argc, char** argv) {
              "  coseg <subcommand> --help\n\nExit codes (every subcommand): 0 ok, 1 bad input, 2 usage, 3 I/O, "
              "4 not enough memory, 5 solver failure, 130 / 143 interrupted (SIGINT / SIGTERM)");
 
+  // A refused command line is one line on stderr naming the flag.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("coseg: ") + e.what() + " (coseg --help)\n";
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

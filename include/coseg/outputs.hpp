@@ -32,6 +32,13 @@ struct OutputOptions {
 nlohmann::json runReportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
                              const CoSegmentation& result, const nlohmann::json& runOptions);
 
+/// Checks, without writing anything, that `outDir` can take the outputs of a
+/// run: it is a writable folder, or it does not exist yet and its nearest
+/// existing parent is a writable folder. `coseg run` calls it before any
+/// heavy work.
+/// \throw IoError naming `outDir` otherwise.
+void checkOutputFolder(const std::string& outDir);
+
 /// Writes the outputs of a run into `outDir` (created if needed). Every file
 /// is written to a temporary name and renamed into place.
 /// `runOptions` is stored as given in coseg.json ("options").

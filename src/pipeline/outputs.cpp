@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "coseg/outputs.hpp"
 
+#include <unistd.h>
+
 #include <tbb/parallel_for.h>
 
 #include <cmath>
@@ -76,6 +78,32 @@ nlohmann::json runReportJson(const std::vector<std::string>& names, const std::v
                   {"refine", result.seconds.refine},   {"total", result.seconds.total}};
   j["peak_rss_mib"] = peakRssMib();
   return j;
+}
+
+void checkOutputFolder(const std::string& outDir) {
+  if (outDir.empty()) throw IoError("the output folder is an empty path");
+  std::error_code ec;
+  const fs::path dir = fs::absolute(fs::path(outDir), ec);
+  if (ec) throw IoError(outDir + ": cannot resolve the output folder (" + ec.message() + ")");
+  const auto status = fs::status(dir, ec);
+  if (fs::exists(status)) {
+    if (!fs::is_directory(status)) throw IoError(outDir + ": the output folder exists and is not a folder");
+    if (::access(dir.c_str(), W_OK | X_OK) != 0) throw IoError(outDir + ": the output folder is not writable");
+    return;
+  }
+  // Not there yet: the nearest existing parent must be a writable folder.
+  for (fs::path parent = dir.parent_path();; parent = parent.parent_path()) {
+    const auto ps = fs::status(parent, ec);
+    if (fs::exists(ps)) {
+      if (!fs::is_directory(ps))
+        throw IoError(outDir + ": cannot create the output folder (" + parent.string() + " is not a folder)");
+      if (::access(parent.c_str(), W_OK | X_OK) != 0)
+        throw IoError(outDir + ": cannot create the output folder (" + parent.string() + " is not writable)");
+      return;
+    }
+    if (parent == parent.parent_path()) break;
+  }
+  throw IoError(outDir + ": cannot create the output folder");
 }
 
 nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,

@@ -3,6 +3,7 @@
 // stderr naming the file, a non-zero exit, and no half-written output; the
 // same inputs and seed give identical labels at 1 and 2 threads.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdlib>
@@ -243,6 +244,90 @@ TEST_F(Cli, RestartsAreRecordedAndChecked) {
   r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --restarts 0 -o " + (dir / "bad").string(), dir);
   EXPECT_NE(r.status, 0);
   EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
+// Every numeric flag is checked as the command line is parsed: a bad value
+// is refused with the usage exit code, one line on stderr naming the flag,
+// and nothing written.
+TEST_F(Cli, EveryNumericFlagIsCheckedAtParseTime) {
+  const std::string family = (dir / "family").string();
+  const fs::path bad = dir / "bad";
+  const std::string runArgs = "run " + family + " -k 3 --no-cache -o " + bad.string() + " ";
+  const std::string benchArgs = "bench " + dir.string() + " --categories family --no-cache --json " + bad.string() + " ";
+  const std::string demoArgs = "demo -o " + bad.string() + " ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {runArgs + "--smoothness nan", "--smoothness"},
+      {runArgs + "--smoothness inf", "--smoothness"},
+      {runArgs + "--smoothness -1", "--smoothness"},
+      {runArgs + "--seed -1", "--seed"},
+      {runArgs + "--seed 18446744073709551616", "--seed"},
+      {runArgs + "--seed 1.5", "--seed"},
+      {runArgs + "--seed 0x10", "--seed"},
+      {runArgs + "--iterations nan", "--iterations"},
+      {runArgs + "--iterations -1", "--iterations"},
+      {runArgs + "--restarts inf", "--restarts"},
+      {runArgs + "--patches nan", "--patches"},
+      {runArgs + "--split-merge nan", "--split-merge"},
+      {runArgs + "--context nan", "--context"},
+      {runArgs + "--context inf", "--context"},
+      {"run " + family + " -k nan -o " + bad.string(), "--clusters"},
+      {"--threads nan " + runArgs, "--threads"},
+      {"--threads -1 " + runArgs, "--threads"},
+      {benchArgs + "--shapes -1", "--shapes"},
+      {benchArgs + "--shapes nan", "--shapes"},
+      {benchArgs + "--seed -1", "--seed"},
+      {benchArgs + "--smoothness nan", "--smoothness"},
+      {demoArgs + "-n nan", "--shapes"},
+      {demoArgs + "-n 0", "--shapes"},
+      {demoArgs + "--seed -1", "--seed"},
+      {demoArgs + "--seed 18446744073709551616", "--seed"},
+  };
+  for (const auto& [args, flag] : cases) {
+    const Result r = runCoseg(args, dir);
+    EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(flag), std::string::npos) << args << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << args << ": " << r.out;
+    EXPECT_FALSE(fs::exists(bad)) << args;
+  }
+  // The whole range of --seed is taken, in plain decimal.
+  Result r = runCoseg("run --no-cache --seed 18446744073709551615 --smoothness 0 --print-defaults", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["seed"].get<uint64_t>(), 18446744073709551615ULL) << r.out;
+  r = runCoseg("run --no-cache --seed 010 --print-defaults", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["seed"].get<uint64_t>(), 10u) << "decimal, not octal: " << r.out;
+}
+
+// An output folder that cannot be made is refused before the meshes are read.
+TEST_F(Cli, OutputFolderIsCheckedBeforeAnyWork) {
+  const std::string family = (dir / "family").string();
+  writeText(dir / "somefile", "a regular file");
+  for (const fs::path& out : {dir / "somefile" / "out", dir / "somefile" / "a" / "b", dir / "somefile"}) {
+    // The inputs are bad too: the folder is checked first.
+    const Result r = runCoseg("-q run " + (dir / "nothing-here").string() + " " + family + " -k 3 -o " + out.string(), dir);
+    EXPECT_EQ(r.status, 3) << out << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(out.string() + ":"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("nothing-here"), std::string::npos) << "the folder is checked before the inputs: " << r.err;
+  }
+  EXPECT_TRUE(fs::is_regular_file(dir / "somefile"));
+  if (::geteuid() != 0) {
+    fs::create_directories(dir / "locked");
+    fs::permissions(dir / "locked", fs::perms::owner_read | fs::perms::owner_exec);
+    for (const fs::path& out : {dir / "locked", dir / "locked" / "out"}) {
+      const Result r = runCoseg("-q run " + family + " -k 3 -o " + out.string(), dir);
+      EXPECT_EQ(r.status, 3) << out << ": " << r.err;
+      EXPECT_NE(r.err.find(out.string() + ":"), std::string::npos) << r.err;
+    }
+    fs::permissions(dir / "locked", fs::perms::owner_all);
+    EXPECT_FALSE(fs::exists(dir / "locked" / "out"));
+  }
+  // A folder a few levels down that does not exist yet is made.
+  const fs::path deep = dir / "new" / "deeper" / "out";
+  const Result r = runCoseg("-q run " + family + " -k 3 --iterations 0 --restarts 1 -o " + deep.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(deep / "coseg.json"));
 }
 
 TEST_F(Cli, SameLabelsAtOneAndTwoThreads) {
