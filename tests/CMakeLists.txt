@@ -51,6 +51,9 @@ add_test(NAME smoke_bench COMMAND ${PROJECT_SOURCE_DIR}/scripts/smoke-bench.sh $
 set_tests_properties(smoke_bench PROPERTIES FIXTURES_REQUIRED psb SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
 # The Python module under pytest (tests/python), with Debian's python3.
+# pytest makes its --basetemp but not that folder's parent, which no other
+# test may have made yet on a fresh build: it is made here.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test-tmp)
 if(COSEG_BUILD_PYTHON)
   add_test(NAME python_module
            COMMAND ${COSEG_PYTHON} -m pytest -q -p no:cacheprovider --basetemp=${PROJECT_BINARY_DIR}/test-tmp/pytest
