@@ -238,6 +238,27 @@ void printRunDetails(const CoSegmentation& result) {
                            s.graph, s.descriptors, s.patches, s.initial, s.refine, s.total);
 }
 
+/// One warning line per mesh with defects that loading kept or repaired
+/// (docs/mesh.md, "Defects"), quiet or not.
+void warnOfDefects(const std::vector<Mesh>& meshes) {
+  for (const Mesh& m : meshes) {
+    const std::string line = describeDefects(m.defects);
+    if (!line.empty()) std::cerr << "coseg: warning: " << m.source << ": " << line << "\n";
+  }
+}
+
+/// A descriptor cache that cannot be written is left out, with a warning,
+/// before the heavy work.
+void checkCacheFolder(std::string& cache) {
+  if (cache.empty()) return;
+  try {
+    checkOutputFolder(cache);
+  } catch (const IoError& e) {
+    std::cerr << "coseg: warning: the descriptor cache is not usable (" << e.what() << "); going on without it\n";
+    cache.clear();
+  }
+}
+
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
            int threads, const OutputOptions& outputs, const Chatter& chatter) {
   // Check the output folder and every input before any heavy work.
@@ -245,6 +266,8 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   RunInputs shapes;
   for (const std::string& input : inputs) addMeshFiles(shapes, input);
   checkRunInputs(shapes);
+  warnOfDefects(shapes.meshes);
+  checkCacheFolder(o.descriptorCache);
   if (chatter.verbose)
     for (const Mesh& m : shapes.meshes)
       std::cerr << fmt::format("coseg: {}: {} faces, {} triangles, {} vertices\n", m.source, m.inputFaceCount,
@@ -254,7 +277,7 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   Progress progress(chatter.quiet);
   catchInterrupts();
   const CoSegmentation result = coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel);
-  writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), outputs);
+  writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), outputs, &gCancel);
   if (chatter.verbose) printRunDetails(result);
   if (!chatter.quiet) {
     std::cout << fmt::format("coseg run: {} shapes, k = {}, {} iterations, {:.1f} s", meshes.size(), o.clusters,
@@ -439,6 +462,7 @@ int main(int argc, char** argv) {
     }
     if (*describe) {
       const Mesh mesh = loadMesh(describeMesh);
+      warnOfDefects({mesh});
       const DualGraph graph = buildDualGraph(mesh);
       const FaceDescriptors d = computeDescriptors(mesh, graph, describeOptions);
       writeDescriptors(describeOut, d, descriptorOptionsText(describeOptions));

@@ -55,7 +55,11 @@ Mesh meshFromArrays(const py::handle& Vobj, const py::handle& Fobj, const std::s
                            ", but there are " + std::to_string(v.shape(0)) + " vertices");
       faces(i, c) = static_cast<int>(index);
     }
-  return makeMesh(vertices, faces, where);
+  // Arrays get what a file gets: unreferenced vertices out, the unit frame.
+  Mesh mesh = makeMesh(vertices, faces, where);
+  mesh.defects.largestFace = 3;
+  cleanMesh(mesh);
+  return mesh;
 }
 
 MeshItem meshItem(const py::handle& obj, const std::string& where) {
@@ -74,8 +78,9 @@ py::tuple meshArrays(const Mesh& mesh) {
   py::array_t<int32_t> F({static_cast<py::ssize_t>(mesh.F.rows()), py::ssize_t{3}});
   auto v = V.mutable_unchecked<2>();
   auto f = F.mutable_unchecked<2>();
-  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
-    for (int c = 0; c < 3; ++c) v(i, c) = mesh.V(i, c);
+  const Eigen::MatrixXd P = filePositions(mesh);  // in the file's units
+  for (Eigen::Index i = 0; i < P.rows(); ++i)
+    for (int c = 0; c < 3; ++c) v(i, c) = P(i, c);
   for (Eigen::Index i = 0; i < mesh.F.rows(); ++i)
     for (int c = 0; c < 3; ++c) f(i, c) = mesh.F(i, c);
   return py::make_tuple(V, F);

@@ -108,7 +108,7 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
     nlohmann::json optionsJson = runOptionsJson(options);
     optionsJson["threads"] = a.threads;
     report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson,
-                                   OutputOptions{a.render, a.report, a.obj})
+                                   OutputOptions{a.render, a.report, a.obj}, cancel)
                  : runReportJson(inputs.names, inputs.meshes, result, optionsJson);
     for (size_t i = 0; i < inputs.meshes.size(); ++i) labels.push_back(toInputFaces(inputs.meshes[i], result.labels[i]));
   });
@@ -184,7 +184,8 @@ PYBIND11_MODULE(coseg, m) {
 
   m.def("load_mesh", &loadMeshPy, py::arg("path"),
         "Reads a mesh file (OFF, OBJ, PLY, STL, glTF/GLB) and returns (V, F): V float64 #V x 3, F int32 #F x 3 "
-        "(polygons fan-triangulated, coincident vertices merged). Raises OSError naming the file.");
+        "(polygons fan-triangulated, coincident vertices merged, unreferenced vertices removed), in the file's "
+        "units. Raises OSError naming the file.");
   m.def("descriptors", &descriptorsPy, py::arg("V"), py::arg("F"),
         "Per-face descriptors of the mesh (V #V x 3, F #F x 3 triangles) with the default options, as "
         "`coseg describe` computes them: returns (values float64 #F x d, names: d column names).");

@@ -12,12 +12,34 @@
 /// Loading merges exactly coincident vertices (so that adjacency is found on
 /// "triangle soup" files such as STL) and keeps degenerate and duplicate faces
 /// in place: they take part in every output but carry zero area / no
-/// adjacency where that would break the geometry.
+/// adjacency where that would break the geometry. It removes unreferenced
+/// vertices and moves the mesh into a unit frame (centred, largest half
+/// extent 1) before any geometry, so that no result depends on the file's
+/// units; the frame is kept, and meshes are written in the file's units.
+/// What it found is in `Mesh::defects` (docs/mesh.md, "Defects").
 #include <Eigen/Core>
 #include <string>
 #include <vector>
 
 namespace coseg {
+
+/// What loading found in a mesh: repaired (unreferenced vertices) or kept
+/// and processed as they are (everything else). docs/mesh.md, "Defects".
+struct MeshDefects {
+  int unreferencedVertices = 0;  ///< vertices no face uses: removed
+  int degenerateFaces = 0;       ///< zero-area triangles (repeated corner or sliver)
+  int duplicateFaces = 0;        ///< triangles on the same 3 vertices as an earlier one
+  int nonManifoldEdges = 0;      ///< edges of more than 2 triangles
+  int nonManifoldVertices = 0;   ///< vertices whose triangles form more than one fan
+  int boundaryEdges = 0;         ///< edges of 1 triangle (open boundaries)
+  int components = 0;            ///< edge-connected pieces
+  int largestFace = 0;           ///< corners of the largest input face
+};
+
+/// The defects worth a warning, as one line ("" when there are none): every
+/// count above but the largest face, which is named from 1,000 corners on,
+/// and the components, named when there are more than one.
+std::string describeDefects(const MeshDefects& defects);
 
 struct Mesh {
   /// #V x 3 vertex positions.
@@ -30,6 +52,13 @@ struct Mesh {
   int inputFaceCount = 0;
   /// Where the mesh came from (a path, or a generated name); used in messages.
   std::string source;
+  /// The frame V is in: a position of the file is `V.row(i) * unit + origin`
+  /// (`filePositions`). Loaded meshes are in the unit frame (`cleanMesh`);
+  /// a mesh built from arrays keeps unit 1 and origin 0.
+  Eigen::RowVector3d origin = Eigen::RowVector3d::Zero();
+  double unit = 1;
+  /// What loading found (all zero for a mesh built from arrays).
+  MeshDefects defects;
 
   int triangleCount() const { return static_cast<int>(F.rows()); }
   int vertexCount() const { return static_cast<int>(V.rows()); }
@@ -53,7 +82,8 @@ struct LoadOptions {
 Mesh loadMesh(const std::string& path, const LoadOptions& options = {});
 
 /// Builds a mesh from plain arrays (each row of F one triangle), validating
-/// indices and coordinates. `source` names it in error messages.
+/// indices and coordinates; V stays as given (call `cleanMesh` to treat the
+/// arrays as `loadMesh` treats a file). `source` names it in error messages.
 /// \throw InvalidInput on out-of-range indices, non-finite coordinates or no faces.
 Mesh makeMesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const std::string& source = "<memory>");
 
@@ -74,6 +104,16 @@ Eigen::VectorXi toInputFaces(const Mesh& mesh, const Eigen::VectorXi& triangleLa
 
 /// Maps a per-input-face labeling to the triangles. \pre labels.size() == inputFaceCount.
 Eigen::VectorXi toTriangles(const Mesh& mesh, const Eigen::VectorXi& inputFaceLabels);
+
+/// The vertex positions in the file's units: V * unit + origin.
+Eigen::MatrixXd filePositions(const Mesh& mesh);
+
+/// What `loadMesh` and `makeMesh` do after parsing: removes unreferenced
+/// vertices, moves V into the unit frame (centre of the bounding box at 0,
+/// largest half extent 1; a mesh of one point keeps unit 1) and counts the
+/// defects, in O(T log T). `largestFace` is the caller's to set.
+/// \throw InvalidInput if no vertex is referenced.
+void cleanMesh(Mesh& mesh);
 
 /// Per-triangle areas (#T).
 Eigen::VectorXd triangleAreas(const Mesh& mesh);

@@ -39,15 +39,21 @@ nlohmann::json runReportJson(const std::vector<std::string>& names, const std::v
 /// \throw IoError naming `outDir` otherwise.
 void checkOutputFolder(const std::string& outDir);
 
-/// Writes the outputs of a run into `outDir` (created if needed). Every file
-/// is written to a temporary name and renamed into place.
-/// `runOptions` is stored as given in coseg.json ("options").
+/// Writes the outputs of a run into `outDir`, whole or not at all: every file
+/// goes into a staging folder beside it (`.<name>.coseg-staging-<pid>`),
+/// which is moved into place only when all are written. The outputs of an
+/// earlier run in `outDir` (the files its coseg.json lists) are replaced as
+/// a whole; other files there are left alone. coseg.json lists the files
+/// ("files") and arrives last. `runOptions` is stored as given ("options").
 /// \return what coseg.json holds: runReportJson plus the files written
-///         ("contact_sheet", "report").
-/// \throw IoError if the folder or a file cannot be written.
+///         ("files", "contact_sheet", "report").
+/// \throw IoError if the folder or a file cannot be written; Cancelled when
+///        `cancel` is set. Either way the staging folder is removed and
+///        `outDir` is as it was.
 nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
                                const std::vector<Mesh>& meshes, const CoSegmentation& result,
-                               const nlohmann::json& runOptions, const OutputOptions& options = {});
+                               const nlohmann::json& runOptions, const OutputOptions& options = {},
+                               const CancelFlag* cancel = nullptr);
 
 /// Peak resident memory of this process in MiB (VmHWM), and a reset of that
 /// peak where the kernel allows it (so each benchmark category gets its own).

@@ -219,7 +219,9 @@ GeodesicSamples farthestPointSamples(const HeatGeodesics& geodesics, const DualG
       if (c < 0 || want[c] <= r || !(dual.area[f] > 0)) continue;
       const double score =
           r == 0 ? (dual.centroid.row(f).transpose() - compCentroid[c]).squaredNorm() : nearest[f];
-      if (score > best[c]) {
+      // Near-ties (within a relative 1e-9) go to the lowest face index, so
+      // that rounding (a mesh in other units, say) does not move a sample.
+      if (score > best[c] * (1 + 1e-9)) {
         best[c] = score;
         pick[c] = f;
       }

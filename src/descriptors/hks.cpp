@@ -167,6 +167,10 @@ NonConstantPairs denseNonConstant(const UnitAreaOperators& u, Index count, const
     throw SolverError("mesh '" + mesh.source + "': dense Laplace-Beltrami eigensolver failed");
   const Index skip = u.componentArea.size();
   count = std::min<Index>(count, A.rows() - skip);
+  // Whole eigenspaces only, as lanczosNonConstant keeps them.
+  const VectorXd& all = es.eigenvalues();
+  const double last = count > 0 ? all[skip + count - 1] : 0;
+  while (count > 0 && skip + count < all.size() && all[skip + count] <= last * (1 + 1e-6)) ++count;
   NonConstantPairs out;
   out.values = es.eigenvalues().segment(skip, count);
   out.vectors = invSqrtMass.asDiagonal() * es.eigenvectors().middleCols(skip, count);
@@ -251,16 +255,22 @@ NonConstantPairs lanczosNonConstant(const UnitAreaOperators& u, Index count, con
     const double tau = above < k ? 0.5 * (last + pairs.values[above]) : last * (1 + 1e-6);
     const Index foundBelow = std::min<Index>(above, k);
     const Index below = eigenvaluesBelow(u, tau);
-    const Index missing = below < 0 ? 0 : below - components - foundBelow;
+    // At most 3 x count pairs in all: an eigenvalue of huge multiplicity
+    // (thousands of faces on one edge) would otherwise cost quadratic time.
+    const Index missing = std::min<Index>(below < 0 ? 0 : below - components - foundBelow, 3 * count - k);
     if (missing <= 0) break;
     op.setFound(pairs.vectors);
     const NonConstantPairs more =
         runLanczos(op, u, std::min<Index>(missing + 2, (rank - k) / 2), rank - k, mesh);
     pairs = sortedByValue(pairs, more);
   }
-  if (pairs.values.size() > count) {
-    pairs.values.conservativeResize(count);
-    pairs.vectors.conservativeResize(Eigen::NoChange, count);
+  // Whole eigenspaces only: the signature sums phi^2 over each, which does
+  // not depend on the basis the solver happened to find.
+  Index keep = std::min<Index>(count, pairs.values.size());
+  while (keep > 0 && keep < pairs.values.size() && pairs.values[keep] <= pairs.values[count - 1] * (1 + 1e-6)) ++keep;
+  if (pairs.values.size() > keep) {
+    pairs.values.conservativeResize(keep);
+    pairs.vectors.conservativeResize(Eigen::NoChange, keep);
   }
   return pairs;
 }

@@ -6,24 +6,14 @@
 #include <cmath>
 #include <numeric>
 
+#include "mesh/union_find.hpp"
+
 namespace coseg {
-namespace {
 
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
+using detail::UnionFind;
 
-}  // namespace
+// The most triangles around one edge that are all linked pairwise.
+constexpr size_t kAllPairs = 8;
 
 DualGraph buildDualGraph(const Mesh& mesh) {
   const int nt = mesh.triangleCount();
@@ -73,9 +63,12 @@ DualGraph buildDualGraph(const Mesh& mesh) {
     while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
     const double length = (mesh.V.row(he[i].lo) - mesh.V.row(he[i].hi)).norm();
     // Every pair of triangles on this edge (more than one pair only at
-    // non-manifold edges).
+    // non-manifold edges). Around an edge of more than kAllPairs triangles,
+    // each is linked to the next in index order instead, so that the cost
+    // stays linear in the triangles around it.
+    const bool allPairs = j - i <= kAllPairs;
     for (size_t x = i; x < j; ++x)
-      for (size_t y = x + 1; y < j; ++y) {
+      for (size_t y = x + 1; y < (allPairs ? j : std::min(j, x + 2)); ++y) {
         const int a = he[x].tri, b = he[y].tri;
         if (a == b) continue;
         uf.unite(a, b);

@@ -295,8 +295,9 @@ void writeLabeledObj(const std::string& path, const Mesh& mesh, const Eigen::Vec
   }
   std::string obj = "# coseg: " + std::to_string(mesh.triangleCount()) + " triangles, materials by part\nmtllib " +
                     mtlName + "\n";
-  for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
-    obj += "v " + shortestDouble(mesh.V(v, 0)) + " " + shortestDouble(mesh.V(v, 1)) + " " + shortestDouble(mesh.V(v, 2)) + "\n";
+  const Eigen::MatrixXd P = filePositions(mesh);  // in the file's units
+  for (Eigen::Index v = 0; v < P.rows(); ++v)
+    obj += "v " + shortestDouble(P(v, 0)) + " " + shortestDouble(P(v, 1)) + " " + shortestDouble(P(v, 2)) + "\n";
   int current = 0;
   for (Eigen::Index t = 0; t < mesh.F.rows(); ++t) {
     const int l = inputFaceLabels[mesh.inputFace[t]];

@@ -129,6 +129,15 @@ void requireText(const std::string& text, const std::string& path, const char* f
 }
 
 // ---------------------------------------------------------------- OFF
+// A declared count that the file's size cannot hold is refused before
+// anything is allocated for it.
+void requireRoom(const std::string& path, const char* format, double needBytes, size_t haveBytes,
+                 const std::string& declared) {
+  if (needBytes > static_cast<double>(haveBytes) + 1)
+    throw IoError(path + ": the " + format + " header declares " + declared + ", more than its " +
+                  std::to_string(haveBytes) + " bytes can hold (truncated or corrupt file)");
+}
+
 Polygons readOff(const std::string& text, const std::string& path) {
   requireText(text, path, "OFF");
   TextCursor cur(text, path);
@@ -152,6 +161,8 @@ Polygons readOff(const std::string& text, const std::string& path) {
     cur.fail("expected the counts 'vertices faces edges'");
   if (nv < 0 || nf < 0) cur.fail("negative vertex or face count");
   if (nv > 200000000 || nf > 200000000) cur.fail("implausible vertex or face count");
+  // A vertex line holds at least "0 0 0\n", a face line "3 0 1 2\n".
+  requireRoom(path, "OFF", nv * 6 + nf * 8, text.size(), std::to_string(nv) + " vertices and " + std::to_string(nf) + " faces");
   Polygons p;
   p.xyz.reserve(3 * nv);
   for (long long i = 0; i < nv; ++i) {
@@ -259,6 +270,20 @@ struct PlyElement {
   std::vector<PlyProperty> props;
 };
 
+// The fewest bytes the declared elements take: in binary, every scalar and
+// every list's count; in ASCII, a digit and a separator per value.
+void requirePlyRoom(const std::vector<PlyElement>& elements, bool ascii, size_t available, const std::string& path) {
+  double need = 0;
+  std::string counts;
+  for (const auto& e : elements) {
+    double each = 0;
+    for (const auto& pr : e.props) each += ascii ? 2 : plySize(pr.isList ? pr.countType : pr.type);
+    need += each * static_cast<double>(e.count);
+    counts += (counts.empty() ? "" : " and ") + std::to_string(e.count) + " '" + e.name + "'";
+  }
+  requireRoom(path, "PLY", need, available, counts + " elements");
+}
+
 class BinaryReader {
  public:
   BinaryReader(const std::string& data, size_t pos, bool bigEndian, const std::string& path)
@@ -339,6 +364,7 @@ Polygons readPly(const std::string& text, const std::string& path) {
   long long nv = -1;
   for (const auto& e : elements) if (e.name == "vertex") nv = e.count;
   if (nv < 0) throw IoError(path + ": PLY has no vertex element");
+  requirePlyRoom(elements, ascii, text.size() - dataStart, path);
 
   // Reading is the same for both encodings but for where values come from.
   std::unique_ptr<BinaryReader> bin;
@@ -538,6 +564,8 @@ Mesh triangulate(const Polygons& p, const std::string& path, const LoadOptions& 
     }
   }
   m.inputFaceCount = p.faces();
+  for (int f = 0; f < p.faces(); ++f) m.defects.largestFace = std::max(m.defects.largestFace, p.start[f + 1] - p.start[f]);
+  cleanMesh(m);
   return m;
 }
 
@@ -592,10 +620,9 @@ void saveMesh(const Mesh& mesh, const std::string& path, MeshFormat format,
     throw InvalidInput(path + ": " + std::to_string(colors->rows()) + " face colours for " +
                        std::to_string(mesh.F.rows()) + " triangles");
   std::string out;
-  const Eigen::Index nv = mesh.V.rows(), nf = mesh.F.rows();
-  auto vtx = [&](Eigen::Index i) {
-    return fmtDouble(mesh.V(i, 0)) + " " + fmtDouble(mesh.V(i, 1)) + " " + fmtDouble(mesh.V(i, 2));
-  };
+  const Eigen::MatrixXd P = filePositions(mesh);  // written in the file's units
+  const Eigen::Index nv = P.rows(), nf = mesh.F.rows();
+  auto vtx = [&](Eigen::Index i) { return fmtDouble(P(i, 0)) + " " + fmtDouble(P(i, 1)) + " " + fmtDouble(P(i, 2)); };
   switch (format) {
     case MeshFormat::Off:
       out = "OFF\n" + std::to_string(nv) + " " + std::to_string(nf) + " 0\n";
@@ -621,7 +648,7 @@ void saveMesh(const Mesh& mesh, const std::string& path, MeshFormat format,
         static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "binary PLY writer assumes little endian");
         out.reserve(out.size() + nv * 12 + nf * 16);
         for (Eigen::Index i = 0; i < nv; ++i)
-          for (int c = 0; c < 3; ++c) putBinary<float>(out, static_cast<float>(mesh.V(i, c)));
+          for (int c = 0; c < 3; ++c) putBinary<float>(out, static_cast<float>(P(i, c)));
         for (Eigen::Index f = 0; f < nf; ++f) {
           putBinary<uint8_t>(out, 3);
           for (int c = 0; c < 3; ++c) putBinary<int32_t>(out, mesh.F(f, c));
@@ -650,13 +677,14 @@ void saveMesh(const Mesh& mesh, const std::string& path, MeshFormat format,
         out = "solid coseg\n";
       }
       for (Eigen::Index f = 0; f < nf; ++f) {
+        // The unit frame is a uniform scale and a shift: the same normal.
         Eigen::Vector3d p0 = mesh.V.row(mesh.F(f, 0)), p1 = mesh.V.row(mesh.F(f, 1)), p2 = mesh.V.row(mesh.F(f, 2));
         Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
         if (n.norm() > 0) n.normalize();
         if (bin) {
           for (int c = 0; c < 3; ++c) putBinary<float>(out, static_cast<float>(n[c]));
           for (int k = 0; k < 3; ++k)
-            for (int c = 0; c < 3; ++c) putBinary<float>(out, static_cast<float>(mesh.V(mesh.F(f, k), c)));
+            for (int c = 0; c < 3; ++c) putBinary<float>(out, static_cast<float>(P(mesh.F(f, k), c)));
           putBinary<uint16_t>(out, 0);
         } else {
           out += "facet normal " + fmtDouble(n[0]) + " " + fmtDouble(n[1]) + " " + fmtDouble(n[2]) + "\n outer loop\n";

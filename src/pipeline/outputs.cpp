@@ -5,6 +5,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -50,12 +51,14 @@ nlohmann::json runReportJson(const std::vector<std::string>& names, const std::v
       if (l >= static_cast<int>(labelArea.size())) labelArea.resize(l + 1, 0.0);
       if (l >= 0) labelArea[l] += area[t];
     }
+    for (double& a : labelArea) a *= meshes[i].unit * meshes[i].unit;  // in the file's units
     j["shapes"].push_back({{"name", names[i]},
                            {"source", meshes[i].source},
                            {"faces", meshes[i].inputFaceCount},
                            {"triangles", meshes[i].triangleCount()},
                            {"patches", i < static_cast<int>(result.patchCounts.size()) ? result.patchCounts[i] : 0},
-                           {"label_area", labelArea}});
+                           {"label_area", labelArea},
+                           {"defects", describeDefects(meshes[i].defects)}});
   }
   const std::vector<double> shares = clusterAreaShares(meshes, result.labels, k);
   const std::vector<int> vanished = vanishedClusters(shares);
@@ -106,32 +109,34 @@ void checkOutputFolder(const std::string& outDir) {
   throw IoError(outDir + ": cannot create the output folder");
 }
 
-nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
-                               const std::vector<Mesh>& meshes, const CoSegmentation& result,
-                               const nlohmann::json& runOptions, const OutputOptions& options) {
-  std::error_code ec;
-  fs::create_directories(outDir, ec);
-  if (ec || !fs::is_directory(outDir)) throw IoError(outDir + ": cannot create the output folder");
+namespace {
+
+// Writes every output of the run into `dir` (an empty folder) and returns
+// coseg.json's contents, without writing coseg.json.
+nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
+                             const CoSegmentation& result, const nlohmann::json& runOptions,
+                             const OutputOptions& options, const CancelFlag* cancel) {
   const int n = static_cast<int>(meshes.size());
   const int k = runOptions.value("clusters", 0);
-  std::vector<Eigen::VectorXi> faceLabels(n);
   tbb::parallel_for(0, n, [&](int i) {
-    faceLabels[i] = toInputFaces(meshes[i], result.labels[i]);
-    writeSeg((fs::path(outDir) / (names[i] + ".seg")).string(), faceLabels[i]);
-    writeLabeledPly((fs::path(outDir) / (names[i] + ".ply")).string(), meshes[i], faceLabels[i]);
-    if (options.obj) writeLabeledObj((fs::path(outDir) / (names[i] + ".obj")).string(), meshes[i], faceLabels[i]);
+    throwIfCancelled(cancel);
+    const Eigen::VectorXi faceLabels = toInputFaces(meshes[i], result.labels[i]);
+    writeSeg((dir / (names[i] + ".seg")).string(), faceLabels);
+    writeLabeledPly((dir / (names[i] + ".ply")).string(), meshes[i], faceLabels);
+    if (options.obj) writeLabeledObj((dir / (names[i] + ".obj")).string(), meshes[i], faceLabels);
   });
   nlohmann::json j = runReportJson(names, meshes, result, runOptions);
-
   if (options.render || options.report) {
     std::vector<Image> tiles(n);
     tbb::parallel_for(0, n, [&](int i) {
+      throwIfCancelled(cancel);
       tiles[i] = renderLabeledMesh(meshes[i], result.labels[i], RenderOptions{});
-      writePng(tiles[i], (fs::path(outDir) / (names[i] + ".png")).string());
+      writePng(tiles[i], (dir / (names[i] + ".png")).string());
     });
-    writePng(contactSheet(tiles, names, k), (fs::path(outDir) / "contact-sheet.png").string());
+    writePng(contactSheet(tiles, names, k), (dir / "contact-sheet.png").string());
     j["contact_sheet"] = "contact-sheet.png";
   }
+  throwIfCancelled(cancel);
   if (options.report) {
     ReportData data;
     data.title = "coseg: " + std::to_string(n) + " shapes, k = " + std::to_string(k);
@@ -140,11 +145,109 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
     for (const auto& it : result.iterations) data.iterations.push_back(ReportIteration{it.energy, it.changedArea, it.accuracy});
     data.contactSheetFile = "contact-sheet.png";
     data.options = runOptions;
-    writeReport(data, outDir);
+    writeReport(data, dir.string());
     j["report"] = "report.html";
   }
-  writeFileAtomically((fs::path(outDir) / "coseg.json").string(), j.dump(2) + "\n");
   return j;
+}
+
+// The files an earlier run wrote into `dir`: coseg.json's "files", or for a
+// coseg.json without them, the files its shapes' names give.
+std::vector<std::string> previousRunFiles(const fs::path& dir) {
+  std::vector<std::string> files;
+  std::error_code ec;
+  if (!fs::is_regular_file(dir / "coseg.json", ec)) return files;
+  try {
+    std::ifstream in(dir / "coseg.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    if (j.contains("files")) return j.at("files").get<std::vector<std::string>>();
+    for (const auto& shape : j.at("shapes"))
+      for (const char* ext : {".seg", ".ply", ".obj", ".mtl", ".png"}) files.push_back(shape.at("name").get<std::string>() + ext);
+    files.insert(files.end(), {"contact-sheet.png", "report.html", "coseg.json"});
+  } catch (const std::exception&) {
+    files = {"coseg.json"};  // unreadable: only coseg.json is surely ours
+  }
+  return files;
+}
+
+// Only plain names: a "files" entry never reaches outside the folder.
+bool plainName(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos;
+}
+
+// Moves the staged run into `target`, replacing the outputs of an earlier
+// run there as a whole. A folder that holds nothing else is swapped with
+// the staging folder; otherwise the old files go, coseg.json first, and the
+// new ones come in, coseg.json last.
+void publishRun(const fs::path& staging, const fs::path& target, const std::vector<std::string>& files) {
+  std::error_code ec;
+  if (!fs::exists(target, ec)) {
+    fs::create_directories(target.parent_path(), ec);
+    fs::rename(staging, target, ec);
+    if (ec) throw IoError(target.string() + ": cannot move the outputs into place (" + ec.message() + ")");
+    return;
+  }
+  std::vector<std::string> previous = previousRunFiles(target);
+  std::vector<std::string> others;
+  for (const auto& entry : fs::directory_iterator(target, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (std::find(previous.begin(), previous.end(), name) == previous.end()) others.push_back(name);
+  }
+  if (others.empty()) {
+    const fs::path old = staging.string() + "-old";
+    fs::rename(target, old, ec);
+    if (!ec) fs::rename(staging, target, ec);
+    if (ec) throw IoError(target.string() + ": cannot move the outputs into place (" + ec.message() + ")");
+    fs::remove_all(old, ec);
+    return;
+  }
+  fs::remove(target / "coseg.json", ec);
+  for (const std::string& name : previous)
+    if (plainName(name)) fs::remove(target / name, ec);
+  for (const std::string& name : files) {
+    if (name == "coseg.json") continue;
+    fs::rename(staging / name, target / name, ec);
+    if (ec) throw IoError((target / name).string() + ": cannot move into place (" + ec.message() + ")");
+  }
+  fs::rename(staging / "coseg.json", target / "coseg.json", ec);
+  if (ec) throw IoError((target / "coseg.json").string() + ": cannot move into place (" + ec.message() + ")");
+  fs::remove_all(staging, ec);
+}
+
+}  // namespace
+
+nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
+                               const std::vector<Mesh>& meshes, const CoSegmentation& result,
+                               const nlohmann::json& runOptions, const OutputOptions& options,
+                               const CancelFlag* cancel) {
+  checkOutputFolder(outDir);
+  std::error_code ec;
+  const fs::path target = fs::absolute(fs::path(outDir)).lexically_normal();
+  const fs::path folder = target.has_filename() ? target : target.parent_path();
+  const std::string stagingName = "." + folder.filename().string() + ".coseg-staging-" + std::to_string(::getpid());
+  // Beside the output folder; inside it when its parent cannot be written.
+  fs::path staging = folder.parent_path() / stagingName;
+  fs::remove_all(staging, ec);
+  if (!fs::create_directories(staging, ec)) {
+    staging = folder / stagingName;
+    fs::remove_all(staging, ec);
+    fs::create_directories(staging, ec);
+  }
+  if (ec || !fs::is_directory(staging)) throw IoError(outDir + ": cannot create the staging folder " + staging.string());
+  try {
+    nlohmann::json j = writeRunFiles(staging, names, meshes, result, runOptions, options, cancel);
+    std::vector<std::string> files{"coseg.json"};
+    for (const auto& entry : fs::directory_iterator(staging)) files.push_back(entry.path().filename().string());
+    std::sort(files.begin(), files.end());
+    j["files"] = files;
+    writeFileAtomically((staging / "coseg.json").string(), j.dump(2) + "\n");
+    throwIfCancelled(cancel);
+    publishRun(staging, folder, files);
+    return j;
+  } catch (...) {
+    fs::remove_all(staging, ec);
+    throw;
+  }
 }
 
 }  // namespace coseg

@@ -140,9 +140,9 @@ std::string defaultDescriptorCacheDir() {
 std::string descriptorOptionsText(const DescriptorOptions& o) {
   // Every field that changes the values; the cache key hashes this text, so a
   // new option must be added here (and the version bumped when a descriptor's
-  // algorithm changes).
+  // algorithm changes; v3: meshes are in the unit frame, mesh.hpp).
   std::ostringstream s;
-  s << std::setprecision(17) << "v2";
+  s << std::setprecision(17) << "v3";
   s << " sdf.cone=" << o.sdf.coneAngleDegrees << " sdf.rays=" << o.sdf.rayCount << " sdf.outlier=" << o.sdf.outlierDeviations
     << " sdf.invAngle=" << o.sdf.inverseAngleWeights << " sdf.tnear=" << o.sdf.relativeTnear
     << " sdf.smooth=" << o.sdf.smoothingIterations << " sdf.smoothSigma=" << o.sdf.smoothingRangeSigma
@@ -183,7 +183,12 @@ FaceDescriptors cachedDescriptors(const Mesh& mesh, const DualGraph& graph, cons
   }
   FaceDescriptors d = computeDescriptors(mesh, graph, options);
   fs::create_directories(cacheDir, ec);
-  writeDescriptors(file.string(), d, optionsText);
+  try {
+    writeDescriptors(file.string(), d, optionsText);
+  } catch (const IoError&) {
+    // A cache that cannot be written is skipped (coseg run warns of it
+    // before the heavy work): the run goes on without it.
+  }
   return d;
 }
 

@@ -107,7 +107,8 @@ TEST(LaplacianSpectrum, ConstantsOfEveryComponentAreExact) {
   const Mesh two = shapes::combine(shapes::icosphere(3), shapes::icosphere(3, 2.0), Eigen::Vector3d(5, 0, 0));
   const LaplacianSpectrum s = laplacianSpectrum(two, 10);
   ASSERT_EQ(s.components, 2);
-  ASSERT_EQ(s.values.size(), 12);
+  // 10 non-constant pairs, and the rest of the last one's eigenspace.
+  ASSERT_GE(s.values.size(), 12);
   EXPECT_EQ(s.values[0], 0.0);
   EXPECT_EQ(s.values[1], 0.0);
   EXPECT_GT(s.values[2], 1.0);

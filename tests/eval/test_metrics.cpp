@@ -417,9 +417,8 @@ TEST(InputFaceAreas, SumsTheTrianglesOfEachPolygon) {
   const Mesh m = loadMesh(path);
   const Eigen::VectorXd a = inputFaceAreas(m);
   ASSERT_EQ(a.size(), 3);
-  EXPECT_NEAR(a[0], 1.0, 1e-15);
-  EXPECT_NEAR(a[1], 1.0, 1e-15);
-  EXPECT_NEAR(a[2], 1.0, 1e-15);
+  // In the unit frame: the file's areas times 1 / unit^2.
+  for (int f = 0; f < 3; ++f) EXPECT_NEAR(a[f] * m.unit * m.unit, 1.0, 1e-14) << f;
 }
 
 // --- The set -----------------------------------------------------------------

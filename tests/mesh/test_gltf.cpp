@@ -54,7 +54,9 @@ Eigen::AlignedBox3d bounds(const Mesh& m, int first, int count) {
   return box;
 }
 
-void expectTwoCubes(const Mesh& m) {
+void expectTwoCubes(const Mesh& loaded) {
+  Mesh m = loaded;  // in the file's units
+  m.V = filePositions(loaded);
   ASSERT_EQ(m.triangleCount(), 24) << "two cubes of the default scene, not the third of scene 0";
   EXPECT_EQ(m.inputFaceCount, 24);
   EXPECT_EQ(m.vertexCount(), 16);
@@ -96,8 +98,9 @@ TEST(Gltf, StripsAndFansBecomeTrianglesFacingTheSameWay) {
   const Mesh m = loadMesh((dir / "square.glb").string());
   ASSERT_EQ(m.triangleCount(), 4) << "2 from the strip, 2 from the fan, none from the points";
   double area = 0;
+  const Eigen::MatrixXd P = filePositions(m);
   for (int t = 0; t < 4; ++t) {
-    const Eigen::Vector3d a = m.V.row(m.F(t, 0)), b = m.V.row(m.F(t, 1)), c = m.V.row(m.F(t, 2));
+    const Eigen::Vector3d a = P.row(m.F(t, 0)), b = P.row(m.F(t, 1)), c = P.row(m.F(t, 2));
     const Eigen::Vector3d n = (b - a).cross(c - a);
     EXPECT_GT(n.z(), 0) << "triangle " << t << " faces -z";
     area += n.norm() / 2;

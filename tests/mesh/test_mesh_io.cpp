@@ -61,7 +61,7 @@ TEST_P(RoundTrip, KeepsGeometryAndFaceOrder) {
   ASSERT_EQ(back.vertexCount(), 8);
   for (int t = 0; t < 12; ++t)
     for (int c = 0; c < 3; ++c)
-      EXPECT_NEAR((back.V.row(back.F(t, c)) - cube.V.row(cube.F(t, c))).norm(), 0.0, 1e-6) << "triangle " << t;
+      EXPECT_NEAR((filePositions(back).row(back.F(t, c)) - cube.V.row(cube.F(t, c))).norm(), 0.0, 1e-6) << "triangle " << t;
 }
 
 INSTANTIATE_TEST_SUITE_P(AllFormats, RoundTrip,

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/cli_run.hpp"
 #include "common/gltf_files.hpp"
 #include "common/test_data.hpp"
 #include "coseg/labels.hpp"
@@ -22,26 +23,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int status;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-Result runCoseg(const std::string& args, const fs::path& dir) {
-  const std::string cmd = std::string(COSEG_BINARY_DIR) + "/coseg " + args + " >" + (dir / "stdout").string() +
-                          " 2>" + (dir / "stderr").string();
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(dir / "stdout"), slurp(dir / "stderr")};
-}
-
-void writeText(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+using Result = coseg::testing::CliResult;
+using coseg::testing::runCoseg;
+using coseg::testing::slurp;
+using coseg::testing::writeText;
 
 // How many times `what` occurs in `s`.
 int occurrences(const std::string& s, const std::string& what) {
@@ -50,11 +35,7 @@ int occurrences(const std::string& s, const std::string& what) {
   return n;
 }
 
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+int lines(const std::string& s) { return coseg::testing::lineCount(s); }
 
 }  // namespace
 
@@ -422,15 +403,13 @@ TEST_F(Cli, ExitCodesFollowOneTableForEverySubcommand) {
   writeText(dir / "blocker", "a file where the output folder should go");
   r = runCoseg("-q run " + family + " -k 3 --iterations 0 --restarts 1 -o " + (dir / "blocker").string(), dir);
   EXPECT_EQ(r.status, 3) << r.err;
-  // 4: a mesh whose header asks for more memory than the process may have.
+  // A header that asks for more than the file holds is refused before any
+  // allocation (3), rather than running out of memory (4: exitCodeFor,
+  // tests/mesh/test_errors.cpp).
   writeText(dir / "huge.off", "OFF\n150000000 1 0\n0 0 0\n");
   r = runCoseg("describe " + (dir / "huge.off").string() + " -o x.desc", dir);
-  EXPECT_EQ(r.status, 3) << "with memory enough it is only truncated: " << r.err;
-  const std::string limited = "ulimit -v 1000000; " + std::string(COSEG_BINARY_DIR) + "/coseg describe " +
-                              (dir / "huge.off").string() + " -o x.desc 2>" + (dir / "stderr").string();
-  const int rc = std::system(("sh -c " + shellQuote(limited)).c_str());
-  EXPECT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 4) << slurp(dir / "stderr");
-  EXPECT_NE(slurp(dir / "stderr").find("coseg: not enough memory"), std::string::npos) << slurp(dir / "stderr");
+  EXPECT_EQ(r.status, 3) << r.err;
+  EXPECT_NE(r.err.find("huge.off: the OFF header declares 150000000 vertices"), std::string::npos) << r.err;
 }
 
 TEST_F(Cli, VersionNamesTheReleaseAndTheCommit) {

@@ -230,6 +230,9 @@ TEST(RunOutputs, CosegJsonNamesTheClustersThatVanished) {
   nlohmann::json record = runReportJson({"a", "b"}, meshes, r, nlohmann::json{{"clusters", 4}}), file = j;
   record.erase("peak_rss_mib");
   file.erase("peak_rss_mib");
+  file.erase("files");  // only writing names the files
+  EXPECT_EQ(j.at("files").get<std::vector<std::string>>(),
+            (std::vector<std::string>{"a.ply", "a.seg", "b.ply", "b.seg", "coseg.json"}));
   EXPECT_EQ(record, file);
   EXPECT_EQ(j.at("clusters_used").get<int>(), 2);
   EXPECT_EQ(j.at("vanished_clusters").get<std::vector<int>>(), (std::vector<int>{1, 3}));

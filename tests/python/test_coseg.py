@@ -21,6 +21,15 @@ def read_seg(path):
     return np.array([int(line) for line in pathlib.Path(path).read_text().split()], dtype=np.int32)
 
 
+def read_off(path):
+    """The exact numbers of a triangle OFF file, as (V, F) arrays."""
+    lines = pathlib.Path(path).read_text().split("\n")
+    nv, nf = (int(t) for t in lines[1].split()[:2])
+    V = np.array([[float(t) for t in line.split()] for line in lines[2:2 + nv]])
+    F = np.array([[int(t) for t in line.split()[1:4]] for line in lines[2 + nv:2 + nv + nf]], dtype=np.int32)
+    return V, F
+
+
 def seg_text(labels):
     return "".join(f"{int(label)}\n" for label in labels)
 
@@ -41,7 +50,7 @@ def test_labels_equal_coseg_run_byte_for_byte(cli_run, family_meshes):
         theirs = (cli_run / (pathlib.Path(path).stem + ".seg")).read_text()
         assert seg_text(mine) == theirs, path
     written = json.loads((cli_run / "coseg.json").read_text())
-    assert set(report) == set(written)
+    assert set(report) | {"files"} == set(written)  # the files are named only where written
     for key in ("options", "shapes", "cluster_share", "clusters_used", "vanished_clusters", "iterations",
                 "restarts", "chosen_restart"):
         assert report[key] == written[key], key
@@ -50,7 +59,7 @@ def test_labels_equal_coseg_run_byte_for_byte(cli_run, family_meshes):
 def test_arrays_in_give_the_labels_of_the_files(family_meshes):
     # The demo meshes are triangles, so one label per row of F is one per face.
     from_files, _ = coseg.cosegment(family_meshes, 3, cache=None, restarts=1)
-    arrays = [coseg.load_mesh(path) for path in family_meshes]
+    arrays = [read_off(path) for path in family_meshes]
     from_arrays, report = coseg.cosegment(arrays, 3, cache=None, restarts=1)
     for a, b in zip(from_files, from_arrays):
         np.testing.assert_array_equal(a, b)
@@ -98,7 +107,8 @@ def test_load_mesh_and_descriptors_match_coseg_describe(coseg_exe, family_meshes
     assert names == [column.split(":")[0] for column in lines[3].split(",")]
     theirs = np.array([[float(x) for x in row.split(",")] for row in lines[4:]])
     assert values.shape == (F.shape[0], len(names))
-    np.testing.assert_array_equal(values, theirs)
+    # The arrays are in the file's units, moved into the unit frame again.
+    np.testing.assert_allclose(values, theirs, rtol=1e-9, atol=1e-12)
     # A quad is split into two triangles; its area is the sum of theirs.
     (tmp_path / "quad.obj").write_text("v 0 0 0\nv 2 0 0\nv 2 1 0\nv 0 1 0\nf 1 2 3 4\n")
     V, F = coseg.load_mesh(tmp_path / "quad.obj")

@@ -217,7 +217,8 @@ TEST_P(SyntheticKindTest, WrittenFilesReadBackIdentically) {
   for (const LabeledMesh& m : family) {
     SCOPED_TRACE(m.name);
     const Mesh loaded = loadMesh((dir / "family" / (m.name + ".off")).string());
-    EXPECT_EQ(loaded.V, m.mesh.V);
+    // Read back in the unit frame; in the file's units, the same to rounding.
+    EXPECT_LE((filePositions(loaded) - m.mesh.V).cwiseAbs().maxCoeff(), 1e-12 * m.mesh.V.cwiseAbs().maxCoeff());
     EXPECT_EQ(loaded.F, m.mesh.F);
     const std::string labelsPath = (dir / "family" / (m.name + "_labels.txt")).string();
     EXPECT_EQ(detectLabelFormat(labelsPath), LabelFormat::Labeled);
