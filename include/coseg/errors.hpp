@@ -5,6 +5,7 @@
 /// The small exception hierarchy of the library. Every message names the file
 /// or element concerned and what is wrong, on one line, so that the command
 /// line tool can print it as is.
+#include <atomic>
 #include <stdexcept>
 #include <string>
 
@@ -41,6 +42,13 @@ class Cancelled : public Error {
  public:
   Cancelled() : Error("interrupted") {}
 };
+
+/// Set (by a signal handler, say) to stop a run: the stages read it between
+/// steps and then throw Cancelled. Null: the run cannot be stopped.
+using CancelFlag = std::atomic<bool>;
+
+/// \throw Cancelled when `cancel` is set.
+void throwIfCancelled(const CancelFlag* cancel);
 
 /// The exit status of the `coseg` tool for each kind of failure: one table
 /// for every subcommand (docs/cli.md, "Exit codes").

@@ -105,20 +105,19 @@ using ProgressCallback = std::function<void(const std::string& stage, int done, 
 /// against ground truth; used to record accuracy per iteration.
 using SetScorer = std::function<double(const std::vector<Eigen::VectorXi>&)>;
 
-/// A flag another thread or a signal handler sets to stop a run. The entry
-/// points below that take one read it between steps (between shapes,
+/// A run's stop flag (CancelFlag, errors.hpp) is read between steps:
 /// between the stages of a shape, between the initial co-segmentation and
-/// the refinement, and between restarts) and then throw Cancelled; a step
-/// under way (one shape's descriptors, one refinement) runs to its end.
-/// Null: the run cannot be stopped.
-using CancelFlag = std::atomic<bool>;
-
-/// \throw Cancelled when `cancel` is set.
-void throwIfCancelled(const CancelFlag* cancel);
+/// the refinement, between restarts, and in the refinement between
+/// iterations and shapes; a step under way (one shape's descriptors, one
+/// shape's graph cut) runs to its end.
 
 /// What the per-shape stages compute for one mesh: its dual graph, per-face
 /// descriptors and primitive patches.
 struct PreparedShape {
+  /// In the set frame: the mesh's unit frame scaled by its unit over the
+  /// set's largest, so that shapes keep their files' relative sizes for the
+  /// set-wide stages (descriptors and patches are computed before, in the
+  /// unit frame).
   DualGraph graph;
   FaceDescriptors descriptors;
   OverSegmentation patches;
@@ -149,9 +148,10 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
 /// The iterative refinement alone (paper, section 5) of prepared shapes from
 /// the per-triangle labels `start` (-1 = unlabeled), with options.refine and
 /// the CommonOptions of `options`; what coSegmentPrepared runs after the
-/// initial co-segmentation.
+/// initial co-segmentation. \throw Cancelled when `cancel` is set.
 RefineResult refinePrepared(const std::vector<PreparedShape>& shapes, const std::vector<Eigen::VectorXi>& start,
-                            const RunOptions& options, const SetScorer& scorer = {});
+                            const RunOptions& options, const SetScorer& scorer = {},
+                            const CancelFlag* cancel = nullptr);
 
 /// The set-wide stages (initial co-segmentation and refinement) on shapes
 /// already prepared with `prepareShapes`; lets several settings of those

@@ -41,6 +41,7 @@
 #include "coseg/common_options.hpp"
 #include "coseg/descriptors.hpp"
 #include "coseg/dual_graph.hpp"
+#include "coseg/errors.hpp"
 #include "coseg/gmm.hpp"
 #include "coseg/graph_cut.hpp"
 
@@ -184,9 +185,12 @@ struct RefineResult {
 ///        sizes that do not match the dual graph, differing feature columns,
 ///        non-finite features, labels >= clusters, bad options.
 /// \throw SolverError if no cluster has any face.
+/// \throw Cancelled when `cancel` is set (read before every iteration and
+///        every shape's graph cut).
 RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& initialLabels,
                     const CommonOptions& common, const RefineOptions& options = {},
-                    const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer = {});
+                    const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer = {},
+                    const CancelFlag* cancel = nullptr);
 
 /// The smoothness edges of one shape (Eq. 7 times omega): for every dual edge
 /// of positive length, weight = smoothness * -ln(max(theta, minBend) / pi) *

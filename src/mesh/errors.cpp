@@ -15,4 +15,8 @@ ExitCode exitCodeFor(const std::exception& e) {
   return ExitCode::BadInput;
 }
 
+void throwIfCancelled(const CancelFlag* cancel) {
+  if (cancel && cancel->load(std::memory_order_relaxed)) throw Cancelled();
+}
+
 }  // namespace coseg

@@ -192,10 +192,6 @@ FaceDescriptors cachedDescriptors(const Mesh& mesh, const DualGraph& graph, cons
   return d;
 }
 
-void throwIfCancelled(const CancelFlag* cancel) {
-  if (cancel && cancel->load(std::memory_order_relaxed)) throw Cancelled();
-}
-
 void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& options) {
   const int n = static_cast<int>(meshes.size());
   if (n < 2) throw InvalidInput("co-segmentation needs at least 2 shapes, got " + std::to_string(n));
@@ -218,6 +214,23 @@ DescriptorOptions neededDescriptors(const RunOptions& options) {
   return d;
 }
 
+namespace {
+
+// Each mesh is in its own unit frame (mesh.hpp), where its descriptors and
+// patches are computed. The set-wide stages weigh faces by area and sum
+// edge lengths over all shapes: they see every graph scaled by `scale` =
+// its unit over the set's largest, so that the shapes keep the sizes their
+// files give them relative to each other (and no value overflows).
+void toSetFrame(DualGraph& g, double scale) {
+  if (scale == 1) return;
+  g.area *= scale * scale;
+  g.totalArea *= scale * scale;
+  g.centroid *= scale;
+  for (DualEdge& e : g.edges) e.length *= scale;
+}
+
+}  // namespace
+
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
                                          StageSeconds* seconds, const CancelFlag* cancel) {
@@ -227,6 +240,8 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<PreparedShape> shapes(n);
   const DescriptorOptions descriptorOptions = neededDescriptors(options);
+  double largestUnit = 0;
+  for (const Mesh& m : meshes) largestUnit = std::max(largestUnit, m.unit);
   std::vector<double> tg(n), td(n), tp(n);
   std::atomic<int> done{0};
   if (progress) progress("shapes", 0, n);
@@ -245,6 +260,7 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
     a = std::chrono::steady_clock::now();
     shapes[i].patches = overSegment(meshes[i], shapes[i].graph, options.patches, options.seed + static_cast<uint64_t>(i));
     tp[i] = secondsSince(a);
+    toSetFrame(shapes[i].graph, meshes[i].unit / largestUnit);
     if (progress) progress("shapes", ++done, n);
   });
   if (seconds) {
@@ -266,14 +282,14 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
 }
 
 RefineResult refinePrepared(const std::vector<PreparedShape>& prepared, const std::vector<Eigen::VectorXi>& start,
-                            const RunOptions& options, const SetScorer& scorer) {
+                            const RunOptions& options, const SetScorer& scorer, const CancelFlag* cancel) {
   if (prepared.empty()) throw InvalidInput("refinePrepared: no shapes");
   std::vector<RefineShape> shapes(prepared.size());
   for (size_t i = 0; i < prepared.size(); ++i)
     shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
   RefineOptions ro = options.refine;
   ro.columnKinds = prepared[0].descriptors.kinds;
-  return refine(shapes, start, options, ro, scorer);
+  return refine(shapes, start, options, ro, scorer, cancel);
 }
 
 CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,

@@ -40,7 +40,7 @@ Run runOnce(const std::vector<InitialShape>& initialShapes, const std::vector<Pr
     if (progress) progress("refine" + suffix, 0, 1);
     RunOptions ro = options;
     ro.seed = seed;
-    RefineResult refined = refinePrepared(prepared, run.initialLabels, ro, scorer);
+    RefineResult refined = refinePrepared(prepared, run.initialLabels, ro, scorer, cancel);
     if (progress) progress("refine" + suffix, 1, 1);
     run.labels = std::move(refined.labels);
     run.iterations = std::move(refined.iterations);

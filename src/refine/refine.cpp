@@ -305,6 +305,7 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
   const std::uint64_t base = salt == 0 ? state.seed : random::deriveSeed(state.seed, random::salt::kTrialPass + salt);
   std::vector<bool> dropped(state.clusters, false);
   for (int iteration = 0; iteration < iterations; ++iteration) {
+    throwIfCancelled(state.cancel);
     // The label context of this iteration's start (empty outside the context pass).
     Context context = withContext ? labelContext(state, pass.labels) : Context{};
     ClusterModels models = fitClusterModels(state, pass.labels, context, base, iteration, dropped);
@@ -313,6 +314,7 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
 
     std::vector<ShapeLabels> next(state.shapeCount);
     tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
+      throwIfCancelled(state.cancel);
       next[s] = relabelShape(state, s, pass.labels[s], models, indexOf, context);
     });
     IterationRecord record;
@@ -345,12 +347,14 @@ std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOp
 
 RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& initialLabels,
                     const CommonOptions& common, const RefineOptions& options,
-                    const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer) {
+                    const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer,
+                    const CancelFlag* cancel) {
   validateCommonOptions(common, 1, "refine");
   validateOptions(options);
   validateShapes(shapes, options);
   validateLabels(shapes, initialLabels, common.clusters);
-  const RefineState state(shapes, common, options, scorer);
+  RefineState state(shapes, common, options, scorer);
+  state.cancel = cancel;
 
   Pass current = refine_parts::runPass(state, initialLabels, common.iterations, 0, false);
   RefineResult result;

@@ -60,6 +60,8 @@ struct RefineState {
   /// Per shape, the smoothness edges (smoothnessEdges).
   std::vector<std::vector<WeightedEdge>> edges;
   ContextSetup context;
+  /// The run's stop flag (null: none), read between iterations and shapes.
+  const CancelFlag* cancel = nullptr;
 };
 
 /// The faces of one cluster as a model's samples: rows X, weights w.

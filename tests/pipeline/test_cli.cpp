@@ -505,7 +505,8 @@ TEST_F(Cli, MeshListsNameTheShapesOfARun) {
 
 // A signal stops a run at its next step: the exit code is 128 + the signal,
 // and nothing is written. 50 restarts would take a minute; the run must end
-// within seconds of the signal.
+// within 2 s of the signal (the refinement reads the flag before every
+// iteration and every shape's graph cut).
 TEST_F(Cli, SigintAndSigtermStopARunAndWriteNothing) {
   for (const auto& [name, code] : std::vector<std::pair<std::string, int>>{{"INT", 130}, {"TERM", 143}}) {
     const fs::path out = dir / ("out-" + name), err = dir / ("err-" + name);
@@ -520,7 +521,7 @@ TEST_F(Cli, SigintAndSigtermStopARunAndWriteNothing) {
     int rc = -1, milliseconds = -1;
     result >> rc >> milliseconds;
     EXPECT_EQ(rc, code) << name << ": " << slurp(err);
-    EXPECT_LT(milliseconds, 15000) << name << ": the run went on after the signal";
+    EXPECT_LT(milliseconds, 2000) << name << ": the run went on after the signal";
     const std::string text = slurp(err);
     EXPECT_NE(text.find("coseg: interrupted by SIG" + name + "; nothing written\n"), std::string::npos) << text;
     EXPECT_FALSE(fs::exists(out)) << name;
@@ -566,11 +567,15 @@ TEST_F(Cli, GltfInputGivesTheLabelsOfTheSameMeshInOff) {
   for (int i = 0; i < 4; ++i) {
     const std::string stem = "goblet_0" + std::to_string(i);
     coseg::Mesh m = coseg::loadMesh((dir / "family" / (stem + ".off")).string());
+    // The same float positions, in the file's units, in both files.
+    const Eigen::MatrixXd P = coseg::filePositions(m);
     std::vector<float> xyz;
-    for (Eigen::Index v = 0; v < m.V.rows(); ++v)
-      for (int c = 0; c < 3; ++c) xyz.push_back(static_cast<float>(m.V(v, c)));
+    for (Eigen::Index v = 0; v < P.rows(); ++v)
+      for (int c = 0; c < 3; ++c) xyz.push_back(static_cast<float>(P(v, c)));
     for (Eigen::Index v = 0; v < m.V.rows(); ++v)
       for (int c = 0; c < 3; ++c) m.V(v, c) = xyz[3 * v + c];
+    m.unit = 1;
+    m.origin.setZero();
     std::vector<uint32_t> triangles(m.F.data(), m.F.data() + m.F.size());
     for (Eigen::Index t = 0; t < m.F.rows(); ++t)
       for (int c = 0; c < 3; ++c) triangles[3 * t + c] = static_cast<uint32_t>(m.F(t, c));

@@ -249,7 +249,9 @@ size_t segLines(const fs::path& seg) { return static_cast<size_t>(lineCount(slur
 class DefectCorpus : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir = coseg::testing::tempDir("defect_corpus");
+    // One folder per test: ctest runs them side by side.
+    dir = coseg::testing::tempDir(std::string("defects_") +
+                                  ::testing::UnitTest::GetInstance()->current_test_info()->name());
     writeText(dir / "good.off", off(sphere()));
   }
   fs::path dir;
