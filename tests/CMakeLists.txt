@@ -39,6 +39,11 @@ foreach(stage ${_stages})
   endif()
 endforeach()
 
+# The inputs that once crashed a fuzz target (docs/robustness.md), loaded by
+# tests/mesh/test_fuzz_regressions.cpp; new files are found at run time.
+target_compile_definitions(mesh_test_fuzz_regressions PRIVATE
+                           COSEG_FUZZ_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz-regressions")
+
 # The smoke benchmark on real data: CI fails when quality drops. The floor is
 # a few points under what the defaults measure (about 98%: Cup and Teddy);
 # the ceiling on the mean Rand index error against the human segmentations

@@ -86,4 +86,12 @@ double boundingBoxDiagonal(const Mesh& mesh);
 /// \throw IoError if it cannot be written.
 void writeFileAtomically(const std::string& path, const std::string& contents);
 
+/// Parses the contents of a mesh file held in memory, as `loadMesh` reads a
+/// file whose extension is `extension` (".off", "off", ".glb", ...;
+/// case-insensitive). A .gltf is read without its folder: its buffers must be
+/// data: URIs. `source` names the data in messages.
+/// \throw IoError as loadMesh.
+Mesh parseMesh(const std::string& data, const std::string& extension, const std::string& source = "<memory>",
+               const LoadOptions& options = {});
+
 }  // namespace coseg

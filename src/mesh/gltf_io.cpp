@@ -6,8 +6,11 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 
 #include "coseg/errors.hpp"
 
@@ -48,11 +51,16 @@ class AccessorReader {
     count_ = a.count;
     normalized_ = a.normalized;
     stride_ = static_cast<size_t>(stride);
-    const size_t begin = view.byteOffset + a.byteOffset;
-    const size_t end = count_ == 0 ? begin : begin + (count_ - 1) * stride_ + components_ * componentSize_;
-    if (end > view.byteOffset + view.byteLength || end > buffer.size())
+    // Every element within the view and the buffer, each test made so that
+    // no sum or product can wrap around.
+    const size_t element = static_cast<size_t>(components_) * static_cast<size_t>(componentSize_);
+    const size_t viewEnd = view.byteLength <= SIZE_MAX - view.byteOffset ? view.byteOffset + view.byteLength : SIZE_MAX;
+    const size_t limit = std::min(viewEnd, buffer.size());
+    const bool starts = view.byteOffset <= limit && a.byteOffset <= limit - view.byteOffset;
+    const size_t room = starts ? limit - view.byteOffset - a.byteOffset : 0;
+    if (!starts || (count_ > 0 && (room < element || (count_ - 1) > (room - element) / stride_)))
       throw IoError(path + ": " + what + ": accessor " + std::to_string(index) + " reaches past its buffer");
-    data_ = buffer.data() + begin;
+    data_ = buffer.data() + view.byteOffset + a.byteOffset;
   }
   size_t count() const { return count_; }
   int components() const { return components_; }
@@ -103,9 +111,22 @@ Eigen::Affine3d nodeTransform(const tinygltf::Node& node) {
   return t;
 }
 
+/// What a scene may place: nodes shared by several parents place their
+/// meshes once per path from the scene, so a file of a few hundred bytes can
+/// ask for billions of nodes or vertices.
+struct SceneBudget {
+  /// Node placements left (1,000,000 in all).
+  long long nodes = 1000000;
+  /// Nesting depth left: addNode recurses once per level.
+  int depth = 1000;
+  /// Vertices left: every vertex the file's buffers can hold (3 bytes each
+  /// at the least) plus 10,000,000 placed by instancing.
+  size_t vertices = 0;
+};
+
 /// Appends the triangles of one primitive, placed by `world`.
 void addPrimitive(const tinygltf::Model& model, const tinygltf::Primitive& primitive, const Eigen::Affine3d& world,
-                  const std::string& where, const std::string& path, TriangleSoup& soup) {
+                  const std::string& where, const std::string& path, TriangleSoup& soup, SceneBudget& budget) {
   const int mode = primitive.mode < 0 ? TINYGLTF_MODE_TRIANGLES : primitive.mode;
   if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN)
     return;  // points and lines have no faces
@@ -113,6 +134,9 @@ void addPrimitive(const tinygltf::Model& model, const tinygltf::Primitive& primi
   if (position == primitive.attributes.end()) throw IoError(path + ": " + where + " has no POSITION attribute");
   const AccessorReader xyz(model, position->second, where + " POSITION", path);
   if (xyz.components() != 3) throw IoError(path + ": " + where + " POSITION is not a 3-vector");
+  if (xyz.count() > budget.vertices)
+    throw IoError(path + ": the scene places too many vertices (nodes that instance its meshes many times over)");
+  budget.vertices -= xyz.count();
   const int first = static_cast<int>(soup.xyz.size() / 3);
   for (size_t v = 0; v < xyz.count(); ++v) {
     const Eigen::Vector3d p = world * Eigen::Vector3d(xyz(v, 0), xyz(v, 1), xyz(v, 2));
@@ -125,7 +149,8 @@ void addPrimitive(const tinygltf::Model& model, const tinygltf::Primitive& primi
       const double index = indices(i, 0);
       if (!(index >= 0 && index < static_cast<double>(xyz.count())))
         throw IoError(path + ": " + where + " index " + std::to_string(i) + " refers to vertex " +
-                      std::to_string(static_cast<long long>(index)) + ", but there are " + std::to_string(xyz.count()));
+                      (std::abs(index) < 9e18 ? std::to_string(static_cast<long long>(index)) : std::to_string(index)) +
+                      ", but there are " + std::to_string(xyz.count()));
       corner.push_back(static_cast<long long>(index));
     }
   } else {
@@ -148,10 +173,13 @@ void addPrimitive(const tinygltf::Model& model, const tinygltf::Primitive& primi
 }
 
 void addNode(const tinygltf::Model& model, int index, const Eigen::Affine3d& parent, std::vector<bool>& onPath,
-             const std::string& path, TriangleSoup& soup) {
+             const std::string& path, TriangleSoup& soup, SceneBudget& budget) {
   if (index < 0 || index >= static_cast<int>(model.nodes.size()))
     throw IoError(path + ": the scene refers to node " + std::to_string(index) + ", which does not exist");
   if (onPath[index]) throw IoError(path + ": node " + std::to_string(index) + " is its own ancestor");
+  if (--budget.nodes < 0)
+    throw IoError(path + ": the scene places more than 1000000 nodes (nodes shared by many parents)");
+  if (--budget.depth < 0) throw IoError(path + ": nodes nested more than 1000 deep");
   onPath[index] = true;
   const tinygltf::Node& node = model.nodes[index];
   const Eigen::Affine3d world = parent * nodeTransform(node);
@@ -162,10 +190,47 @@ void addNode(const tinygltf::Model& model, int index, const Eigen::Affine3d& par
     const auto& primitives = model.meshes[node.mesh].primitives;
     for (size_t p = 0; p < primitives.size(); ++p)
       addPrimitive(model, primitives[p], world,
-                   "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(p), path, soup);
+                   "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(p), path, soup, budget);
   }
-  for (int child : node.children) addNode(model, child, world, onPath, path, soup);
+  for (int child : node.children) addNode(model, child, world, onPath, path, soup, budget);
   onPath[index] = false;
+  ++budget.depth;
+}
+
+}  // namespace
+
+namespace {
+
+// Parsing from memory reads no file: a buffer or image that is not a data:
+// URI (or, in a .glb, the BIN chunk) is reported as missing.
+bool noFileExists(const std::string&, void*) { return false; }
+std::string sameFilePath(const std::string& path, void*) { return path; }
+bool noFileRead(std::vector<unsigned char>*, std::string* error, const std::string& path, void*) {
+  if (error) *error += "external file '" + path + "' is not read when parsing from memory\n";
+  return false;
+}
+bool noFileWrite(std::string* error, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (error) *error += "writing is not supported\n";
+  return false;
+}
+
+/// The triangles of a loaded model's default scene.
+TriangleSoup sceneTriangles(const tinygltf::Model& model, const std::string& path) {
+  for (const std::string& required : model.extensionsRequired)
+    if (required == "KHR_draco_mesh_compression" || required == "EXT_meshopt_compression")
+      throw IoError(path + ": its meshes are compressed (" + required + "), which coseg does not read");
+  if (model.scenes.empty()) throw IoError(path + ": the glTF file has no scene");
+  const int scene = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size()) ? model.defaultScene : 0;
+  TriangleSoup soup;
+  std::vector<bool> onPath(model.nodes.size(), false);
+  SceneBudget budget;
+  budget.vertices = 10000000;
+  for (const tinygltf::Buffer& buffer : model.buffers) budget.vertices += buffer.data.size() / 3;
+  for (int node : model.scenes[scene].nodes)
+    addNode(model, node, Eigen::Affine3d::Identity(), onPath, path, soup, budget);
+  if (soup.triangles.empty())
+    throw IoError(path + ": scene " + std::to_string(scene) + " has no triangle (no mesh, or only points and lines)");
+  return soup;
 }
 
 }  // namespace
@@ -182,17 +247,22 @@ TriangleSoup readGltf(const std::string& path) {
   const bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
                                 : loader.LoadASCIIFromFile(&model, &error, &warning, path);
   if (!ok) throw IoError(path + ": not a readable glTF 2.0 file: " + oneLine(error.empty() ? "unknown error" : error));
-  for (const std::string& required : model.extensionsRequired)
-    if (required == "KHR_draco_mesh_compression" || required == "EXT_meshopt_compression")
-      throw IoError(path + ": its meshes are compressed (" + required + "), which coseg does not read");
-  if (model.scenes.empty()) throw IoError(path + ": the glTF file has no scene");
-  const int scene = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size()) ? model.defaultScene : 0;
-  TriangleSoup soup;
-  std::vector<bool> onPath(model.nodes.size(), false);
-  for (int node : model.scenes[scene].nodes) addNode(model, node, Eigen::Affine3d::Identity(), onPath, path, soup);
-  if (soup.triangles.empty())
-    throw IoError(path + ": scene " + std::to_string(scene) + " has no triangle (no mesh, or only points and lines)");
-  return soup;
+  return sceneTriangles(model, path);
+}
+
+TriangleSoup parseGltf(const std::string& data, bool binary, const std::string& source) {
+  if (data.size() > std::numeric_limits<unsigned int>::max()) throw IoError(source + ": glTF data too large");
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(skipImage, nullptr);
+  loader.SetFsCallbacks({noFileExists, sameFilePath, noFileRead, noFileWrite, nullptr});
+  tinygltf::Model model;
+  std::string error, warning;
+  const auto size = static_cast<unsigned int>(data.size());
+  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &error, &warning,
+                                                       reinterpret_cast<const unsigned char*>(data.data()), size)
+                         : loader.LoadASCIIFromString(&model, &error, &warning, data.data(), size, "");
+  if (!ok) throw IoError(source + ": not a readable glTF 2.0 file: " + oneLine(error.empty() ? "unknown error" : error));
+  return sceneTriangles(model, source);
 }
 
 }  // namespace coseg::detail

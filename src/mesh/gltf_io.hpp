@@ -28,4 +28,9 @@ struct TriangleSoup {
 /// a compression extension, an accessor out of its buffer, no triangle).
 TriangleSoup readGltf(const std::string& path);
 
+/// The same from the contents of a file in memory: `binary` for .glb, else
+/// glTF JSON. No file is read: buffers must be data: URIs or, in a .glb, its
+/// BIN chunk. `source` names the data in messages. \throw IoError as readGltf.
+TriangleSoup parseGltf(const std::string& data, bool binary, const std::string& source);
+
 }  // namespace coseg::detail

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <unordered_map>
 #include <vector>
@@ -40,10 +41,25 @@ std::string readWholeFile(const std::string& path) {
   requireReadableFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open for reading (permissions?)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // A regular file in one allocation of its size: a file larger than the
+  // memory the process may have throws std::bad_alloc here ("not enough
+  // memory"), where a stream copy would stop quietly and leave a truncated
+  // file to parse. What is left (all of a pipe's data) by a stream copy.
+  std::string data;
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::is_regular_file(path, ec) ? std::filesystem::file_size(path, ec) : 0;
+  if (!ec && size > 0) {
+    data.resize(static_cast<size_t>(size));
+    in.read(data.data(), static_cast<std::streamsize>(size));
+    data.resize(static_cast<size_t>(in.gcount()));
+  }
+  if (in) {
+    std::ostringstream rest;
+    rest << in.rdbuf();
+    data += rest.str();
+  }
   if (in.bad()) throw IoError(path + ": read error");
-  return ss.str();
+  return data;
 }
 
 /// Raw polygon soup as read from a file, before triangulation.
@@ -123,6 +139,20 @@ bool parseInt(std::string_view s, long long& v) {
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
 
+/// Room to reserve for `count` elements announced by a header: no more than
+/// the data could hold (each element takes at least one byte of it), so that
+/// a header alone cannot make a reader allocate gigabytes.
+size_t reserveFor(long long count, size_t bytes) {
+  return static_cast<size_t>(std::clamp<long long>(count, 0, static_cast<long long>(bytes)));
+}
+
+/// A vertex index read as a number, for a message: it may be NaN or beyond
+/// any integer type.
+std::string indexText(double v) {
+  if (std::isfinite(v) && std::abs(v) < 9e18) return std::to_string(static_cast<long long>(v));
+  return std::to_string(v);
+}
+
 void requireText(const std::string& text, const std::string& path, const char* format) {
   if (text.find('\0') != std::string::npos)
     throw IoError(path + ": not a " + format + " file (contains binary data)");
@@ -153,7 +183,7 @@ Polygons readOff(const std::string& text, const std::string& path) {
   if (nv < 0 || nf < 0) cur.fail("negative vertex or face count");
   if (nv > 200000000 || nf > 200000000) cur.fail("implausible vertex or face count");
   Polygons p;
-  p.xyz.reserve(3 * nv);
+  p.xyz.reserve(3 * reserveFor(nv, text.size()));
   for (long long i = 0; i < nv; ++i) {
     if (!cur.nextLine(line))
       throw IoError(path + ": truncated: expected " + std::to_string(nv) + " vertices, found " + std::to_string(i));
@@ -163,7 +193,7 @@ Polygons readOff(const std::string& text, const std::string& path) {
       cur.fail("vertex " + std::to_string(i) + ": expected three coordinates");
     p.xyz.insert(p.xyz.end(), {x, y, z});
   }
-  p.index.reserve(3 * nf);
+  p.index.reserve(3 * reserveFor(nf, text.size()));
   for (long long f = 0; f < nf; ++f) {
     if (!cur.nextLine(line))
       throw IoError(path + ": truncated: expected " + std::to_string(nf) + " faces, found " + std::to_string(f));
@@ -171,7 +201,7 @@ Polygons readOff(const std::string& text, const std::string& path) {
     long long n = 0;
     if (tok.empty() || !parseInt(tok[0], n)) cur.fail("face " + std::to_string(f) + ": expected a corner count");
     if (n < 3) cur.fail("face " + std::to_string(f) + " has " + std::to_string(n) + " corners (needs at least 3)");
-    if (static_cast<long long>(tok.size()) < n + 1)
+    if (static_cast<long long>(tok.size()) - 1 < n)
       cur.fail("face " + std::to_string(f) + ": expected " + std::to_string(n) + " vertex indices");
     for (long long c = 1; c <= n; ++c) {
       long long v;
@@ -339,6 +369,8 @@ Polygons readPly(const std::string& text, const std::string& path) {
   long long nv = -1;
   for (const auto& e : elements) if (e.name == "vertex") nv = e.count;
   if (nv < 0) throw IoError(path + ": PLY has no vertex element");
+  if (nv > std::numeric_limits<int>::max())
+    throw IoError(path + ": PLY header: implausible vertex count " + std::to_string(nv));
 
   // Reading is the same for both encodings but for where values come from.
   std::unique_ptr<BinaryReader> bin;
@@ -379,14 +411,15 @@ Polygons readPly(const std::string& text, const std::string& path) {
     }
     if (isVertex && (ix < 0 || iy < 0 || iz < 0)) throw IoError(path + ": PLY vertex element lacks x, y or z");
     if (isFace && iface < 0) throw IoError(path + ": PLY face element lacks a vertex_indices list");
-    if (isVertex) p.xyz.reserve(3 * e.count);
+    if (e.props.empty()) continue;  // nothing to read, however many
+    if (isVertex) p.xyz.reserve(3 * reserveFor(e.count, text.size()));
     for (long long i = 0; i < e.count; ++i) {
       double xyz[3] = {0, 0, 0};
       for (size_t k = 0; k < e.props.size(); ++k) {
         const auto& pr = e.props[k];
         if (pr.isList) {
           double n = nextValue(pr.countType, e.name.c_str());
-          if (n < 0 || n > 1e6) throw IoError(path + ": PLY " + e.name + " " + std::to_string(i) + ": bad list length");
+          if (!(n >= 0 && n <= 1e6)) throw IoError(path + ": PLY " + e.name + " " + std::to_string(i) + ": bad list length");
           const int cnt = static_cast<int>(n);
           if (isFace && static_cast<int>(k) == iface) {
             if (cnt < 3)
@@ -394,7 +427,7 @@ Polygons readPly(const std::string& text, const std::string& path) {
             for (int c = 0; c < cnt; ++c) {
               double v = nextValue(pr.type, "face");
               if (!(v >= 0 && v < static_cast<double>(nv)))
-                throw IoError(path + ": face " + std::to_string(i) + " refers to vertex " + std::to_string(static_cast<long long>(v)) +
+                throw IoError(path + ": face " + std::to_string(i) + " refers to vertex " + indexText(v) +
                               ", but there are " + std::to_string(nv) + " vertices");
               p.index.push_back(static_cast<int>(v));
             }
@@ -561,14 +594,25 @@ Mesh loadMesh(const std::string& path, const LoadOptions& options) {
   }
   if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
     throw IoError(path + ": unknown mesh extension '" + ext + "' (expected .off, .obj, .ply, .stl, .gltf or .glb)");
-  const std::string data = readWholeFile(path);
-  if (data.empty()) throw IoError(path + ": empty file");
+  return parseMesh(readWholeFile(path), ext, path, options);
+}
+
+Mesh parseMesh(const std::string& data, const std::string& extension, const std::string& source,
+               const LoadOptions& options) {
+  std::string ext = extension;
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (!ext.empty() && ext[0] != '.') ext.insert(ext.begin(), '.');
+  if (ext == ".gltf" || ext == ".glb")
+    return triangulate(fromTriangles(detail::parseGltf(data, ext == ".glb", source)), source, options);
+  if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
+    throw IoError(source + ": unknown mesh format '" + extension + "' (expected .off, .obj, .ply, .stl, .gltf or .glb)");
+  if (data.empty()) throw IoError(source + ": empty file");
   Polygons p;
-  if (ext == ".off") p = readOff(data, path);
-  else if (ext == ".obj") p = readObj(data, path);
-  else if (ext == ".ply") p = readPly(data, path);
-  else p = readStl(data, path);
-  return triangulate(p, path, options);
+  if (ext == ".off") p = readOff(data, source);
+  else if (ext == ".obj") p = readObj(data, source);
+  else if (ext == ".ply") p = readPly(data, source);
+  else p = readStl(data, source);
+  return triangulate(p, source, options);
 }
 
 namespace {

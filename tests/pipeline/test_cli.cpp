@@ -13,6 +13,15 @@
 
 #include <nlohmann/json.hpp>
 
+// Built with AddressSanitizer (`make test-sanitize`): g++ defines the first, clang answers the second.
+#if defined(__SANITIZE_ADDRESS__)
+#define COSEG_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define COSEG_TEST_UNDER_ASAN 1
+#endif
+#endif
+
 #include "common/gltf_files.hpp"
 #include "common/test_data.hpp"
 #include "coseg/labels.hpp"
@@ -422,15 +431,24 @@ TEST_F(Cli, ExitCodesFollowOneTableForEverySubcommand) {
   writeText(dir / "blocker", "a file where the output folder should go");
   r = runCoseg("-q run " + family + " -k 3 --iterations 0 --restarts 1 -o " + (dir / "blocker").string(), dir);
   EXPECT_EQ(r.status, 3) << r.err;
-  // 4: a mesh whose header asks for more memory than the process may have.
+  // A header that announces more than the file holds is only truncated: the
+  // reader reserves no more than the data could hold.
   writeText(dir / "huge.off", "OFF\n150000000 1 0\n0 0 0\n");
   r = runCoseg("describe " + (dir / "huge.off").string() + " -o x.desc", dir);
-  EXPECT_EQ(r.status, 3) << "with memory enough it is only truncated: " << r.err;
+  EXPECT_EQ(r.status, 3) << r.err;
+#ifdef COSEG_TEST_UNDER_ASAN
+  GTEST_SKIP() << "exit code 4 not checked: ASan reserves terabytes of address space, so ulimit -v stops the tool at start";
+#endif
+  // 4: a mesh file larger than the memory the process may have (2 GB, sparse
+  // on disk, under a 1 GB limit).
+  writeText(dir / "big.off", "OFF\n3 1 0\n");
+  fs::resize_file(dir / "big.off", std::uintmax_t(2) << 30);
   const std::string limited = "ulimit -v 1000000; " + std::string(COSEG_BINARY_DIR) + "/coseg describe " +
-                              (dir / "huge.off").string() + " -o x.desc 2>" + (dir / "stderr").string();
+                              (dir / "big.off").string() + " -o x.desc 2>" + (dir / "stderr").string();
   const int rc = std::system(("sh -c " + shellQuote(limited)).c_str());
   EXPECT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 4) << slurp(dir / "stderr");
   EXPECT_NE(slurp(dir / "stderr").find("coseg: not enough memory"), std::string::npos) << slurp(dir / "stderr");
+  fs::remove(dir / "big.off");
 }
 
 TEST_F(Cli, VersionNamesTheReleaseAndTheCommit) {
