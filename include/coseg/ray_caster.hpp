@@ -50,7 +50,9 @@ class RayCaster {
   ///                   (the usual guard against re-hitting the surface a ray
   ///                   leaves from).
   /// \throw InvalidInput on mismatched sizes, non-finite values, a zero
-  ///        direction or a negative tnear.
+  ///        direction, a negative tnear or an origin too far out for Embree
+  ///        (beyond 2^56, or about 2^24 times the largest coordinate of a
+  ///        mesh that reaches past 2^32).
   /// \throw SolverError if Embree reports an error.
   /// Multithreaded (oneTBB) over chunks of rays.
   RayHits cast(const Eigen::MatrixXd& origins, const Eigen::MatrixXd& directions,

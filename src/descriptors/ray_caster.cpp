@@ -37,6 +37,10 @@ constexpr int kPacket = 8;
 // Packets per task (512 rays): large enough to amortize the task, small
 // enough to balance two cores on batches of a few thousand rays.
 constexpr std::ptrdiff_t kPacketsPerChunk = 64;
+// Coordinates of the scene are kept within +-2^32 (RayCaster::Impl::scale);
+// ray origins up to 2^56 from it are taken (Embree's limit is 1.8e18 ~ 2^60.7).
+constexpr double kLargestCoordinate = 4294967296.0;
+constexpr double kLargestOrigin = 72057594037927936.0;
 
 }  // namespace
 
@@ -44,6 +48,11 @@ struct RayCaster::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   int triangles = 0;
+  // The scene is the mesh times this power of two: 1 but for a mesh whose
+  // coordinates reach past 2^32, which is brought within it, so that every
+  // ray Embree sees is valid (Embree asserts |origin| < 1.8e18). Powers of
+  // two scale doubles exactly; distances are divided back.
+  double scale = 1;
   // The first error Embree reported through the callback (which may run on
   // any thread), with its text.
   std::mutex errorMutex;
@@ -109,8 +118,10 @@ RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
     impl_->check("allocating the mesh buffers");
     throw SolverError("Embree failed while allocating the mesh buffers");
   }
+  const double largest = nv > 0 ? mesh.V.cwiseAbs().maxCoeff() : 0;
+  if (largest > kLargestCoordinate) impl_->scale = std::ldexp(1.0, 31 - std::ilogb(largest));
   for (int v = 0; v < nv; ++v)
-    for (int k = 0; k < 3; ++k) vertices[3 * v + k] = static_cast<float>(mesh.V(v, k));
+    for (int k = 0; k < 3; ++k) vertices[3 * v + k] = static_cast<float>(mesh.V(v, k) * impl_->scale);
   for (int t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(mesh.F(t, k));
   rtcCommitGeometry(geometry);
@@ -144,6 +155,8 @@ RayHits RayCaster::cast(const Eigen::MatrixXd& origins, const Eigen::MatrixXd& d
       throw InvalidInput("ray caster: ray " + std::to_string(r) + " has a non-finite origin or direction");
     if (directions.row(r).squaredNorm() == 0)
       throw InvalidInput("ray caster: ray " + std::to_string(r) + " has a zero direction");
+    if (origins.row(r).cwiseAbs().maxCoeff() * impl_->scale > kLargestOrigin)
+      throw InvalidInput("ray caster: ray " + std::to_string(r) + " starts too far from the mesh");
     if (!(tn >= 0) || !std::isfinite(tn))
       throw InvalidInput("ray caster: ray " + std::to_string(r) + " has tnear " + std::to_string(tn) +
                          ", expected a finite value >= 0");
@@ -154,6 +167,7 @@ RayHits RayCaster::cast(const Eigen::MatrixXd& origins, const Eigen::MatrixXd& d
   hits.triangle.resize(n);
   RTCScene scene = impl_->scene;
   const float inf = std::numeric_limits<float>::infinity();
+  const double scale = impl_->scale;
 
   // Packets are the fixed sets of rays [8p, 8p + 8), whatever the thread
   // count and the way TBB splits the range: the traversal order of a packet
@@ -178,13 +192,13 @@ RayHits RayCaster::cast(const Eigen::MatrixXd& origins, const Eigen::MatrixXd& d
         const Eigen::Index r = begin + (lane < count ? lane : 0);
         valid[lane] = lane < count ? -1 : 0;
         const Eigen::Vector3d d = directions.row(r).normalized();
-        packet.ray.org_x[lane] = static_cast<float>(origins(r, 0));
-        packet.ray.org_y[lane] = static_cast<float>(origins(r, 1));
-        packet.ray.org_z[lane] = static_cast<float>(origins(r, 2));
+        packet.ray.org_x[lane] = static_cast<float>(origins(r, 0) * scale);
+        packet.ray.org_y[lane] = static_cast<float>(origins(r, 1) * scale);
+        packet.ray.org_z[lane] = static_cast<float>(origins(r, 2) * scale);
         packet.ray.dir_x[lane] = static_cast<float>(d.x());
         packet.ray.dir_y[lane] = static_cast<float>(d.y());
         packet.ray.dir_z[lane] = static_cast<float>(d.z());
-        packet.ray.tnear[lane] = static_cast<float>(tnear.size() == 1 ? tnear(0) : tnear(r));
+        packet.ray.tnear[lane] = static_cast<float>((tnear.size() == 1 ? tnear(0) : tnear(r)) * scale);
         packet.ray.tfar[lane] = inf;
         packet.ray.time[lane] = 0.0f;
         packet.ray.mask[lane] = ~0u;
@@ -201,7 +215,7 @@ RayHits RayCaster::cast(const Eigen::MatrixXd& origins, const Eigen::MatrixXd& d
           hits.distance(r) = std::numeric_limits<double>::infinity();
           hits.triangle(r) = -1;
         } else {
-          hits.distance(r) = static_cast<double>(packet.ray.tfar[lane]);
+          hits.distance(r) = static_cast<double>(packet.ray.tfar[lane]) / scale;
           hits.triangle(r) = static_cast<int>(packet.hit.primID[lane]);
         }
       }

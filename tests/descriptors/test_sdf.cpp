@@ -189,6 +189,30 @@ TEST(RayCaster, RejectsBadInput) {
   EXPECT_THROW(coseg::RayCaster{empty}, coseg::InvalidInput);
 }
 
+// Coordinates far beyond float's comfortable range (found by fuzz_describe:
+// Embree asserted on rays from 9e19, which it takes as invalid): the scene
+// is scaled by a power of two, and distances come back in mesh units.
+TEST(RayCaster, HugeCoordinates) {
+  Mesh cube = unitCube();
+  cube.V *= 1e20;
+  const coseg::RayCaster caster(cube);
+  Eigen::MatrixXd o = Eigen::MatrixXd::Constant(2, 3, 0.5e20), d = Eigen::MatrixXd::Zero(2, 3);
+  o(1, 0) = -1e20;
+  d(0, 0) = 1;
+  d(1, 0) = 1;
+  const coseg::RayHits hits = caster.cast(o, d, Eigen::VectorXd::Zero(1));
+  EXPECT_NEAR(hits.distance(0) / 0.5e20, 1.0, 1e-6);
+  EXPECT_NEAR(hits.distance(1) / 1e20, 1.0, 1e-6);
+  o(1, 0) = 1e40;
+  EXPECT_THROW(caster.cast(o, d, Eigen::VectorXd::Zero(1)), coseg::InvalidInput);  // too far out
+  // The raw SDF scales with the mesh.
+  const Mesh unit = unitCube();
+  const Eigen::VectorXd sdf = coseg::shapeDiameter(cube, coseg::buildDualGraph(cube), rawOptions());
+  const Eigen::VectorXd reference = coseg::shapeDiameter(unit, coseg::buildDualGraph(unit), rawOptions());
+  ASSERT_TRUE(sdf.allFinite());
+  EXPECT_LT((sdf / 1e20 - reference).cwiseAbs().maxCoeff(), 1e-5 * reference.cwiseAbs().maxCoeff());
+}
+
 // ---------------------------------------------------------------- sdf
 
 // Mean of the raw SDF over the faces whose centroid satisfies `where`.
