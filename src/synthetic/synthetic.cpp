@@ -508,7 +508,12 @@ LabeledMesh makeMember(const SyntheticOptions& options, int index) {
   if (target % 2 != 0) target += target < options.maxFaces ? 1 : -1;  // closed meshes have even counts
   const double scale = rng.logUniform(options.minScale, options.maxScale);
   const double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
-  const Eigen::Matrix3d gridRotation = uniformRotation(rng.uniform(), rng.uniform(), rng.uniform());
+  // Drawn into variables first: the order in which a call's arguments are
+  // evaluated is unspecified (g++ goes right to left, clang left to right),
+  // and the same seed must give the same family whatever the compiler. This
+  // order is the one g++ builds have always used.
+  const double g3 = rng.uniform(), g2 = rng.uniform(), g1 = rng.uniform();
+  const Eigen::Matrix3d gridRotation = uniformRotation(g1, g2, g3);
 
   MemberGeometry geometry;
   switch (options.kind) {
