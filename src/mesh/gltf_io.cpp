@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 
 #include "coseg/errors.hpp"
@@ -214,6 +216,31 @@ bool noFileWrite(std::string* error, const std::string&, const std::vector<unsig
   return false;
 }
 
+/// tinygltf 2.7.0 checks that a .glb's BIN chunk fits without counting the
+/// chunk's 8-byte header, then copies up to 8 bytes past the data (found by
+/// fuzz_glb, ASan heap-buffer-overflow): the chunk is checked here first.
+void checkGlbChunks(const std::string& data, const std::string& path) {
+  if (data.size() < 20) return;  // tinygltf refuses it
+  uint32_t length = 0, jsonLength = 0, binLength = 0;
+  std::memcpy(&length, data.data() + 8, 4);
+  std::memcpy(&jsonLength, data.data() + 12, 4);
+  const uint64_t end = std::min<uint64_t>(length, data.size());
+  const uint64_t bin = 20ull + jsonLength;  // where the BIN chunk's header starts
+  if (bin + 8 > end) return;                // no BIN chunk, or one tinygltf refuses
+  std::memcpy(&binLength, data.data() + bin, 4);
+  if (bin + 8 + binLength > end)
+    throw IoError(path + ": not a readable glTF 2.0 file: its BIN chunk reaches past the end of the data");
+}
+
+/// Loads a .glb from its bytes; `folder` is where files it names are found.
+bool loadGlb(tinygltf::TinyGLTF& loader, tinygltf::Model& model, std::string& error, std::string& warning,
+             const std::string& data, const std::string& folder, const std::string& path) {
+  if (data.size() > std::numeric_limits<unsigned int>::max()) throw IoError(path + ": glTF data too large");
+  checkGlbChunks(data, path);
+  return loader.LoadBinaryFromMemory(&model, &error, &warning, reinterpret_cast<const unsigned char*>(data.data()),
+                                     static_cast<unsigned int>(data.size()), folder);
+}
+
 /// The triangles of a loaded model's default scene.
 TriangleSoup sceneTriangles(const tinygltf::Model& model, const std::string& path) {
   for (const std::string& required : model.extensionsRequired)
@@ -244,8 +271,17 @@ TriangleSoup readGltf(const std::string& path) {
   std::string error, warning;
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  const bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
-                                : loader.LoadASCIIFromFile(&model, &error, &warning, path);
+  bool ok = false;
+  if (ext == ".glb") {
+    // Read here, not by LoadBinaryFromFile, so that the chunks are checked
+    // first (and an empty file is an error, where tinygltf threw out_of_range).
+    std::ifstream in(path, std::ios::binary);
+    const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw IoError(path + ": read error");
+    ok = loadGlb(loader, model, error, warning, data, std::filesystem::path(path).parent_path().string(), path);
+  } else {
+    ok = loader.LoadASCIIFromFile(&model, &error, &warning, path);
+  }
   if (!ok) throw IoError(path + ": not a readable glTF 2.0 file: " + oneLine(error.empty() ? "unknown error" : error));
   return sceneTriangles(model, path);
 }
@@ -257,10 +293,9 @@ TriangleSoup parseGltf(const std::string& data, bool binary, const std::string& 
   loader.SetFsCallbacks({noFileExists, sameFilePath, noFileRead, noFileWrite, nullptr});
   tinygltf::Model model;
   std::string error, warning;
-  const auto size = static_cast<unsigned int>(data.size());
-  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &error, &warning,
-                                                       reinterpret_cast<const unsigned char*>(data.data()), size)
-                         : loader.LoadASCIIFromString(&model, &error, &warning, data.data(), size, "");
+  const bool ok = binary ? loadGlb(loader, model, error, warning, data, "", source)
+                         : loader.LoadASCIIFromString(&model, &error, &warning, data.data(),
+                                                      static_cast<unsigned int>(data.size()), "");
   if (!ok) throw IoError(source + ": not a readable glTF 2.0 file: " + oneLine(error.empty() ? "unknown error" : error));
   return sceneTriangles(model, source);
 }
