@@ -13,6 +13,9 @@ endif()
 option(COSEG_BUILD_TESTS "Build the test suite" ON)
 option(COSEG_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(COSEG_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+# libFuzzer targets (fuzz/, docs/robustness.md): clang only; every library
+# is then built with coverage, ASan and UBSan (`make fuzz`).
+option(COSEG_BUILD_FUZZ "Build the libFuzzer targets (needs clang, e.g. CMAKE_CXX_COMPILER=clang++-14)" OFF)
 # Debian's interpreter, whose numpy the module is for (docs/python.md); a
 # pyenv or venv python3 earlier on PATH is not the target.
 set(COSEG_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python interpreter the module is built for")
@@ -38,6 +41,17 @@ pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(COSEG_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "COSEG_BUILD_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # Coverage for libFuzzer and the sanitizers in every library; assertions
+  # (Eigen's index checks among them) stay on. The targets add libFuzzer's
+  # main at link time (fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -gline-tables-only -UNDEBUG)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # One static library per pipeline stage (src/<stage>/*.cpp), so that a stage
 # and its tests build without the others; coseg::core gathers them all.
@@ -62,7 +76,18 @@ endfunction()
 coseg_stage(mesh Eigen3::Eigen TBB::tbb)
 # glTF is read by one file of the mesh stage (gltf_io.cpp) through Debian's
 # shared libtinygltf; no header of ours includes tiny_gltf.h.
-target_link_libraries(coseg_mesh PRIVATE TinyGLTF::TinyGLTF)
+if(COSEG_BUILD_FUZZ)
+  # The fuzz build compiles tinygltf from its header with the same
+  # instrumentation, so that the glTF targets see its coverage and ASan
+  # checks its memory accesses (Debian's libtinygltf.so has neither).
+  add_library(coseg_tinygltf STATIC fuzz/tinygltf.cpp)
+  find_library(COSEG_STB_LIBRARY stb REQUIRED)
+  target_include_directories(coseg_tinygltf SYSTEM PRIVATE ${STB_INCLUDE_DIR})
+  target_link_libraries(coseg_tinygltf PUBLIC nlohmann_json::nlohmann_json ${COSEG_STB_LIBRARY})
+  target_link_libraries(coseg_mesh PRIVATE $<BUILD_INTERFACE:coseg_tinygltf>)
+else()
+  target_link_libraries(coseg_mesh PRIVATE TinyGLTF::TinyGLTF)
+endif()
 coseg_stage(descriptors coseg_mesh embree Spectra::Spectra TBB::tbb)
 coseg_stage(patches coseg_mesh coseg_descriptors Spectra::Spectra PkgConfig::MAXFLOW TBB::tbb)
 coseg_stage(initial coseg_mesh coseg_descriptors coseg_patches TBB::tbb)
@@ -145,4 +170,7 @@ if(COSEG_BUILD_TESTS)
 endif()
 if(COSEG_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(COSEG_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -43,7 +43,8 @@ inline PlantedMesh meshVoxels(const VoxelShape& shape, int s, double scale = 1.0
     V.emplace_back(scale * p[0] / s, scale * p[1] / s, scale * p[2] / s);
     return id;
   };
-  for (const auto& [v, label] : shape.voxels) {
+  for (const auto& [voxel, label] : shape.voxels) {
+    const std::array<int, 3>& v = voxel;  // a lambda below uses it: clang 14 cannot capture a binding
     for (int axis = 0; axis < 3; ++axis)
       for (int dir : {-1, 1}) {
         std::array<int, 3> n = v;
