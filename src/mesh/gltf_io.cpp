@@ -117,12 +117,12 @@ Eigen::Affine3d nodeTransform(const tinygltf::Node& node) {
 /// meshes once per path from the scene, so a file of a few hundred bytes can
 /// ask for billions of nodes or vertices.
 struct SceneBudget {
-  /// Node placements left (1,000,000 in all).
-  long long nodes = 1000000;
+  /// Node placements left (100,000 in all).
+  long long nodes = 100000;
   /// Nesting depth left: addNode recurses once per level.
   int depth = 1000;
   /// Vertices left: every vertex the file's buffers can hold (3 bytes each
-  /// at the least) plus 10,000,000 placed by instancing.
+  /// at the least) plus 5,000,000 placed by instancing.
   size_t vertices = 0;
 };
 
@@ -180,7 +180,7 @@ void addNode(const tinygltf::Model& model, int index, const Eigen::Affine3d& par
     throw IoError(path + ": the scene refers to node " + std::to_string(index) + ", which does not exist");
   if (onPath[index]) throw IoError(path + ": node " + std::to_string(index) + " is its own ancestor");
   if (--budget.nodes < 0)
-    throw IoError(path + ": the scene places more than 1000000 nodes (nodes shared by many parents)");
+    throw IoError(path + ": the scene places more than 100000 nodes (nodes shared by many parents)");
   if (--budget.depth < 0) throw IoError(path + ": nodes nested more than 1000 deep");
   onPath[index] = true;
   const tinygltf::Node& node = model.nodes[index];
@@ -251,7 +251,7 @@ TriangleSoup sceneTriangles(const tinygltf::Model& model, const std::string& pat
   TriangleSoup soup;
   std::vector<bool> onPath(model.nodes.size(), false);
   SceneBudget budget;
-  budget.vertices = 10000000;
+  budget.vertices = 5000000;
   for (const tinygltf::Buffer& buffer : model.buffers) budget.vertices += buffer.data.size() / 3;
   for (int node : model.scenes[scene].nodes)
     addNode(model, node, Eigen::Affine3d::Identity(), onPath, path, soup, budget);
