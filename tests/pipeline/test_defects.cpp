@@ -378,3 +378,19 @@ TEST_F(DefectCorpus, TheSameFamilyAtOtherScalesGetsTheSameLabels) {
   EXPECT_EQ(seg[2], seg[1]);
   EXPECT_NE(seg[1].find('1'), std::string::npos) << "two parts were found";
 }
+
+// A descriptor cache that cannot be written is a warning before the heavy
+// work, and the run goes on without it.
+TEST_F(DefectCorpus, AnUnusableCacheIsAWarningAndTheRunGoesOn) {
+  writeText(dir / "other.off", off(sphere({0, 0, 0.5})));
+  writeText(dir / "blocker", "a file where the cache folder should go\n");
+  const CliResult r = runCoseg("-q run " + (dir / "good.off").string() + " " + (dir / "other.off").string() +
+                                   " -k 2 --restarts 1 --iterations 2 --cache " + (dir / "blocker" / "cache").string() +
+                                   " -o " + (dir / "out").string(),
+                               dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(lineCount(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("warning: the descriptor cache is not usable"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("blocker"), std::string::npos) << r.err;
+  EXPECT_EQ(segLines(dir / "out" / "other.seg"), sphere().f.size());
+}
