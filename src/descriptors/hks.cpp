@@ -156,6 +156,17 @@ struct NonConstantPairs {
   MatrixXd vectors;  // n x k, M-orthonormal
 };
 
+// How many of `values` (increasing) from `begin` to keep so that the first
+// `count` are kept with the rest of the last one's eigenspace (equal within
+// 1e-6 relative): the signature sums phi^2 over each eigenspace, which does
+// not depend on the basis the solver happened to find.
+Index wholeEigenspaces(const VectorXd& values, Index begin, Index count) {
+  if (count <= 0) return count;
+  const double last = values[begin + count - 1];
+  while (begin + count < values.size() && values[begin + count] <= last * (1 + 1e-6)) ++count;
+  return count;
+}
+
 // All eigenpairs of the dense problem, via M^-1/2 L M^-1/2; the first
 // `components` (the zero eigenvalues, exactly the constants) are dropped.
 NonConstantPairs denseNonConstant(const UnitAreaOperators& u, Index count, const Mesh& mesh) {
@@ -166,11 +177,7 @@ NonConstantPairs denseNonConstant(const UnitAreaOperators& u, Index count, const
   if (es.info() != Eigen::Success)
     throw SolverError("mesh '" + mesh.source + "': dense Laplace-Beltrami eigensolver failed");
   const Index skip = u.componentArea.size();
-  count = std::min<Index>(count, A.rows() - skip);
-  // Whole eigenspaces only, as lanczosNonConstant keeps them.
-  const VectorXd& all = es.eigenvalues();
-  const double last = count > 0 ? all[skip + count - 1] : 0;
-  while (count > 0 && skip + count < all.size() && all[skip + count] <= last * (1 + 1e-6)) ++count;
+  count = wholeEigenspaces(es.eigenvalues(), skip, std::min<Index>(count, A.rows() - skip));
   NonConstantPairs out;
   out.values = es.eigenvalues().segment(skip, count);
   out.vectors = invSqrtMass.asDiagonal() * es.eigenvectors().middleCols(skip, count);
@@ -264,10 +271,7 @@ NonConstantPairs lanczosNonConstant(const UnitAreaOperators& u, Index count, con
         runLanczos(op, u, std::min<Index>(missing + 2, (rank - k) / 2), rank - k, mesh);
     pairs = sortedByValue(pairs, more);
   }
-  // Whole eigenspaces only: the signature sums phi^2 over each, which does
-  // not depend on the basis the solver happened to find.
-  Index keep = std::min<Index>(count, pairs.values.size());
-  while (keep > 0 && keep < pairs.values.size() && pairs.values[keep] <= pairs.values[count - 1] * (1 + 1e-6)) ++keep;
+  const Index keep = wholeEigenspaces(pairs.values, 0, std::min<Index>(count, pairs.values.size()));
   if (pairs.values.size() > keep) {
     pairs.values.conservativeResize(keep);
     pairs.vectors.conservativeResize(Eigen::NoChange, keep);

@@ -139,13 +139,6 @@ bool parseInt(std::string_view s, long long& v) {
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
 
-/// Room to reserve for `count` elements announced by a header: no more than
-/// the data could hold (each element takes at least one byte of it), so that
-/// a header alone cannot make a reader allocate gigabytes.
-size_t reserveFor(long long count, size_t bytes) {
-  return static_cast<size_t>(std::clamp<long long>(count, 0, static_cast<long long>(bytes)));
-}
-
 /// A vertex index read as a number, for a message: it may be NaN or beyond
 /// any integer type.
 std::string indexText(double v) {
@@ -160,7 +153,8 @@ void requireText(const std::string& text, const std::string& path, const char* f
 
 // ---------------------------------------------------------------- OFF
 // A declared count that the file's size cannot hold is refused before
-// anything is allocated for it.
+// anything is allocated for it: past this check, a reader may reserve what
+// the header announces.
 void requireRoom(const std::string& path, const char* format, double needBytes, size_t haveBytes,
                  const std::string& declared) {
   if (needBytes > static_cast<double>(haveBytes) + 1)
@@ -194,7 +188,7 @@ Polygons readOff(const std::string& text, const std::string& path) {
   // A vertex line holds at least "0 0 0\n", a face line "3 0 1 2\n".
   requireRoom(path, "OFF", nv * 6 + nf * 8, text.size(), std::to_string(nv) + " vertices and " + std::to_string(nf) + " faces");
   Polygons p;
-  p.xyz.reserve(3 * reserveFor(nv, text.size()));
+  p.xyz.reserve(3 * nv);
   for (long long i = 0; i < nv; ++i) {
     if (!cur.nextLine(line))
       throw IoError(path + ": truncated: expected " + std::to_string(nv) + " vertices, found " + std::to_string(i));
@@ -204,7 +198,7 @@ Polygons readOff(const std::string& text, const std::string& path) {
       cur.fail("vertex " + std::to_string(i) + ": expected three coordinates");
     p.xyz.insert(p.xyz.end(), {x, y, z});
   }
-  p.index.reserve(3 * reserveFor(nf, text.size()));
+  p.index.reserve(3 * nf);
   for (long long f = 0; f < nf; ++f) {
     if (!cur.nextLine(line))
       throw IoError(path + ": truncated: expected " + std::to_string(nf) + " faces, found " + std::to_string(f));
@@ -438,7 +432,7 @@ Polygons readPly(const std::string& text, const std::string& path) {
     if (isVertex && (ix < 0 || iy < 0 || iz < 0)) throw IoError(path + ": PLY vertex element lacks x, y or z");
     if (isFace && iface < 0) throw IoError(path + ": PLY face element lacks a vertex_indices list");
     if (e.props.empty()) continue;  // nothing to read, however many
-    if (isVertex) p.xyz.reserve(3 * reserveFor(e.count, text.size()));
+    if (isVertex) p.xyz.reserve(3 * e.count);  // bounded by requirePlyRoom
     for (long long i = 0; i < e.count; ++i) {
       double xyz[3] = {0, 0, 0};
       for (size_t k = 0; k < e.props.size(); ++k) {

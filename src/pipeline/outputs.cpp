@@ -187,13 +187,11 @@ void publishRun(const fs::path& staging, const fs::path& target, const std::vect
     if (ec) throw IoError(target.string() + ": cannot move the outputs into place (" + ec.message() + ")");
     return;
   }
-  std::vector<std::string> previous = previousRunFiles(target);
-  std::vector<std::string> others;
-  for (const auto& entry : fs::directory_iterator(target, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (std::find(previous.begin(), previous.end(), name) == previous.end()) others.push_back(name);
-  }
-  if (others.empty()) {
+  const std::vector<std::string> previous = previousRunFiles(target);
+  bool onlyOurs = true;
+  for (const auto& entry : fs::directory_iterator(target, ec))
+    onlyOurs = onlyOurs && std::find(previous.begin(), previous.end(), entry.path().filename().string()) != previous.end();
+  if (onlyOurs) {
     const fs::path old = staging.string() + "-old";
     fs::rename(target, old, ec);
     if (!ec) fs::rename(staging, target, ec);
