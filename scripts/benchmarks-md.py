@@ -99,6 +99,29 @@ def human_table(rows):
     return out
 
 
+def stage_table(rows):
+    """Wall seconds by stage and the category's own peak memory."""
+    rows = [r for r in rows if "stage_seconds" in r]
+    if not rows:
+        return []
+    stages = ["graph", "descriptors", "patches", "initial", "refine"]
+    out = ["", "## Seconds by stage", "",
+           "Wall seconds of each stage of the run (the per-shape stages run the shapes in parallel; 'initial' and",
+           "'refine' add up every restart), the whole category from loading to its score, and the category's own",
+           "peak resident memory (the benchmark process returns freed memory and resets its peak before each",
+           "category). Descriptors come from the cache when it holds them (`coseg bench` keeps one).", "",
+           "| category | faces | " + " | ".join(stages) + " | category seconds | peak MiB |",
+           "|---|---:|" + "---:|" * (len(stages) + 2)]
+    for r in rows:
+        st = r["stage_seconds"]
+        out.append(f"| {r['category']} | {r['faces']:.0f} | " + " | ".join(f"{st[k]:.1f}" for k in stages) +
+                   f" | {r['seconds']:.1f} | {r['peak_rss_mib']:.0f} |")
+    n = len(rows)
+    out.append("| **mean** | | " + " | ".join(f"{sum(r['stage_seconds'][k] for r in rows) / n:.1f}" for k in stages) +
+               f" | {sum(r['seconds'] for r in rows) / n:.1f} | {max(r['peak_rss_mib'] for r in rows):.0f} |")
+    return out
+
+
 def main():
     if len(sys.argv) not in (4, 6):
         sys.exit(__doc__)
@@ -140,6 +163,7 @@ def main():
         out.append("")
         out.append(f"{n} categories. The paper reports 90.5% mean accuracy over these 15 categories "
                    "(91.6% over its 23) and about 8 minutes per 20-shape category on a 2010 dual-core CPU.")
+    out += stage_table(rows)
     out += human_table(rows)
     if len(sys.argv) == 6 and rows:
         merged = {r["category"]: r for r in (json.loads(line) for line in open(sys.argv[4]) if line.strip())}

@@ -53,6 +53,9 @@ struct BenchResult {
   /// The method's time, from loading the category to its score; scoring
   /// against the human segmentations is not counted.
   double seconds = 0, peakRssMib = 0;
+  /// The run's wall seconds by stage (graph, descriptors, patches, initial,
+  /// refine; total is the run's own, without loading and scoring).
+  StageSeconds stageSeconds;
   /// The paper's accuracy (fraction) for this category, NaN if unknown.
   double paperAccuracy = 0;
 };

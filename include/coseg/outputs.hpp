@@ -56,7 +56,9 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
                                const CancelFlag* cancel = nullptr);
 
 /// Peak resident memory of this process in MiB (VmHWM), and a reset of that
-/// peak where the kernel allows it (so each benchmark category gets its own).
+/// peak where the kernel allows it (so each benchmark category gets its own):
+/// freed heap memory is returned to the system first (malloc_trim), so the
+/// new peak starts from what is still in use.
 double peakRssMib();
 void resetPeakRss();
 

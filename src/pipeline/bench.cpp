@@ -135,6 +135,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     r.initialAccuracy = result.initialAccuracy;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.peakRssMib = peakRssMib();
+    r.stageSeconds = result.seconds;
     if (!options.humanDir.empty()) {
       const auto human = readCategoryHumans(options.humanDir, set.meshFiles, &set.meshes);
       r.human = scoreTriangleLabels(set.meshes, set.truth, result.labels, set.names, false, human).human;
@@ -160,6 +161,9 @@ std::string benchJsonLine(const BenchResult& r) {
   j["initial_accuracy"] = std::isfinite(r.initialAccuracy) ? nlohmann::ordered_json(r.initialAccuracy) : nlohmann::ordered_json(nullptr);
   j["seconds"] = r.seconds;
   j["peak_rss_mib"] = r.peakRssMib;
+  const StageSeconds& st = r.stageSeconds;
+  j["stage_seconds"] = {{"graph", st.graph},     {"descriptors", st.descriptors}, {"patches", st.patches},
+                        {"initial", st.initial}, {"refine", st.refine},           {"total", st.total}};
   const auto number = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr); };
   j["human_segmentations"] = r.human.segmentations;
   j["human_rand_index_error"] = number(r.human.randIndexError);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "coseg/outputs.hpp"
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <tbb/parallel_for.h>
@@ -28,6 +29,9 @@ double peakRssMib() {
 }
 
 void resetPeakRss() {
+  // The allocator keeps freed memory mapped, so without the trim the reset
+  // peak would start at the last category's high water mark.
+  malloc_trim(0);
   std::ofstream out("/proc/self/clear_refs");
   if (out) out << "5";
 }

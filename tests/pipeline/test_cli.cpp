@@ -660,6 +660,15 @@ TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
   EXPECT_EQ(line["human_segmentations"], 4);
   EXPECT_TRUE(line["human_rand_index_error"].is_number()) << line;
   EXPECT_TRUE(line["human_cut_discrepancy"].is_number()) << line;
+  // The run's stages, each timed, fit inside the category's own seconds.
+  double stages = 0;
+  for (const char* stage : {"graph", "descriptors", "patches", "initial", "refine"}) {
+    ASSERT_TRUE(line["stage_seconds"][stage].is_number()) << stage << ": " << line;
+    EXPECT_GE(line["stage_seconds"][stage].get<double>(), 0.0) << stage;
+    stages += line["stage_seconds"][stage].get<double>();
+  }
+  EXPECT_GT(line["stage_seconds"]["refine"].get<double>(), 0.0) << line;
+  EXPECT_LE(stages, line["seconds"].get<double>() + 1e-6) << line;
 
   const auto expectRefused = [&](const std::string& file) {
     fs::remove(dir / "bench.jsonl");
