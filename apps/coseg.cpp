@@ -31,6 +31,7 @@
 #include "coseg/eval.hpp"
 #include "coseg/eval_folders.hpp"
 #include "coseg/labels.hpp"
+#include "coseg/memory.hpp"
 #include "coseg/outputs.hpp"
 #include "coseg/pipeline.hpp"
 #include "coseg/render.hpp"
@@ -259,8 +260,24 @@ void checkCacheFolder(std::string& cache) {
   }
 }
 
+/// The run's memory estimate against `maxMemoryGiB` (0: what the machine
+/// has free), before the heavy work; returns the estimate.
+std::uint64_t checkRunMemory(const std::vector<Mesh>& meshes, const RunOptions& o, int threads, double maxMemoryGiB) {
+  const std::uint64_t needed = estimatePeakBytes(meshes, o, threads);
+  const std::optional<std::uint64_t> room =
+      maxMemoryGiB > 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(maxMemoryGiB * 1024 * 1024 * 1024))
+                       : availableMemoryBytes();
+  long long triangles = 0;
+  for (const Mesh& m : meshes) triangles += m.triangleCount();
+  checkMemory(needed, room,
+              fmt::format("co-segmenting {} shapes of {} triangles in all at k = {}", meshes.size(), triangles,
+                          o.clusters),
+              maxMemoryGiB > 0 ? "that --max-memory allows" : "that the machine has free (MemAvailable or the cgroup's limit)");
+  return needed;
+}
+
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
-           int threads, const OutputOptions& outputs, const Chatter& chatter) {
+           int threads, double maxMemoryGiB, const OutputOptions& outputs, const Chatter& chatter) {
   // Check the output folder and every input before any heavy work.
   checkOutputFolder(out);
   RunInputs shapes;
@@ -268,16 +285,21 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   checkRunInputs(shapes);
   warnOfDefects(shapes.meshes);
   checkCacheFolder(o.descriptorCache);
-  if (chatter.verbose)
+  const std::uint64_t estimate = checkRunMemory(shapes.meshes, o, threads, maxMemoryGiB);
+  if (chatter.verbose) {
+    std::cerr << fmt::format("coseg: estimated peak memory {:.0f} MiB\n", static_cast<double>(estimate) / (1 << 20));
     for (const Mesh& m : shapes.meshes)
       std::cerr << fmt::format("coseg: {}: {} faces, {} triangles, {} vertices\n", m.source, m.inputFaceCount,
                                m.triangleCount(), m.vertexCount());
+  }
   const SetScorer scorer = gt.empty() ? SetScorer() : groundTruthScorer(gt, shapes);
   const std::vector<Mesh>& meshes = shapes.meshes;
   Progress progress(chatter.quiet);
   catchInterrupts();
   const CoSegmentation result = coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel);
-  writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), outputs, &gCancel);
+  OutputOptions written = outputs;
+  written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
+  writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
   if (chatter.verbose) printRunDetails(result);
   if (!chatter.quiet) {
     std::cout << fmt::format("coseg run: {} shapes, k = {}, {} iterations, {:.1f} s", meshes.size(), o.clusters,
@@ -372,6 +394,11 @@ int main(int argc, char** argv) {
   run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");
   run->add_flag("--report", outputs.report, "write report.html (implies --render)");
   run->add_flag("--obj", outputs.obj, "also write <stem>.obj + <stem>.mtl, one material per part");
+  double maxMemoryGiB = 0;
+  run->add_option("--max-memory", maxMemoryGiB,
+                  "GiB the run may use (0: what the machine has free); a set estimated to need more is refused")
+      ->capture_default_str()
+      ->check(finiteIn(0.0, 1e6, "FLOAT in [0 - 1e6]"));
   addMethodOptions(run, runOptions);
   // Defined last, so that its callback runs after the other flags are set,
   // and before the required inputs and -k are checked.
@@ -448,7 +475,7 @@ int main(int argc, char** argv) {
     tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
     if (*demo) return runDemo(demoOut, demoKind, demoShapes, demoSeed, chatter);
-    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, outputs, chatter);
+    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, maxMemoryGiB, outputs, chatter);
     if (*eval) {
       FolderEvalOptions fo;
       if (gtFormat == "labeled") fo.groundTruthFormat = LabelFormat::Labeled;

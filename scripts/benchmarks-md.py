@@ -109,16 +109,17 @@ def stage_table(rows):
            "Wall seconds of each stage of the run (the per-shape stages run the shapes in parallel; 'initial' and",
            "'refine' add up every restart), the whole category from loading to its score, and the category's own",
            "peak resident memory (the benchmark process returns freed memory and resets its peak before each",
-           "category). Descriptors come from the cache when it holds them (`coseg bench` keeps one).", "",
-           "| category | faces | " + " | ".join(stages) + " | category seconds | peak MiB |",
-           "|---|---:|" + "---:|" * (len(stages) + 2)]
+           "category), with the estimate that `coseg run` checks against the free memory before the heavy work.",
+           "Descriptors come from the cache when it holds them (`coseg bench` keeps one).", "",
+           "| category | faces | " + " | ".join(stages) + " | category seconds | peak MiB | estimated MiB |",
+           "|---|---:|" + "---:|" * (len(stages) + 3)]
     for r in rows:
         st = r["stage_seconds"]
         out.append(f"| {r['category']} | {r['faces']:.0f} | " + " | ".join(f"{st[k]:.1f}" for k in stages) +
-                   f" | {r['seconds']:.1f} | {r['peak_rss_mib']:.0f} |")
+                   f" | {r['seconds']:.1f} | {r['peak_rss_mib']:.0f} | {r.get('estimated_peak_mib', 0):.0f} |")
     n = len(rows)
     out.append("| **mean** | | " + " | ".join(f"{sum(r['stage_seconds'][k] for r in rows) / n:.1f}" for k in stages) +
-               f" | {sum(r['seconds'] for r in rows) / n:.1f} | {max(r['peak_rss_mib'] for r in rows):.0f} |")
+               f" | {sum(r['seconds'] for r in rows) / n:.1f} | {max(r['peak_rss_mib'] for r in rows):.0f} | |")
     return out
 
 

@@ -56,6 +56,9 @@ struct BenchResult {
   /// The run's wall seconds by stage (graph, descriptors, patches, initial,
   /// refine; total is the run's own, without loading and scoring).
   StageSeconds stageSeconds;
+  /// The run's memory estimate (estimatePeakBytes), in MiB, for comparison
+  /// with peakRssMib.
+  double estimatedPeakMib = 0;
   /// The paper's accuracy (fraction) for this category, NaN if unknown.
   double paperAccuracy = 0;
 };

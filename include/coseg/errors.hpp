@@ -36,6 +36,13 @@ class SolverError : public Error {
   using Error::Error;
 };
 
+/// The work would not fit into the memory available (the pipeline's
+/// estimate, checked before the heavy work).
+class InsufficientMemory : public Error {
+ public:
+  using Error::Error;
+};
+
 /// The caller's cancellation flag was set (Ctrl-C in the CLI or in Python):
 /// the run stopped between two steps and returns nothing.
 class Cancelled : public Error {
@@ -57,7 +64,7 @@ enum class ExitCode : int {
   BadInput = 1,       ///< InvalidInput, and any error not listed below
   Usage = 2,          ///< a flag or argument the command line does not take
   Io = 3,             ///< IoError, std::filesystem::filesystem_error
-  OutOfMemory = 4,    ///< std::bad_alloc
+  OutOfMemory = 4,    ///< std::bad_alloc, InsufficientMemory
   Solver = 5,         ///< SolverError
   Interrupted = 130,  ///< Cancelled: 128 + SIGINT; the tool exits 143 (128 + SIGTERM) on SIGTERM
 };

@@ -6,6 +6,7 @@
 /// `coseg.json` describing the run. Optionally `<stem>.obj` + `<stem>.mtl`,
 /// PNG renders, a contact sheet and `report.html`.
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,9 @@ struct OutputOptions {
   /// Write `<stem>.obj` with `<stem>.mtl`, one material per part, for tools
   /// that ignore the PLY's face colours.
   bool obj = false;
+  /// The run's memory estimate (estimatePeakBytes), in MiB, recorded beside
+  /// the measured peak as "estimated_peak_mib"; NaN: not recorded.
+  double estimatedPeakMib = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The record of a run that coseg.json holds (docs/output.md), without the

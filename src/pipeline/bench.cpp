@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "coseg/dataset.hpp"
+#include "coseg/memory.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/eval.hpp"
 #include "coseg/labels.hpp"
@@ -136,6 +137,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.peakRssMib = peakRssMib();
     r.stageSeconds = result.seconds;
+    r.estimatedPeakMib = static_cast<double>(estimatePeakBytes(set.meshes, run)) / (1 << 20);
     if (!options.humanDir.empty()) {
       const auto human = readCategoryHumans(options.humanDir, set.meshFiles, &set.meshes);
       r.human = scoreTriangleLabels(set.meshes, set.truth, result.labels, set.names, false, human).human;
@@ -161,6 +163,7 @@ std::string benchJsonLine(const BenchResult& r) {
   j["initial_accuracy"] = std::isfinite(r.initialAccuracy) ? nlohmann::ordered_json(r.initialAccuracy) : nlohmann::ordered_json(nullptr);
   j["seconds"] = r.seconds;
   j["peak_rss_mib"] = r.peakRssMib;
+  j["estimated_peak_mib"] = r.estimatedPeakMib;
   const StageSeconds& st = r.stageSeconds;
   j["stage_seconds"] = {{"graph", st.graph},     {"descriptors", st.descriptors}, {"patches", st.patches},
                         {"initial", st.initial}, {"refine", st.refine},           {"total", st.total}};

@@ -130,6 +130,7 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
     if (options.obj) writeLabeledObj((dir / (names[i] + ".obj")).string(), meshes[i], faceLabels);
   });
   nlohmann::json j = runReportJson(names, meshes, result, runOptions);
+  if (std::isfinite(options.estimatedPeakMib)) j["estimated_peak_mib"] = options.estimatedPeakMib;
   if (options.render || options.report) {
     std::vector<Image> tiles(n);
     tbb::parallel_for(0, n, [&](int i) {

@@ -691,3 +691,25 @@ TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
   fs::remove(bad);
   expectRefused((dir / "human" / "goblet_02" / "goblet_02_<n>.seg").string());
 }
+
+// The memory estimate: recorded beside the measured peak and above it; a set
+// estimated to need more than --max-memory is refused in one line before any
+// work, with exit code 4 and nothing written.
+TEST_F(Cli, MemoryIsEstimatedAndASetThatWouldNotFitIsRefused) {
+  Result r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --iterations 2 --restarts 1 --no-cache -o " +
+                          (dir / "out").string(),
+                      dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json record = nlohmann::json::parse(slurp(dir / "out" / "coseg.json"));
+  ASSERT_TRUE(record["estimated_peak_mib"].is_number()) << record.dump().substr(0, 300);
+  EXPECT_GE(record["estimated_peak_mib"].get<double>(), record["peak_rss_mib"].get<double>());
+  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --max-memory 0.001 -o " + (dir / "small").string(), dir);
+  EXPECT_EQ(r.status, 4) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--max-memory"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("GiB"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "small")) << "a refused run writes nothing";
+  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --max-memory -1 -o " + (dir / "small").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("--max-memory"), std::string::npos) << r.err;
+}
