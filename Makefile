@@ -37,7 +37,7 @@ SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_u
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize/lsan.supp:print_suppressions=0
 
-.PHONY: run test build tool configure configure-run deps deps-run bench clean \
+.PHONY: run test build tool configure configure-run deps deps-run bench bench-scale clean \
   test-sanitize configure-sanitize fuzz fuzz-ci fuzz-build configure-fuzz deps-fuzz
 
 # Installs the packages named in $(1) that are missing (apt-get as root).
@@ -128,6 +128,12 @@ fuzz-ci: fuzz-build
 
 bench: build
 	$(BUILD)/coseg bench $(BUILD)/psb --paper ../shared/data/meng2013-table1.csv --json $(BUILD)/bench.jsonl
+
+# How time and memory grow with the set: synthetic families of 50, 200 and
+# 1,000 shapes of about 5k faces and 200 of about 50k (scripts/bench-scale.py;
+# about an hour on 2 cores, so not part of `make test`).
+bench-scale: tool
+	scripts/bench-scale.py $(BUILD)/coseg $(BUILD)/scale $(BUILD)/bench-scale.jsonl
 
 clean:
 	rm -rf $(BUILD) $(OUT) $(SANITIZE_BUILD) $(FUZZ_BUILD)

@@ -172,11 +172,16 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }
 
-int runDemo(const std::string& out, const std::string& kind, int shapes, uint64_t seed, const Chatter& chatter) {
+int runDemo(const std::string& out, const std::string& kind, int shapes, int faces, uint64_t seed,
+            const Chatter& chatter) {
   SyntheticOptions so;
   so.kind = parseSyntheticKind(kind);
   so.shapes = shapes;
   so.seed = seed;
+  if (faces > 0) {  // within 20% of `faces`, on even counts
+    so.minFaces = std::max(500, (faces * 4 / 5) & ~1);
+    so.maxFaces = std::max(so.minFaces + 2, (faces * 6 / 5) & ~1);
+  }
   const auto family = syntheticFamily(so);
   writeFamily(family, out);
   if (!chatter.quiet)
@@ -375,6 +380,10 @@ int main(int argc, char** argv) {
   demo->add_option("--kind", demoKind, "goblet, table or animal")->capture_default_str();
   demo->add_option("-n,--shapes", demoShapes, "number of shapes")->capture_default_str()->check(CLI::Range(1, 1000));
   demo->add_option("--seed", demoSeed, "seed")->capture_default_str()->transform(seedText());
+  int demoFaces = 0;
+  demo->add_option("--faces", demoFaces, "about this many faces per shape, within 20% (0: 2,000 to 20,000)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
   demo->footer("Example:\n  coseg demo --kind animal -n 10 -o family/");
 
   // coseg run
@@ -474,7 +483,7 @@ int main(int argc, char** argv) {
   try {
     tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
-    if (*demo) return runDemo(demoOut, demoKind, demoShapes, demoSeed, chatter);
+    if (*demo) return runDemo(demoOut, demoKind, demoShapes, demoFaces, demoSeed, chatter);
     if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, maxMemoryGiB, outputs, chatter);
     if (*eval) {
       FolderEvalOptions fo;

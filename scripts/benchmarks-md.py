@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
-usage: benchmarks-md.py BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
+usage: benchmarks-md.py [--scale SCALE.jsonl] BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
+
+SCALE.jsonl, optional, is the output of scripts/bench-scale.py (`make
+bench-scale`): a table of how time and memory grow with the set.
 
 MERGED.jsonl, optional, is a run of `coseg bench --label-scheme` on the
 categories whose labels the scheme merges; its table shows those categories
@@ -16,6 +19,7 @@ paper's Table 1 beside it and the machine it ran on.
 """
 import csv
 import json
+import math
 import os
 import platform
 import subprocess
@@ -123,7 +127,54 @@ def stage_table(rows):
     return out
 
 
+def scale_table(path):
+    rows = [json.loads(line) for line in open(path) if line.strip()]
+    if not rows:
+        return []
+    out = ["", "## Growth with the set", "",
+           "`make bench-scale` (scripts/bench-scale.py): synthetic animal families (`coseg demo --kind animal --faces F`),",
+           "`coseg run -k 4` with the default settings and no descriptor cache, on this machine. Seconds by stage from",
+           "coseg.json; the exponent b fits seconds ~ shapes^b over the sizes of one face count.", "",
+           "| shapes | threads | faces per shape | descriptors s | patches s | initial s | refine s | total s | peak MiB | estimated MiB | accuracy % |",
+           "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        st = r["stage_seconds"]
+        out.append(f"| {r['shapes']} | {r.get('threads', '-')} | {r['faces_per_shape']:.0f} | {st['descriptors']:.1f} | {st['patches']:.1f} | "
+                   f"{st['initial']:.1f} | {st['refine']:.1f} | {r['wall_seconds']:.1f} | {r['peak_rss_mib']:.0f} | "
+                   f"{r.get('estimated_peak_mib') or 0:.0f} | {100 * (r.get('accuracy') or 0):.1f} |")
+    groups = {}
+    full = max((r.get("threads", 0) for r in rows), default=0)
+    for r in rows:
+        if r.get("threads", full) != full:
+            continue
+        groups.setdefault(round(r["faces_per_shape"], -3), []).append(r)
+    for faces, g in sorted(groups.items()):
+        if len(g) < 2:
+            continue
+        xs = [math.log(r["shapes"]) for r in g]
+        ys = [math.log(r["wall_seconds"]) for r in g]
+        mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+        b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+        out += ["", f"About {faces:.0f} faces per shape: seconds grow as shapes^{b:.2f} "
+                f"({', '.join(str(r['shapes']) for r in g)} shapes, {full} threads)."]
+    for r in rows:
+        if r.get("threads", full) == full:
+            continue
+        same = [q for q in rows if q.get("threads") == full and q["shapes"] == r["shapes"] and
+                abs(q["faces_per_shape"] - r["faces_per_shape"]) < 1]
+        if same:
+            out += ["", f"{r['shapes']} shapes of about {r['faces_per_shape']:.0f} faces: {r['wall_seconds']:.1f} s on "
+                    f"{r['threads']} thread(s), {same[0]['wall_seconds']:.1f} s on {full} "
+                    f"(a speed-up of {r['wall_seconds'] / same[0]['wall_seconds']:.2f}); accuracy "
+                    f"{100 * (r.get('accuracy') or 0):.1f}% and {100 * (same[0].get('accuracy') or 0):.1f}%."]
+    return out
+
+
 def main():
+    scale = None
+    if len(sys.argv) > 2 and sys.argv[1] == "--scale":
+        scale = sys.argv[2]
+        del sys.argv[1:3]
     if len(sys.argv) not in (4, 6):
         sys.exit(__doc__)
     rows = [json.loads(line) for line in open(sys.argv[1]) if line.strip()]
@@ -165,6 +216,8 @@ def main():
         out.append(f"{n} categories. The paper reports 90.5% mean accuracy over these 15 categories "
                    "(91.6% over its 23) and about 8 minutes per 20-shape category on a 2010 dual-core CPU.")
     out += stage_table(rows)
+    if scale:
+        out += scale_table(scale)
     out += human_table(rows)
     if len(sys.argv) == 6 and rows:
         merged = {r["category"]: r for r in (json.loads(line) for line in open(sys.argv[4]) if line.strip())}

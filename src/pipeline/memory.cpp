@@ -22,10 +22,13 @@ namespace {
 // shape, and per cluster of the refinement (posteriors, data costs, the
 // graph cuts' problems); bytes per triangle of each thread's shape in the
 // per-shape stages (the SDF's rays, the HKS's eigenvectors); and the
-// process itself. Each is the fit's value times 1.25, a margin.
-constexpr double kPerTriangle = 420;
-constexpr double kPerTrianglePerCluster = 24;
-constexpr double kPerShapeTriangle = 2600;
+// process itself. The least-squares fit over the 15 PSB categories (2
+// threads, warm cache) gives 381, 11.9 and 992 bytes and 18 MiB, within 35%
+// of every category's peak; each is taken times 1.25, and the base as 64 MiB,
+// so that the estimate lies above every one.
+constexpr double kPerTriangle = 476;
+constexpr double kPerTrianglePerCluster = 15;
+constexpr double kPerShapeTriangle = 1240;
 constexpr double kBase = 64.0 * 1024 * 1024;
 // The paper's descriptors (AGD, CF, shape contexts) keep geodesic distances
 // from samples of every face: more per triangle.

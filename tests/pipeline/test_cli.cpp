@@ -713,3 +713,22 @@ TEST_F(Cli, MemoryIsEstimatedAndASetThatWouldNotFitIsRefused) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find("--max-memory"), std::string::npos) << r.err;
 }
+
+// demo --faces: every member within 20% of the count asked for.
+TEST_F(Cli, DemoFacesSetsTheMembersSize) {
+  const Result r = runCoseg("-q demo --kind table -n 3 --faces 3000 -o " + (dir / "sized").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  int members = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "sized")) {
+    if (entry.path().extension() != ".off") continue;
+    ++members;
+    std::ifstream in(entry.path());
+    std::string magic;
+    long vertices = 0, faces = 0;
+    in >> magic >> vertices >> faces;
+    EXPECT_GE(faces, 2400) << entry.path();
+    EXPECT_LE(faces, 3600) << entry.path();
+  }
+  EXPECT_EQ(members, 3);
+  EXPECT_NE(runCoseg("-q demo -n 2 --faces -5 -o " + (dir / "bad").string(), dir).status, 0);
+}
