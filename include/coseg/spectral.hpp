@@ -16,6 +16,9 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <cstdint>
+#include <functional>
+#include <utility>
+#include <vector>
 
 namespace coseg {
 
@@ -113,5 +116,19 @@ Eigen::VectorXi normalizedCutClusters(const Eigen::MatrixXd& W, int k,
 Eigen::VectorXi clusterSpectralEmbedding(const Eigen::MatrixXd& eigenvectors, int k,
                                          const KMeansOptions& options = {},
                                          const Eigen::VectorXd* weights = nullptr);
+
+/// The `m` nearest other points of each of `n` points, each list sorted by
+/// (distance, index): exactly the first m of every row sorted that way, the
+/// same as sorting all n - 1 (ties go to the lower index). `squared(i, j)`
+/// must be the square of a metric (symmetric, zero on the diagonal, its
+/// root obeying the triangle inequality): the search measures every point
+/// against `pivots` farthest-point pivots once, then scans each point's
+/// neighbourhood in the order of the first pivot's distance and skips the
+/// candidates that the pivots' triangle inequalities rule out, so far fewer
+/// than n^2 distances are taken where the points cluster. Deterministic.
+/// \throw InvalidInput if m < 1, m >= n or pivots < 1.
+std::vector<std::vector<std::pair<double, int>>> nearestNeighbors(int n, int m,
+                                                                  const std::function<double(int, int)>& squared,
+                                                                  int pivots = 16);
 
 }  // namespace coseg

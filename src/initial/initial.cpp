@@ -259,16 +259,11 @@ SpectralEigenpairs sparseSpectrum(const PatchDistance& distance, int neighbors, 
   const int n = distance.patches();
   const int m = std::min(neighbors, n - 1);
   const int sk = std::min(std::max(scaleK, 1), m);
-  std::vector<std::vector<std::pair<double, int>>> nearest(n);
-  tbb::parallel_for(0, n, [&](int i) {
-    std::vector<std::pair<double, int>> row;
-    row.reserve(n - 1);
-    for (int j = 0; j < n; ++j)
-      if (j != i) row.emplace_back(distance(i, j), j);
-    std::partial_sort(row.begin(), row.begin() + m, row.end());
-    row.resize(m);
-    nearest[i] = std::move(row);
-  });
+  // sqrt(d) is a metric (an L2 norm of the columns' EMDs, each a metric), so
+  // the pivots' triangle inequalities find the exact neighbours without
+  // measuring all n^2 pairs.
+  const std::vector<std::vector<std::pair<double, int>>> nearest =
+      nearestNeighbors(n, m, [&](int i, int j) { return distance(i, j); });
   Eigen::VectorXd sigma(n);
   for (int i = 0; i < n; ++i) sigma[i] = std::sqrt(nearest[i][sk - 1].first);
   floorScales(sigma);

@@ -5,6 +5,7 @@
 #include <tbb/global_control.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -194,3 +195,32 @@ TEST(Spectral, KMeansIsDeterministicAtAnyThreadCountAndFillsEveryCluster) {
 }
 
 }  // namespace
+
+// The pivot search returns exactly what sorting every row would: on
+// clustered points, on points with many equal distances (ties to the lower
+// index), and with one pivot or more pivots than points.
+TEST(NearestNeighbors, EqualsTheFullSortOnClustersAndTies) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const int n = 600, dim = 5;
+  Eigen::MatrixXd x(n, dim);
+  for (int i = 0; i < n; ++i)
+    for (int c = 0; c < dim; ++c) x(i, c) = (i % 6) * (c == i % dim ? 1.0 : 0.0) + noise(rng);
+  for (int i = 500; i < n; ++i) x.row(i) = x.row(i % 7).array().round();  // duplicates and equal distances
+  const auto squared = [&](int i, int j) { return (x.row(i) - x.row(j)).squaredNorm(); };
+  for (int pivots : {1, 16, 1000})
+    for (int m : {1, 7, 30}) {
+      const auto fast = coseg::nearestNeighbors(n, m, squared, pivots);
+      ASSERT_EQ(static_cast<int>(fast.size()), n);
+      for (int i = 0; i < n; ++i) {
+        std::vector<std::pair<double, int>> all;
+        for (int j = 0; j < n; ++j)
+          if (j != i) all.emplace_back(squared(i, j), j);
+        std::partial_sort(all.begin(), all.begin() + m, all.end());
+        all.resize(m);
+        ASSERT_EQ(fast[i], all) << "point " << i << ", m = " << m << ", pivots = " << pivots;
+      }
+    }
+  EXPECT_THROW(coseg::nearestNeighbors(5, 5, squared), coseg::InvalidInput);
+  EXPECT_THROW(coseg::nearestNeighbors(5, 0, squared), coseg::InvalidInput);
+}
