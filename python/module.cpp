@@ -13,6 +13,7 @@
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/eval.hpp"
+#include "coseg/memory.hpp"
 #include "coseg/outputs.hpp"
 #include "coseg/run_inputs.hpp"
 #include "coseg/version.hpp"
@@ -103,13 +104,21 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
       else addMesh(inputs, std::move(std::get<Mesh>(items[i])), "shape" + std::to_string(i));
     }
     checkRunInputs(inputs);
+    // As `coseg run`: the memory estimate against what the machine has free.
+    const std::uint64_t estimate = estimatePeakBytes(inputs.meshes, options, a.threads);
+    checkMemory(estimate, availableMemoryBytes(),
+                "co-segmenting " + std::to_string(inputs.meshes.size()) + " shapes at k = " +
+                    std::to_string(options.clusters),
+                "that the machine has free (MemAvailable or the cgroup's limit)");
     const SetScorer scorer = gt ? groundTruthScorer(*gt, inputs) : SetScorer();
     const CoSegmentation result = coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel);
     nlohmann::json optionsJson = runOptionsJson(options);
     optionsJson["threads"] = a.threads;
-    report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson,
-                                   OutputOptions{a.render, a.report, a.obj}, cancel)
+    OutputOptions written{a.render, a.report, a.obj};
+    written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
+    report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson, written, cancel)
                  : runReportJson(inputs.names, inputs.meshes, result, optionsJson);
+    report["estimated_peak_mib"] = written.estimatedPeakMib;
     for (size_t i = 0; i < inputs.meshes.size(); ++i) labels.push_back(toInputFaces(inputs.meshes[i], result.labels[i]));
   });
   py::list perShape;
@@ -164,6 +173,8 @@ void translateErrors(std::exception_ptr failure) {
     PyErr_SetString(PyExc_OSError, e.what());
   } catch (const Cancelled& e) {
     PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
+  } catch (const InsufficientMemory& e) {
+    PyErr_SetString(PyExc_MemoryError, e.what());
   }
 }
 
