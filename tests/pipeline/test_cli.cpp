@@ -702,7 +702,20 @@ TEST_F(Cli, MemoryIsEstimatedAndASetThatWouldNotFitIsRefused) {
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json record = nlohmann::json::parse(slurp(dir / "out" / "coseg.json"));
   ASSERT_TRUE(record["estimated_peak_mib"].is_number()) << record.dump().substr(0, 300);
-  EXPECT_GE(record["estimated_peak_mib"].get<double>(), record["peak_rss_mib"].get<double>());
+  // Under AddressSanitizer the process also holds its shadow memory and
+  // quarantine, which the estimate does not count.
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr bool sanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  constexpr bool sanitized = true;
+#else
+  constexpr bool sanitized = false;
+#endif
+#else
+  constexpr bool sanitized = false;
+#endif
+  if (!sanitized) EXPECT_GE(record["estimated_peak_mib"].get<double>(), record["peak_rss_mib"].get<double>());
   r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --max-memory 0.001 -o " + (dir / "small").string(), dir);
   EXPECT_EQ(r.status, 4) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
