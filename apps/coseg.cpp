@@ -172,21 +172,40 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }
 
-int runDemo(const std::string& out, const std::string& kind, int shapes, int faces, uint64_t seed,
-            const Chatter& chatter) {
+/// `coseg demo`'s flags.
+struct DemoArgs {
+  std::string out = "coseg-demo", kind = "goblet";
+  int shapes = 8, faces = 0;
+  uint64_t seed = 1;
+};
+
+CLI::App* addDemoCommand(CLI::App& app, DemoArgs& a) {
+  auto* demo = app.add_subcommand("demo", "write a synthetic shape family with ground truth");
+  demo->add_option("-o,--out", a.out, "output folder")->capture_default_str();
+  demo->add_option("--kind", a.kind, "goblet, table or animal")->capture_default_str();
+  demo->add_option("-n,--shapes", a.shapes, "number of shapes")->capture_default_str()->check(CLI::Range(1, 1000));
+  demo->add_option("--seed", a.seed, "seed")->capture_default_str()->transform(seedText());
+  demo->add_option("--faces", a.faces, "about this many faces per shape, within 20% (0: 2,000 to 20,000)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
+  demo->footer("Example:\n  coseg demo --kind animal -n 10 -o family/");
+  return demo;
+}
+
+int runDemo(const DemoArgs& a, const Chatter& chatter) {
   SyntheticOptions so;
-  so.kind = parseSyntheticKind(kind);
-  so.shapes = shapes;
-  so.seed = seed;
-  if (faces > 0) {  // within 20% of `faces`, on even counts
-    so.minFaces = std::max(500, (faces * 4 / 5) & ~1);
-    so.maxFaces = std::max(so.minFaces + 2, (faces * 6 / 5) & ~1);
+  so.kind = parseSyntheticKind(a.kind);
+  so.shapes = a.shapes;
+  so.seed = a.seed;
+  if (a.faces > 0) {  // within 20% of `faces`, on even counts
+    so.minFaces = std::max(500, (a.faces * 4 / 5) & ~1);
+    so.maxFaces = std::max(so.minFaces + 2, (a.faces * 6 / 5) & ~1);
   }
   const auto family = syntheticFamily(so);
-  writeFamily(family, out);
+  writeFamily(family, a.out);
   if (!chatter.quiet)
-    std::cout << "coseg demo: wrote " << family.size() << " " << kind << " shapes (" << family.front().partNames.size()
-            << " parts) to " << out << "\n";
+    std::cout << "coseg demo: wrote " << family.size() << " " << a.kind << " shapes (" << family.front().partNames.size()
+              << " parts) to " << a.out << "\n";
   return 0;
 }
 
@@ -371,20 +390,8 @@ int main(int argc, char** argv) {
   Chatter chatter;
   addGlobalOptions(app, threads, chatter);
 
-  // coseg demo
-  std::string demoOut = "coseg-demo", demoKind = "goblet";
-  int demoShapes = 8;
-  uint64_t demoSeed = 1;
-  auto* demo = app.add_subcommand("demo", "write a synthetic shape family with ground truth");
-  demo->add_option("-o,--out", demoOut, "output folder")->capture_default_str();
-  demo->add_option("--kind", demoKind, "goblet, table or animal")->capture_default_str();
-  demo->add_option("-n,--shapes", demoShapes, "number of shapes")->capture_default_str()->check(CLI::Range(1, 1000));
-  demo->add_option("--seed", demoSeed, "seed")->capture_default_str()->transform(seedText());
-  int demoFaces = 0;
-  demo->add_option("--faces", demoFaces, "about this many faces per shape, within 20% (0: 2,000 to 20,000)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 1000000));
-  demo->footer("Example:\n  coseg demo --kind animal -n 10 -o family/");
+  DemoArgs demoArgs;
+  CLI::App* demo = addDemoCommand(app, demoArgs);
 
   // coseg run
   RunOptions runOptions;
@@ -483,7 +490,7 @@ int main(int argc, char** argv) {
   try {
     tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
-    if (*demo) return runDemo(demoOut, demoKind, demoShapes, demoFaces, demoSeed, chatter);
+    if (*demo) return runDemo(demoArgs, chatter);
     if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, maxMemoryGiB, outputs, chatter);
     if (*eval) {
       FolderEvalOptions fo;
