@@ -284,22 +284,6 @@ void checkCacheFolder(std::string& cache) {
   }
 }
 
-/// The run's memory estimate against `maxMemoryGiB` (0: what the machine
-/// has free), before the heavy work; returns the estimate.
-std::uint64_t checkRunMemory(const std::vector<Mesh>& meshes, const RunOptions& o, int threads, double maxMemoryGiB) {
-  const std::uint64_t needed = estimatePeakBytes(meshes, o, threads);
-  const std::optional<std::uint64_t> room =
-      maxMemoryGiB > 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(maxMemoryGiB * 1024 * 1024 * 1024))
-                       : availableMemoryBytes();
-  long long triangles = 0;
-  for (const Mesh& m : meshes) triangles += m.triangleCount();
-  checkMemory(needed, room,
-              fmt::format("co-segmenting {} shapes of {} triangles in all at k = {}", meshes.size(), triangles,
-                          o.clusters),
-              maxMemoryGiB > 0 ? "that --max-memory allows" : "that the machine has free (MemAvailable or the cgroup's limit)");
-  return needed;
-}
-
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
            int threads, double maxMemoryGiB, const OutputOptions& outputs, const Chatter& chatter) {
   // Check the output folder and every input before any heavy work.
@@ -309,7 +293,7 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   checkRunInputs(shapes);
   warnOfDefects(shapes.meshes);
   checkCacheFolder(o.descriptorCache);
-  const std::uint64_t estimate = checkRunMemory(shapes.meshes, o, threads, maxMemoryGiB);
+  const std::uint64_t estimate = checkRunFits(shapes.meshes, o, threads, maxMemoryGiB);
   if (chatter.verbose) {
     std::cerr << fmt::format("coseg: estimated peak memory {:.0f} MiB\n", static_cast<double>(estimate) / (1 << 20));
     for (const Mesh& m : shapes.meshes)

@@ -105,11 +105,7 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
     }
     checkRunInputs(inputs);
     // As `coseg run`: the memory estimate against what the machine has free.
-    const std::uint64_t estimate = estimatePeakBytes(inputs.meshes, options, a.threads);
-    checkMemory(estimate, availableMemoryBytes(),
-                "co-segmenting " + std::to_string(inputs.meshes.size()) + " shapes at k = " +
-                    std::to_string(options.clusters),
-                "that the machine has free (MemAvailable or the cgroup's limit)");
+    const std::uint64_t estimate = checkRunFits(inputs.meshes, options, a.threads);
     const SetScorer scorer = gt ? groundTruthScorer(*gt, inputs) : SetScorer();
     const CoSegmentation result = coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel);
     nlohmann::json optionsJson = runOptionsJson(options);

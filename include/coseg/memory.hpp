@@ -3,7 +3,7 @@
 /// \file memory.hpp
 /// What a run will need in memory, and what the machine has: `coseg run`
 /// compares the two before the heavy work and refuses a set that would not
-/// fit (docs/pipeline.md, "Memory").
+/// fit (docs/performance.md, "Memory").
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -32,5 +32,12 @@ std::optional<std::uint64_t> availableMemoryBytes();
 /// number is, e.g. "the machine has free") and what to change.
 void checkMemory(std::uint64_t needed, std::optional<std::uint64_t> available, const std::string& what,
                  const std::string& limit);
+
+/// The run's check, for `coseg run` and Python's `cosegment`: the estimate
+/// of `meshes` with `options` against `maxMemoryGiB` (0: availableMemoryBytes),
+/// naming the set, k and which limit it was. \return the estimate.
+/// \throw InsufficientMemory as checkMemory.
+std::uint64_t checkRunFits(const std::vector<Mesh>& meshes, const RunOptions& options, int threads,
+                           double maxMemoryGiB = 0);
 
 }  // namespace coseg

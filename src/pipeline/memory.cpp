@@ -109,4 +109,20 @@ void checkMemory(std::uint64_t needed, std::optional<std::uint64_t> available, c
                                        what, gib(needed), gib(*available), limit));
 }
 
+std::uint64_t checkRunFits(const std::vector<Mesh>& meshes, const RunOptions& options, int threads,
+                           double maxMemoryGiB) {
+  const std::uint64_t needed = estimatePeakBytes(meshes, options, threads);
+  const std::optional<std::uint64_t> room =
+      maxMemoryGiB > 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(maxMemoryGiB * 1024 * 1024 * 1024))
+                       : availableMemoryBytes();
+  long long triangles = 0;
+  for (const Mesh& m : meshes) triangles += m.triangleCount();
+  checkMemory(needed, room,
+              fmt::format("co-segmenting {} shapes of {} triangles in all at k = {}", meshes.size(), triangles,
+                          options.clusters),
+              maxMemoryGiB > 0 ? "that --max-memory allows"
+                               : "that the machine has free (MemAvailable or the cgroup's limit)");
+  return needed;
+}
+
 }  // namespace coseg
