@@ -130,6 +130,8 @@ add_library(coseg_version STATIC ${COSEG_VERSION_CPP})
 add_dependencies(coseg_version coseg_version_source)
 target_include_directories(coseg_version PUBLIC ${COSEG_PUBLIC_INCLUDE})
 set_target_properties(coseg_version PROPERTIES EXPORT_NAME version)
+# model.coseg records the version that wrote it (src/pipeline/model.cpp).
+target_link_libraries(coseg_pipeline PUBLIC coseg_version)
 
 add_library(coseg_core INTERFACE)
 target_link_libraries(coseg_core INTERFACE coseg_pipeline coseg_version)

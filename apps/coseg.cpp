@@ -32,6 +32,7 @@
 #include "coseg/eval_folders.hpp"
 #include "coseg/labels.hpp"
 #include "coseg/memory.hpp"
+#include "coseg/model.hpp"
 #include "coseg/outputs.hpp"
 #include "coseg/pipeline.hpp"
 #include "coseg/render.hpp"
@@ -285,9 +286,12 @@ void checkCacheFolder(std::string& cache) {
 }
 
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
-           int threads, double maxMemoryGiB, const OutputOptions& outputs, const Chatter& chatter) {
+           int threads, double maxMemoryGiB, const OutputOptions& outputs, const std::vector<std::string>& partNames,
+           const Chatter& chatter) {
   // Check the output folder and every input before any heavy work.
   checkOutputFolder(out);
+  if (!partNames.empty() && static_cast<int>(partNames.size()) != o.clusters)
+    throw InvalidInput(fmt::format("--names gives {} names for k = {} parts", partNames.size(), o.clusters));
   RunInputs shapes;
   for (const std::string& input : inputs) addMeshFiles(shapes, input);
   checkRunInputs(shapes);
@@ -304,9 +308,12 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   const std::vector<Mesh>& meshes = shapes.meshes;
   Progress progress(chatter.quiet);
   catchInterrupts();
-  const CoSegmentation result = coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel);
+  CosegModel model;
+  const CoSegmentation result = coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel, &model);
+  model.names = partNames;
   OutputOptions written = outputs;
   written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
+  written.model = &model;
   writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
   if (chatter.verbose) printRunDetails(result);
   if (!chatter.quiet) {
@@ -319,7 +326,7 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
       std::cout << fmt::format(", accuracy {:.1f}%", 100 * result.initialAccuracy);
     const bool render = outputs.render || outputs.report;
     std::cout << "\ncoseg run: wrote " << out << "/ (" << meshes.size() << " .seg + .ply"
-              << (outputs.obj ? " + .obj/.mtl" : "") << ", coseg.json" << (render ? ", PNG renders" : "")
+              << (outputs.obj ? " + .obj/.mtl" : "") << ", coseg.json, model.coseg" << (render ? ", PNG renders" : "")
               << (outputs.report ? ", report.html" : "") << ")\n";
   }
   const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, o.clusters));
@@ -328,6 +335,72 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
                              "ended (nearly) empty (coseg.json: cluster_share)\n",
                              o.clusters - static_cast<int>(vanished.size()), o.clusters, 100 * kVanishedShare,
                              vanished.size() == 1 ? "cluster" : "clusters", fmt::join(vanished, ", "));
+  return 0;
+}
+
+struct ApplyArgs {
+  std::string model, out = "coseg-apply-out", cache = defaultDescriptorCacheDir();
+  std::vector<std::string> inputs;
+  OutputOptions outputs;
+};
+
+CLI::App* addApplyCommand(CLI::App& app, ApplyArgs& a) {
+  auto* apply = app.add_subcommand("apply", "label new meshes with the model of a solved set (model.coseg)");
+  apply->add_option("--model", a.model, "model.coseg, as `coseg run` wrote it")->required();
+  apply->add_option("inputs", a.inputs, "mesh files, folders of them, or @LIST, as for `coseg run`")->required();
+  apply->add_option("-o,--out", a.out, "output folder")->capture_default_str();
+  apply->add_flag("--render", a.outputs.render, "write a PNG per shape and a contact sheet");
+  apply->add_flag("--report", a.outputs.report, "write report.html (implies --render)");
+  apply->add_flag("--obj", a.outputs.obj, "also write <stem>.obj + <stem>.mtl, one material per part");
+  apply->add_option("--cache", a.cache, "folder to cache per-mesh descriptors in")->capture_default_str();
+  apply->add_flag_callback("--no-cache", [&a] { a.cache.clear(); }, "compute descriptors without the cache");
+  apply->footer("Example:\n  coseg run chairs/ -k 3 -o out/\n  coseg apply --model out/model.coseg new-chairs/ -o new-out/");
+  return apply;
+}
+
+/// coseg.json's "apply": the model, and per shape its fit.
+nlohmann::json applyJson(const std::string& modelPath, const CosegModel& model, const RunInputs& shapes,
+                         const std::vector<AppliedShape>& applied) {
+  nlohmann::json perShape = nlohmann::json::array();
+  for (size_t i = 0; i < applied.size(); ++i)
+    perShape.push_back({{"name", shapes.names[i]}, {"fit", applied[i].result.fit}, {"fits", applied[i].fits}});
+  return {{"model", modelPath},
+          {"model_written_by", model.writtenBy},
+          {"set_fits", {{"lowest", model.set.shapeFits.front()}, {"highest", model.set.shapeFits.back()}}},
+          {"shapes", perShape}};
+}
+
+int runApply(ApplyArgs a, int threads, const Chatter& chatter) {
+  checkOutputFolder(a.out);
+  const CosegModel model = readModel(a.model);
+  RunInputs shapes;
+  for (const std::string& input : a.inputs) addMeshFiles(shapes, input);
+  checkRunInputs(shapes, 1);
+  warnOfDefects(shapes.meshes);
+  checkCacheFolder(a.cache);
+  Progress progress(chatter.quiet);
+  catchInterrupts();
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<AppliedShape> applied =
+      applyModel(model, shapes.meshes, shapes.files, a.cache, std::ref(progress), &gCancel);
+  CoSegmentation result;
+  for (const AppliedShape& s : applied) {
+    result.labels.push_back(s.result.labels);
+    a.outputs.confidence.push_back(s.result.confidence);
+  }
+  result.initialAccuracy = std::numeric_limits<double>::quiet_NaN();
+  result.seconds.total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  a.outputs.extra = {{"apply", applyJson(a.model, model, shapes, applied)}, {"part_names", model.names}};
+  writeRunOutputs(a.out, shapes.names, shapes.meshes, result, optionsJson(model.options, threads), a.outputs, &gCancel);
+  for (size_t i = 0; i < applied.size(); ++i)
+    if (!applied[i].fits)
+      std::cerr << fmt::format("coseg apply: warning: {}: its faces fit the model poorly (fit {:.3f}; the set's "
+                               "shapes fit {:.3f} at least); its labels may not follow the set's parts\n",
+                               shapes.meshes[i].source, applied[i].result.fit, model.set.shapeFits.front());
+  if (!chatter.quiet)
+    std::cout << fmt::format("coseg apply: {} shapes labeled with {} (k = {}), {:.1f} s\ncoseg apply: wrote {}/ "
+                             "(.seg + .ply + .conf, coseg.json)\n",
+                             applied.size(), a.model, model.options.clusters, result.seconds.total, a.out);
   return 0;
 }
 
@@ -394,6 +467,9 @@ int main(int argc, char** argv) {
   run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");
   run->add_flag("--report", outputs.report, "write report.html (implies --render)");
   run->add_flag("--obj", outputs.obj, "also write <stem>.obj + <stem>.mtl, one material per part");
+  std::vector<std::string> partNames;
+  run->add_option("--names", partNames, "a name per part, comma-separated (k names): kept in model.coseg")
+      ->delimiter(',');
   double maxMemoryGiB = 0;
   run->add_option("--max-memory", maxMemoryGiB,
                   "GiB the run may use (0: what the machine has free); a set estimated to need more is refused")
@@ -411,6 +487,9 @@ int main(int argc, char** argv) {
       "print every option of the run (the defaults, with the flags given applied) as JSON, and exit");
   run->footer("Examples:\n  coseg run family/ -k 3 -o out/ --gt family/ --report\n"
               "  coseg run @chairs.txt -k 4 --obj -o chairs-out/");
+
+  ApplyArgs applyArgs;
+  CLI::App* apply = addApplyCommand(app, applyArgs);
 
   // coseg eval
   std::string gtDir, predDir, gtFormat, evalHuman;
@@ -475,7 +554,8 @@ int main(int argc, char** argv) {
     tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
     if (*demo) return runDemo(demoArgs, chatter);
-    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, maxMemoryGiB, outputs, chatter);
+    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, maxMemoryGiB, outputs, partNames, chatter);
+    if (*apply) return runApply(applyArgs, threads, chatter);
     if (*eval) {
       FolderEvalOptions fo;
       if (gtFormat == "labeled") fo.groundTruthFormat = LabelFormat::Labeled;

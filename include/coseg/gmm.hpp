@@ -62,10 +62,13 @@ class GaussianMixture {
 
   /// A mixture with given parameters: `weights` (K, positive, normalized here
   /// to sum 1), `means` (K x D), `covariances` (K matrices D x D, symmetric
-  /// positive definite). \throw InvalidInput on mismatched sizes, non-positive
-  /// weights or a covariance that is not positive definite.
+  /// positive definite), and optionally `extraLogConstant` (K, finite, or
+  /// empty for zeros): what each component's log density has beyond its
+  /// Gaussian (extraLogConstant(); a fitted mixture's tightness columns).
+  /// \throw InvalidInput on mismatched sizes, non-positive weights, a
+  /// covariance that is not positive definite or a non-finite value.
   GaussianMixture(const Eigen::VectorXd& weights, const Eigen::MatrixXd& means,
-                  const std::vector<Eigen::MatrixXd>& covariances);
+                  const std::vector<Eigen::MatrixXd>& covariances, const Eigen::VectorXd& extraLogConstant = {});
 
   /// Fits a mixture to the rows of `X` (n x D) with sample weights `w` (n,
   /// finite, >= 0, e.g. face areas) by EM (weighted responsibilities),
@@ -93,6 +96,10 @@ class GaussianMixture {
   const Eigen::MatrixXd& means() const { return means_; }
   /// K covariance matrices (D x D), ridge included.
   const std::vector<Eigen::MatrixXd>& covariances() const { return covariances_; }
+  /// K: the constant each component's log density has beyond log(w_k g):
+  /// -m/2 ln(2 pi ridge_k) for m tightness columns (GmmOptions), else 0.
+  /// With weights, means and covariances it rebuilds the mixture exactly.
+  const Eigen::VectorXd& extraLogConstant() const { return extra_; }
   /// Weighted log-likelihood sum_i w_i log p(x_i) of the samples the fit used
   /// (the subsample, with its weights); NaN for a mixture built from parameters.
   double logLikelihood() const { return logLikelihood_; }
@@ -106,6 +113,7 @@ class GaussianMixture {
   /// log w_k - D/2 log(2 pi) - log det(L_k), plus the tightness columns'
   /// -m/2 log(2 pi ridge_k): the constant of each component.
   Eigen::VectorXd logConstant_;
+  Eigen::VectorXd extra_;
   double logLikelihood_ = std::numeric_limits<double>::quiet_NaN();
 };
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "coseg/mesh.hpp"
+#include "coseg/model.hpp"
 #include "coseg/pipeline.hpp"
 
 namespace coseg {
@@ -26,6 +27,16 @@ struct OutputOptions {
   /// The run's memory estimate (estimatePeakBytes), in MiB, recorded beside
   /// the measured peak as "estimated_peak_mib"; NaN: not recorded.
   double estimatedPeakMib = std::numeric_limits<double>::quiet_NaN();
+  /// When given, written as `model.coseg` (writeModel, model.hpp), and
+  /// coseg.json names it ("model") with the part names ("part_names").
+  const CosegModel* model = nullptr;
+  /// Empty, or per shape, per triangle: a confidence in [0, 1] of each
+  /// label, written as `<stem>.conf` (one value per input face, a line
+  /// each; a polygon's is the area-weighted mean of its triangles', a face
+  /// that loading dropped has 0): `coseg apply`'s.
+  std::vector<Eigen::VectorXd> confidence;
+  /// Fields added to coseg.json at its top level (`coseg apply`'s "apply").
+  nlohmann::json extra;
 };
 
 /// The record of a run that coseg.json holds (docs/output.md), without the

@@ -126,6 +126,12 @@ struct PreparedShape {
 /// Every knob of `options`, by stage, as JSON (`coseg run --print-defaults`
 /// prints it; coseg.json records it as "options").
 nlohmann::json runOptionsJson(const RunOptions& options);
+/// The inverse of runOptionsJson: every knob read back from `j`, so that
+/// runOptionsFromJson(runOptionsJson(o)) equals o (the descriptors as
+/// neededDescriptors gives them). \throw InvalidInput naming the key that is
+/// missing, mistyped or not a known value ("options.refine.smoothness: is
+/// missing").
+RunOptions runOptionsFromJson(const nlohmann::json& j);
 
 /// options.descriptors with only the families that the initial stage or the
 /// refinement gives a weight > 0 left to compute: a family of weight 0 would
@@ -160,14 +166,19 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
                                  const RunOptions& options, const SetScorer& scorer = {},
                                  const ProgressCallback& progress = {}, const CancelFlag* cancel = nullptr);
 
+struct CosegModel;  // model.hpp
+
 /// Co-segments `meshes` into `options.clusters` parts.
 /// `meshFiles`, when not empty, gives the file each mesh came from (for the
-/// descriptor cache key).
+/// descriptor cache key). `model`, when given, receives the model of the
+/// result (buildModel, model.hpp: what `coseg apply` labels new shapes with);
+/// its fit counts in seconds.total.
 /// \throw InvalidInput for fewer than 2 shapes, k < 2, or k above the
 ///        patches available; Cancelled when `cancel` is set (CancelFlag).
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options,
                          const SetScorer& scorer = {}, const ProgressCallback& progress = {},
-                         const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr);
+                         const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr,
+                         CosegModel* model = nullptr);
 
 /// The mesh files named by `inputs`: each a mesh file, a folder whose mesh
 /// files (.off .obj .ply .stl .gltf .glb) are taken in natural name order

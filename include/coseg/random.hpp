@@ -89,6 +89,8 @@ constexpr std::uint64_t kTrialPass = 0x5EED0000ull;
 constexpr std::uint64_t kContextPass = 0xC0417E87ull;
 /// The two-Gaussian split fits of split-and-merge round r: kSplitFit + r.
 constexpr std::uint64_t kSplitFit = 0x5B117ull;
+/// The models of a solved set (fitSetModel): deriveSeed(seed, kSetModel).
+constexpr std::uint64_t kSetModel = 0x3D0DE1ull;
 /// The GMM's weighted subsampling of its rows.
 constexpr std::uint64_t kGmmSubsample = 0x5A3B1Eull;
 /// The GMM's EM restart r: kGmmRestart + r.

@@ -192,6 +192,82 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                     const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer = {},
                     const CancelFlag* cancel = nullptr);
 
+/// How the refinement turns a shape's descriptor columns into the features
+/// its models see (refineFeatures): each column standardized on the shape,
+/// times a per-column weight, and only the columns `kept`.
+struct FeatureScaling {
+  /// The columns kept, increasing (those of weight > 0 or, where none is,
+  /// column 0).
+  std::vector<Eigen::Index> kept;
+  /// d entries: each column's weight after standardization, about its
+  /// kind's weight / sqrt(#columns of the kind) (0: the column carries
+  /// nothing over the set).
+  Eigen::VectorXd weight;
+};
+
+/// One cluster of a solved set, as SetModel holds it.
+struct ClusterModel {
+  /// The cluster's label, in [0, k).
+  int label = 0;
+  /// ln of the cluster's share of the set's area (the prior of p(c | v)).
+  double logPrior = 0;
+  /// p(f | c) (Eq. 4) on the features alone.
+  GaussianMixture features;
+  /// p(f, q | c) with the label context (RefineOptions::contextWeight): the
+  /// features, then the weighted proximities to every other cluster in
+  /// increasing order. No components where the context is off.
+  GaussianMixture withContext;
+  /// ln p(f | c) of the set's faces labeled c at the area-weighted quantiles
+  /// 0, 1/Q, ..., 1 (Q + 1 non-decreasing values): what a face of this
+  /// cluster typically scores, for a new face's confidence.
+  std::vector<double> fitQuantiles;
+};
+
+/// What labels a new shape consistently with a solved set (labelWithModel):
+/// the refinement's cluster models fitted once more on the set's final
+/// labels, and the feature scaling they were fitted in.
+struct SetModel {
+  /// k of the run (some clusters may have no model: they ended empty).
+  int clusters = 0;
+  FeatureScaling scaling;
+  /// The clusters with faces, by increasing label.
+  std::vector<ClusterModel> models;
+  /// The set's shapes' fits (LabelsWithConfidence::fit of their own
+  /// labels), lowest first: what a shape of the family scores.
+  std::vector<double> shapeFits;
+};
+
+/// Fits the SetModel of a solved set: `labels` are the final labels of
+/// `shapes` (what refine returned), `common` and `options` those of the
+/// run. Deterministic for the seed at any thread count.
+/// \throw InvalidInput as refine; SolverError if no cluster has a face.
+SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
+                     const CommonOptions& common, const RefineOptions& options);
+
+/// A new shape's labels under a SetModel, and how well they fit it.
+struct LabelsWithConfidence {
+  /// #T labels, each a label of one of the model's clusters.
+  Eigen::VectorXi labels;
+  /// #T in [0, 1]: the confidence of each face's label, the area share of
+  /// the set's faces of that cluster that its features fit worse
+  /// (ln p(f | c) below the face's; ClusterModel::fitQuantiles). Faces as
+  /// typical of their cluster as the set's have 0.5 on average; a face
+  /// unlike any of the set's has 0.
+  Eigen::VectorXd confidence;
+  /// The area-weighted mean confidence.
+  double fit = 0;
+};
+
+/// Labels one new shape with a solved set's model, without the set: the
+/// features in the model's scaling, p(c | v) from its clusters, one
+/// alpha-expansion (Eq. 5), then up to common.iterations passes with the
+/// label context. `options` must be those the model was fitted with (the
+/// smoothness, context and stopping knobs); common.clusters is ignored.
+/// \throw InvalidInput if the features do not have the model's columns or
+///        the model is empty.
+LabelsWithConfidence labelWithModel(const SetModel& model, const RefineShape& shape, const CommonOptions& common,
+                                    const RefineOptions& options);
+
 /// The smoothness edges of one shape (Eq. 7 times omega): for every dual edge
 /// of positive length, weight = smoothness * -ln(max(theta, minBend) / pi) *
 /// length / (mean dual-edge length), theta = bend capped at pi.

@@ -31,9 +31,10 @@ void addMeshFiles(RunInputs& inputs, const std::string& input);
 /// Adds a mesh given in memory under `name`.
 void addMesh(RunInputs& inputs, Mesh mesh, const std::string& name);
 
-/// \throw InvalidInput for fewer than 2 shapes, or two shapes of one name
+/// \throw InvalidInput for fewer than `minShapes` shapes (2 for a
+///        co-segmentation, 1 for `coseg apply`), or two shapes of one name
 ///        (their outputs would collide), naming the file.
-void checkRunInputs(const RunInputs& inputs);
+void checkRunInputs(const RunInputs& inputs, int minShapes = 2);
 
 /// The scorer of `--gt DIR`: the set accuracy (Eq. 8) of a labeling of
 /// `inputs` against the ground truth found in `gtDir` by stem

@@ -2,6 +2,11 @@
 // Every knob of a run as JSON: what `coseg run --print-defaults` prints and
 // coseg.json records.
 #include <array>
+#include <cmath>
+#include <string>
+#include <type_traits>
+
+#include "coseg/errors.hpp"
 
 #include "coseg/pipeline.hpp"
 
@@ -132,6 +137,195 @@ nlohmann::json runOptionsJson(const RunOptions& o) {
           {"patches", patchesJson(o.patches)},
           {"initial", initialJson(o.initial)},
           {"refine", refineJson(o.refine)}};
+}
+
+namespace {
+
+/// Reads one object of options, naming the path of a missing or mistyped
+/// key in its error ("refine.gmm.components").
+class Reader {
+ public:
+  Reader(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j_.is_object()) throw InvalidInput(where() + "is not an object");
+  }
+  template <typename T>
+  void get(const char* key, T& out) const {
+    const json& v = at(key);
+    try {
+      out = v.get<T>();
+    } catch (const json::exception&) {
+      throw InvalidInput(where(key) + "has the wrong type");
+    }
+    if constexpr (std::is_floating_point_v<T>)
+      if (!std::isfinite(out)) throw InvalidInput(where(key) + "is not finite");
+  }
+  Reader child(const char* key) const { return Reader(at(key), path_.empty() ? key : path_ + "." + key); }
+  std::string text(const char* key) const {
+    std::string s;
+    get(key, s);
+    return s;
+  }
+  [[noreturn]] void bad(const char* key, const std::string& value) const {
+    throw InvalidInput(where(key) + "'" + value + "' is not a known value");
+  }
+
+ private:
+  const json& at(const char* key) const {
+    const auto it = j_.find(key);
+    if (it == j_.end()) throw InvalidInput(where(key) + "is missing");
+    return *it;
+  }
+  std::string where(const char* key = nullptr) const {
+    const std::string p = key ? (path_.empty() ? std::string(key) : path_ + "." + key) : path_;
+    return "options" + (p.empty() ? std::string() : "." + p) + ": ";
+  }
+  const json& j_;
+  std::string path_;
+};
+
+std::array<double, kDescriptorKinds> readWeights(const Reader& r) {
+  std::array<double, kDescriptorKinds> w{};
+  const char* names[kDescriptorKinds] = {"agd", "cf", "sdf", "sc", "hks", "extra"};
+  for (int k = 0; k < kDescriptorKinds; ++k) r.get(names[k], w[k]);
+  return w;
+}
+
+GeodesicSamplingOptions readSampling(const Reader& r) {
+  GeodesicSamplingOptions s;
+  r.get("count", s.count);
+  r.get("min_per_component", s.minPerComponent);
+  return s;
+}
+
+void readCompute(const json& list, DescriptorOptions& o) {
+  const char* names[kDescriptorKinds] = {"agd", "cf", "sdf", "sc", "hks", "extra"};
+  o.compute.fill(false);
+  if (!list.is_array()) throw InvalidInput("options.descriptors.compute: is not a list");
+  for (const json& e : list) {
+    const std::string name = e.is_string() ? e.get<std::string>() : "";
+    int k = 0;
+    while (k < kDescriptorKinds && name != names[k]) ++k;
+    if (k == kDescriptorKinds) throw InvalidInput("options.descriptors.compute: '" + name + "' is not a descriptor");
+    o.compute[k] = true;
+  }
+}
+
+DescriptorOptions readDescriptors(const Reader& r, const json& j) {
+  DescriptorOptions o;
+  if (!j.contains("compute")) throw InvalidInput("options.descriptors.compute: is missing");
+  readCompute(j.at("compute"), o);
+  const Reader agd = r.child("agd");
+  o.agd.sampling = readSampling(agd.child("sampling"));
+  agd.get("heat_time_factor", o.agd.heat.timeFactor);
+  const std::string norm = agd.text("normalization");
+  bool known = false;
+  for (AgdNormalization n : {AgdNormalization::MinMax, AgdNormalization::Mean, AgdNormalization::SqrtArea, AgdNormalization::None})
+    if (norm == agdNormalizationName(n)) o.agd.normalization = n, known = true;
+  if (!known) agd.bad("normalization", norm);
+  const Reader cf = r.child("cf");
+  const std::string boundary = cf.text("boundary");
+  if (boundary != "geodesic-curvature" && boundary != "exclude") cf.bad("boundary", boundary);
+  o.cf.boundary = boundary == "exclude" ? CfBoundary::Exclude : CfBoundary::GeodesicCurvature;
+  const Reader sdf = r.child("sdf");
+  sdf.get("cone_angle_degrees", o.sdf.coneAngleDegrees);
+  sdf.get("rays", o.sdf.rayCount);
+  sdf.get("outlier_deviations", o.sdf.outlierDeviations);
+  sdf.get("inverse_angle_weights", o.sdf.inverseAngleWeights);
+  sdf.get("relative_tnear", o.sdf.relativeTnear);
+  sdf.get("smoothing_iterations", o.sdf.smoothingIterations);
+  sdf.get("smoothing_range_sigma", o.sdf.smoothingRangeSigma);
+  const std::string scale = sdf.text("scale");
+  known = false;
+  for (SdfScale v : {SdfScale::None, SdfScale::BoundingBoxDiagonal, SdfScale::SqrtArea})
+    if (scale == sdfScaleName(v)) o.sdf.scale = v, known = true;
+  if (!known) sdf.bad("scale", scale);
+  sdf.get("log_normalize", o.sdf.logNormalize);
+  sdf.get("log_alpha", o.sdf.logAlpha);
+  const Reader sc = r.child("sc");
+  o.sc.sampling = readSampling(sc.child("sampling"));
+  sc.get("heat_time_factor", o.sc.heat.timeFactor);
+  sc.get("bands", o.sc.bands);
+  sc.get("first_band_edge", o.sc.firstBandEdge);
+  sc.get("near_cutoff", o.sc.nearCutoff);
+  const Reader hks = r.child("hks");
+  hks.get("eigenpairs", o.hks.eigenpairs);
+  hks.get("scales", o.hks.scales);
+  const std::string times = hks.text("times");
+  if (times != "from-spectrum" && times != "fixed-on-unit-area") hks.bad("times", times);
+  o.hks.times = times == "from-spectrum" ? HksTimes::FromSpectrum : HksTimes::FixedOnUnitArea;
+  hks.get("t_min", o.hks.tMin);
+  hks.get("t_max", o.hks.tMax);
+  return o;
+}
+
+OverSegmentationOptions readPatches(const Reader& r) {
+  OverSegmentationOptions o;
+  r.get("patches", o.patches);
+  r.get("super_faces", o.superFaces);
+  r.get("convex_angle_factor", o.convexAngleFactor);
+  r.get("geodesic_weight", o.geodesicWeight);
+  r.get("refine_boundaries", o.refineBoundaries);
+  r.get("fuzzy_band_width", o.fuzzyBandWidth);
+  r.get("min_patch_area", o.minPatchArea);
+  r.get("kmeans_restarts", o.kmeansRestarts);
+  return o;
+}
+
+InitialOptions readInitial(const Reader& r) {
+  InitialOptions o;
+  o.weights = readWeights(r.child("weights"));
+  r.get("bins", o.bins);
+  r.get("range_quantile", o.rangeQuantile);
+  r.get("kmeans_restarts", o.kmeansRestarts);
+  r.get("dense_limit", o.denseLimit);
+  r.get("neighbors", o.neighbors);
+  r.get("scale_neighbor", o.scaleNeighbor);
+  return o;
+}
+
+RefineOptions readRefine(const Reader& r) {
+  RefineOptions o;
+  o.weights = readWeights(r.child("weights"));
+  const Reader gmm = r.child("gmm");
+  gmm.get("components", o.gmm.components);
+  gmm.get("restarts", o.gmm.restarts);
+  gmm.get("max_iterations", o.gmm.maxIterations);
+  gmm.get("tolerance", o.gmm.tolerance);
+  gmm.get("regularization", o.gmm.regularization);
+  gmm.get("max_samples", o.gmm.maxSamples);
+  r.get("smoothness", o.smoothness);
+  r.get("reference_faces", o.referenceFaces);
+  r.get("min_bend", o.minBend);
+  r.get("changed_area_threshold", o.changedAreaThreshold);
+  r.get("epsilon", o.epsilon);
+  r.get("split_merge_candidates", o.splitMergeCandidates);
+  r.get("split_merge_min_share", o.splitMergeMinShare);
+  r.get("split_merge_min_gain", o.splitMergeMinGain);
+  r.get("split_merge_rounds", o.splitMergeRounds);
+  r.get("split_merge_iterations", o.splitMergeIterations);
+  r.get("tightness_prior", o.tightnessPrior);
+  r.get("context_weight", o.contextWeight);
+  r.get("context_scale", o.contextScale);
+  r.get("context_floor", o.contextFloor);
+  r.get("expansion_max_sweeps", o.expansion.maxSweeps);
+  return o;
+}
+
+}  // namespace
+
+RunOptions runOptionsFromJson(const nlohmann::json& j) {
+  const Reader r(j, "");
+  RunOptions o;
+  r.get("clusters", o.clusters);
+  r.get("seed", o.seed);
+  r.get("iterations", o.iterations);
+  r.get("restarts", o.restarts);
+  r.get("descriptor_cache", o.descriptorCache);
+  o.descriptors = readDescriptors(r.child("descriptors"), j.at("descriptors"));
+  o.patches = readPatches(r.child("patches"));
+  o.initial = readInitial(r.child("initial"));
+  o.refine = readRefine(r.child("refine"));
+  return o;
 }
 
 }  // namespace coseg

@@ -115,6 +115,24 @@ void checkOutputFolder(const std::string& outDir) {
 
 namespace {
 
+// `<stem>.conf`: one confidence per input face (OutputOptions::confidence).
+void writeConfidence(const std::string& path, const Mesh& mesh, const Eigen::VectorXd& confidence) {
+  const Eigen::VectorXd area = triangleAreas(mesh);
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(mesh.inputFaceCount), weight = sum, first = sum;
+  std::vector<bool> seen(static_cast<size_t>(mesh.inputFaceCount), false);
+  for (Eigen::Index t = 0; t < confidence.size(); ++t) {
+    const int f = mesh.inputFace[t];
+    if (f < 0 || f >= mesh.inputFaceCount) continue;
+    if (!seen[f]) first[f] = confidence[t], seen[f] = true;
+    sum[f] += area[t] * confidence[t];
+    weight[f] += area[t];
+  }
+  std::ostringstream text;
+  text.precision(4);
+  for (Eigen::Index f = 0; f < sum.size(); ++f) text << (weight[f] > 0 ? sum[f] / weight[f] : first[f]) << "\n";
+  writeFileAtomically(path, text.str());
+}
+
 // Writes every output of the run into `dir` (an empty folder) and returns
 // coseg.json's contents, without writing coseg.json.
 nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
@@ -128,9 +146,17 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
     writeSeg((dir / (names[i] + ".seg")).string(), faceLabels);
     writeLabeledPly((dir / (names[i] + ".ply")).string(), meshes[i], faceLabels);
     if (options.obj) writeLabeledObj((dir / (names[i] + ".obj")).string(), meshes[i], faceLabels);
+    if (i < static_cast<int>(options.confidence.size()))
+      writeConfidence((dir / (names[i] + ".conf")).string(), meshes[i], options.confidence[i]);
   });
   nlohmann::json j = runReportJson(names, meshes, result, runOptions);
   if (std::isfinite(options.estimatedPeakMib)) j["estimated_peak_mib"] = options.estimatedPeakMib;
+  if (options.model) {
+    writeModel((dir / "model.coseg").string(), *options.model);
+    j["model"] = "model.coseg";
+    j["part_names"] = options.model->names;
+  }
+  if (options.extra.is_object()) j.update(options.extra);
   if (options.render || options.report) {
     std::vector<Image> tiles(n);
     tbb::parallel_for(0, n, [&](int i) {
@@ -167,8 +193,8 @@ std::vector<std::string> previousRunFiles(const fs::path& dir) {
     const nlohmann::json j = nlohmann::json::parse(in);
     if (j.contains("files")) return j.at("files").get<std::vector<std::string>>();
     for (const auto& shape : j.at("shapes"))
-      for (const char* ext : {".seg", ".ply", ".obj", ".mtl", ".png"}) files.push_back(shape.at("name").get<std::string>() + ext);
-    files.insert(files.end(), {"contact-sheet.png", "report.html", "coseg.json"});
+      for (const char* ext : {".seg", ".ply", ".obj", ".mtl", ".png", ".conf"}) files.push_back(shape.at("name").get<std::string>() + ext);
+    files.insert(files.end(), {"contact-sheet.png", "report.html", "model.coseg", "coseg.json"});
   } catch (const std::exception&) {
     files = {"coseg.json"};  // unreadable: only coseg.json is surely ours
   }

@@ -16,6 +16,7 @@
 #include "coseg/describe_io.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
+#include "coseg/model.hpp"
 #include "pipeline/restarts.hpp"
 
 namespace coseg {
@@ -301,7 +302,7 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
 
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options, const SetScorer& scorer,
                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
-                         const CancelFlag* cancel) {
+                         const CancelFlag* cancel, CosegModel* model) {
   const auto t0 = std::chrono::steady_clock::now();
   validateRunOptions(meshes, options);
   StageSeconds perShape;
@@ -310,6 +311,10 @@ CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& opti
   out.seconds.graph = perShape.graph;
   out.seconds.descriptors = perShape.descriptors;
   out.seconds.patches = perShape.patches;
+  if (model) {
+    throwIfCancelled(cancel);
+    *model = buildModel(prepared, out.labels, options);
+  }
   out.seconds.total = secondsSince(t0);
   return out;
 }

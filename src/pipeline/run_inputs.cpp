@@ -23,9 +23,11 @@ void addMesh(RunInputs& inputs, Mesh mesh, const std::string& name) {
   inputs.files.emplace_back();
 }
 
-void checkRunInputs(const RunInputs& inputs) {
+void checkRunInputs(const RunInputs& inputs, int minShapes) {
   const size_t n = inputs.meshes.size();
-  if (n < 2) throw InvalidInput("co-segmentation needs at least 2 shapes; " + std::to_string(n) + " given");
+  if (minShapes >= 2 && n < static_cast<size_t>(minShapes))
+    throw InvalidInput("co-segmentation needs at least " + std::to_string(minShapes) + " shapes; " + std::to_string(n) + " given");
+  if (n < static_cast<size_t>(minShapes)) throw InvalidInput("no shape given");
   for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j)
       if (inputs.names[i] == inputs.names[j])

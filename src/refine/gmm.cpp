@@ -296,7 +296,8 @@ void validateOptions(const GmmOptions& o) {
 }  // namespace
 
 GaussianMixture::GaussianMixture(const Eigen::VectorXd& weights, const Eigen::MatrixXd& means,
-                                 const std::vector<Eigen::MatrixXd>& covariances) {
+                                 const std::vector<Eigen::MatrixXd>& covariances,
+                                 const Eigen::VectorXd& extraLogConstant) {
   const Eigen::Index k = weights.size(), d = means.cols();
   if (k == 0) throw InvalidInput("GaussianMixture: no components");
   if (means.rows() != k || static_cast<Eigen::Index>(covariances.size()) != k)
@@ -304,11 +305,16 @@ GaussianMixture::GaussianMixture(const Eigen::VectorXd& weights, const Eigen::Ma
                        " means and " + std::to_string(covariances.size()) + " covariances");
   if (!(weights.array() > 0).all() || !weights.allFinite())
     throw InvalidInput("GaussianMixture: mixture weights must be positive and finite");
+  if (extraLogConstant.size() != 0 && (extraLogConstant.size() != k || !extraLogConstant.allFinite()))
+    throw InvalidInput("GaussianMixture: " + std::to_string(extraLogConstant.size()) + " extra log constants for " +
+                       std::to_string(k) + " components, or one not finite");
+  if (!means.allFinite()) throw InvalidInput("GaussianMixture: the means must be finite");
   Parameters p;
   p.weights = weights / weights.sum();
   p.means = means;
   p.covariances = covariances;
   p.cholesky.resize(k);
+  p.tightness = extraLogConstant.size() == k ? extraLogConstant : Eigen::VectorXd::Zero(k);
   for (Eigen::Index c = 0; c < k; ++c) {
     if (covariances[c].rows() != d || covariances[c].cols() != d)
       throw InvalidInput("GaussianMixture: covariance " + std::to_string(c) + " is not " + std::to_string(d) + " x " +
@@ -322,6 +328,7 @@ GaussianMixture::GaussianMixture(const Eigen::VectorXd& weights, const Eigen::Ma
   covariances_ = std::move(p.covariances);
   cholesky_ = std::move(p.cholesky);
   logConstant_ = std::move(p.logConstant);
+  extra_ = std::move(p.tightness);
 }
 
 GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::VectorXd& w, const GmmOptions& options) {
@@ -405,6 +412,8 @@ GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::Vect
   gmm.covariances_ = std::move(p.covariances);
   gmm.cholesky_ = std::move(p.cholesky);
   gmm.logConstant_ = std::move(p.logConstant);
+  gmm.extra_ = p.tightness.size() == gmm.weights_.size() ? std::move(p.tightness)
+                                                          : Eigen::VectorXd::Zero(gmm.weights_.size());
   gmm.logLikelihood_ = results[best].logLikelihood;
   return gmm;
 }

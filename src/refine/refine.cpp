@@ -104,8 +104,12 @@ std::vector<Eigen::VectorXd> faceAreas(const std::vector<RefineShape>& shapes) {
   return out;
 }
 
-/// refineFeatures without the checks.
-std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options) {
+/// refineFeatures without the checks. `fixed`, when given, is a solved
+/// set's scaling (SetModel::scaling), used in place of the one `shapes`
+/// give; the scaling used goes to `used`.
+std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options,
+                                                  const FeatureScaling* fixed = nullptr,
+                                                  FeatureScaling* used = nullptr) {
   const Eigen::Index d = shapes[0].features->cols();
   double totalArea = 0;
   for (const RefineShape& s : shapes) totalArea += s.graph->area.cwiseMax(0.0).sum();
@@ -156,18 +160,29 @@ std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>
     Eigen::RowVectorXd own(d);
     for (Eigen::Index c = 0; c < d; ++c) {
       const double sd = std::sqrt(v[c]);
-      own[c] = scale[c] == 0 ? 0.0 : (sd > 1e-12 * std::max(1.0, std::abs(m[c])) ? scale[c] * std::sqrt(variance[c]) / sd : 0.0);
+      // scale x the set's sd (about the kind weight), or a solved set's.
+      const double weight = fixed ? fixed->weight[c] : scale[c] * std::sqrt(variance[c]);
+      own[c] = weight == 0 ? 0.0 : (sd > 1e-12 * std::max(1.0, std::abs(m[c])) ? weight / sd : 0.0);
     }
     out.push_back(((shapes[i].features->rowwise() - m).array().rowwise() * own.array()).matrix());
   }
   // The columns that carry nothing (weight 0, or constant over the set) are
   // left out; RefineOptions::tightnessPrior stands for what they gave the models.
   std::vector<Eigen::Index> kept;
-  for (Eigen::Index c = 0; c < d; ++c)
-    if (scale[c] != 0) kept.push_back(c);
-  if (kept.empty()) kept.push_back(0);  // keep the shapes' matrices non-empty
+  if (fixed) {
+    kept = fixed->kept;
+  } else {
+    for (Eigen::Index c = 0; c < d; ++c)
+      if (scale[c] != 0) kept.push_back(c);
+    if (kept.empty()) kept.push_back(0);  // keep the shapes' matrices non-empty
+  }
   if (static_cast<Eigen::Index>(kept.size()) < d)
     for (Eigen::MatrixXd& f : out) f = f(Eigen::all, kept).eval();
+  if (used) {
+    used->kept = kept;
+    used->weight.resize(d);
+    for (Eigen::Index c = 0; c < d; ++c) used->weight[c] = fixed ? fixed->weight[c] : scale[c] * std::sqrt(variance[c]);
+  }
   return out;
 }
 
@@ -194,10 +209,10 @@ std::vector<WeightedEdge> edgeWeights(const DualGraph& graph, const RefineOption
   return edges;
 }
 
-/// Step 1 of an iteration: one GMM per cluster on its faces (of positive
-/// area) across the set, area weighted (Eq. 4), rows in shape then face
-/// order, and priors proportional to the clusters' areas. A cluster without
-/// faces is marked in `dropped` and stays dropped.
+}  // namespace
+
+namespace refine_parts {
+
 ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, const Context& context,
                                std::uint64_t base, int iteration, std::vector<bool>& dropped) {
   const int clusters = state.clusters;
@@ -234,13 +249,6 @@ ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, c
   return out;
 }
 
-struct ShapeLabels {
-  Eigen::VectorXi labels;
-  double energy = 0, changedArea = 0;
-};
-
-/// Steps 2-3 for shape s alone: p(c | v), the data term (Eq. 6) and
-/// alpha-expansion from the current labels.
 ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::VectorXi& current,
                          const ClusterModels& cm, const std::vector<int>& indexOf, const Context& context) {
   const int k = static_cast<int>(cm.active.size());
@@ -280,15 +288,11 @@ ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::Vector
   return out;
 }
 
-}  // namespace
-
-namespace refine_parts {
-
 RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common,
-                         const RefineOptions& options, const Scorer& scorer)
+                         const RefineOptions& options, const Scorer& scorer, const FeatureScaling* fixed)
     : options(options), scorer(scorer), clusters(common.clusters), seed(common.seed), shapeCount(shapes.size()) {
   for (const RefineShape& s : shapes) graphs.push_back(s.graph);
-  features = standardizedFeatures(shapes, options);
+  features = standardizedFeatures(shapes, options, fixed, &scaling);
   d = features[0].cols();
   area = faceAreas(shapes);
   edges.resize(shapeCount);

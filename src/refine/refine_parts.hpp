@@ -6,7 +6,8 @@
 ///   refine.cpp        the paper's iteration (runPass) and refine() itself;
 ///   split_merge.cpp   the split-and-merge moves and their presence guard;
 ///   label_context.cpp the label-context proximities and the models' input;
-///   crease.cpp        creaseScore, the referee of the moves.
+///   crease.cpp        creaseScore, the referee of the moves;
+///   set_model.cpp     a solved set's models, and labeling a new shape with them.
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -41,8 +42,10 @@ struct ContextSetup {
 /// The read-only state every part of one refine() call reads; built once
 /// from its arguments (refine.cpp).
 struct RefineState {
+  /// `scaling`, when given, is a solved set's (SetModel::scaling), used in
+  /// place of the one `shapes` give.
   RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common, const RefineOptions& options,
-              const Scorer& scorer);
+              const Scorer& scorer, const FeatureScaling* scaling = nullptr);
 
   const RefineOptions& options;
   const Scorer& scorer;
@@ -53,6 +56,8 @@ struct RefineState {
   std::vector<const DualGraph*> graphs;
   /// refineFeatures: per shape, #T x d.
   std::vector<Eigen::MatrixXd> features;
+  /// How `features` were made from the shapes' columns.
+  FeatureScaling scaling;
   Eigen::Index d;
   /// Per shape, per face: the area (>= 0), the weight of every sum.
   std::vector<Eigen::VectorXd> area;
@@ -87,7 +92,30 @@ struct Pass {
   Context context;
 };
 
+/// One shape's labels after a relabeling, its energy (Eq. 5) and the area
+/// whose label changed.
+struct ShapeLabels {
+  Eigen::VectorXi labels;
+  double energy = 0, changedArea = 0;
+};
+
 // refine.cpp
+
+/// Step 1 of an iteration: one GMM per cluster on its faces (of positive
+/// area) across the set, area weighted (Eq. 4), rows in shape then face
+/// order, and priors proportional to the clusters' areas. A cluster without
+/// faces is marked in `dropped` and stays dropped. The seeds derive from
+/// `base`, the iteration and the cluster.
+ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, const Context& context,
+                               std::uint64_t base, int iteration, std::vector<bool>& dropped);
+
+/// Steps 2-3 for shape s alone: p(c | v) under `cm` (with the context q, or
+/// without: empty), the data term (Eq. 6) and alpha-expansion from
+/// `current` (a face labeled -1, or with a cluster `cm` lacks, starts from
+/// its most probable cluster). `indexOf` maps a cluster to its index in
+/// cm.active, or -1.
+ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::VectorXi& current, const ClusterModels& cm,
+                         const std::vector<int>& indexOf, const Context& context);
 
 /// One pass of the paper's iteration from `start`: fit, label, refit, ...,
 /// up to `iterations` times or until little area changes. `salt` 0 gives the

@@ -1,0 +1,179 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// A solved set's model (fitSetModel) and labeling a new shape with it
+// (labelWithModel): the refinement's cluster models, kept for shapes that
+// were not in the set.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include <tbb/parallel_for.h>
+
+#include "coseg/errors.hpp"
+#include "coseg/random.hpp"
+#include "refine/refine_parts.hpp"
+
+namespace coseg {
+namespace {
+
+using refine_parts::ClusterModels;
+using refine_parts::Context;
+using refine_parts::Labels;
+using refine_parts::RefineState;
+
+/// Quantile levels of ClusterModel::fitQuantiles: 0, 1/Q, ..., 1.
+constexpr int kQuantiles = 64;
+
+/// Area-weighted quantiles of `values` at 0, 1/Q, ..., 1.
+std::vector<double> weightedQuantiles(const std::vector<std::pair<double, double>>& valueWeight) {
+  std::vector<std::pair<double, double>> sorted = valueWeight;
+  std::sort(sorted.begin(), sorted.end());
+  double total = 0;
+  for (const auto& p : sorted) total += p.second;
+  std::vector<double> out(kQuantiles + 1, sorted.empty() ? 0.0 : sorted.front().first);
+  if (sorted.empty()) return out;
+  double below = 0;
+  size_t i = 0;
+  for (int q = 0; q <= kQuantiles; ++q) {
+    const double level = total * q / kQuantiles;
+    while (i + 1 < sorted.size() && below + sorted[i].second < level) below += sorted[i++].second;
+    out[q] = sorted[i].first;
+  }
+  out.back() = sorted.back().first;
+  return out;
+}
+
+/// The share of a cluster's faces that score below `value`, from its
+/// quantiles, interpolated linearly between them; 0 below all, 1 above.
+double confidenceOf(const std::vector<double>& quantiles, double value) {
+  if (!(value > quantiles.front())) return 0.0;
+  if (value >= quantiles.back()) return 1.0;
+  const auto it = std::upper_bound(quantiles.begin(), quantiles.end(), value);
+  const auto hi = static_cast<size_t>(it - quantiles.begin());
+  const double a = quantiles[hi - 1], b = quantiles[hi];
+  const double within = b > a ? (value - a) / (b - a) : 0.5;
+  return (static_cast<double>(hi - 1) + within) / kQuantiles;
+}
+
+/// The model's clusters as the refinement's
+/// ClusterModels, with or without the context.
+ClusterModels asClusterModels(const SetModel& model, bool withContext) {
+  ClusterModels cm;
+  cm.logPrior.resize(static_cast<Eigen::Index>(model.models.size()));
+  for (size_t j = 0; j < model.models.size(); ++j) {
+    cm.active.push_back(model.models[j].label);
+    cm.models.push_back(withContext ? model.models[j].withContext : model.models[j].features);
+    cm.logPrior[static_cast<Eigen::Index>(j)] = model.models[j].logPrior;
+  }
+  return cm;
+}
+
+/// Per face of shape s: the confidence of its label under the plain models.
+Eigen::VectorXd faceConfidence(const RefineState& state, size_t s, const SetModel& model, const Eigen::VectorXi& labels) {
+  const Eigen::Index n = labels.size();
+  Eigen::VectorXd confidence = Eigen::VectorXd::Zero(n);
+  for (const ClusterModel& cm : model.models) {
+    const Eigen::VectorXd logp = cm.features.logDensity(state.features[s]);
+    for (Eigen::Index t = 0; t < n; ++t)
+      if (labels[t] == cm.label) confidence[t] = confidenceOf(cm.fitQuantiles, logp[t]);
+  }
+  return confidence;
+}
+
+double areaMean(const Eigen::VectorXd& value, const Eigen::VectorXd& area) {
+  const double total = area.sum();
+  return total > 0 ? value.dot(area) / total : (value.size() > 0 ? value.mean() : 0.0);
+}
+
+void checkLabels(const std::vector<RefineShape>& shapes, const Labels& labels, int clusters) {
+  if (labels.size() != shapes.size())
+    throw InvalidInput("fitSetModel: " + std::to_string(labels.size()) + " labelings for " +
+                       std::to_string(shapes.size()) + " shapes");
+  for (size_t s = 0; s < shapes.size(); ++s) {
+    if (labels[s].size() != shapes[s].graph->nodeCount())
+      throw InvalidInput("fitSetModel: shape " + std::to_string(s) + " has " + std::to_string(labels[s].size()) +
+                         " labels for " + std::to_string(shapes[s].graph->nodeCount()) + " faces");
+    if (labels[s].size() > 0 && (labels[s].minCoeff() < 0 || labels[s].maxCoeff() >= clusters))
+      throw InvalidInput("fitSetModel: shape " + std::to_string(s) + " has a label outside [0, " +
+                         std::to_string(clusters) + ")");
+  }
+}
+
+}  // namespace
+
+SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
+                     const CommonOptions& common, const RefineOptions& options) {
+  validateCommonOptions(common, 1, "fitSetModel");
+  (void)refineFeatures(shapes, options);  // the checks of refine
+  checkLabels(shapes, labels, common.clusters);
+  RefineState state(shapes, common, options, {});
+  const std::uint64_t base = random::deriveSeed(common.seed, random::salt::kSetModel);
+  std::vector<bool> dropped(common.clusters, false);
+  const ClusterModels plain = refine_parts::fitClusterModels(state, labels, {}, base, 0, dropped);
+  ClusterModels context;
+  if (state.context.enabled) {
+    const Context q = refine_parts::labelContext(state, labels);
+    context = refine_parts::fitClusterModels(state, labels, q, base, 1, dropped);
+  }
+  SetModel model;
+  model.clusters = common.clusters;
+  model.scaling = state.scaling;
+  model.models.resize(plain.active.size());
+  // Each cluster's fit quantiles over the set's faces it holds.
+  tbb::parallel_for(size_t(0), plain.active.size(), [&](size_t j) {
+    ClusterModel& cm = model.models[j];
+    cm.label = plain.active[j];
+    cm.logPrior = plain.logPrior[static_cast<Eigen::Index>(j)];
+    cm.features = plain.models[j];
+    if (state.context.enabled) cm.withContext = context.models[j];
+    std::vector<std::pair<double, double>> scored;
+    for (size_t s = 0; s < state.shapeCount; ++s) {
+      const Eigen::VectorXd logp = cm.features.logDensity(state.features[s]);
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+        if (labels[s][t] == cm.label && state.area[s][t] > 0) scored.emplace_back(logp[t], state.area[s][t]);
+    }
+    cm.fitQuantiles = weightedQuantiles(scored);
+  });
+  for (size_t s = 0; s < state.shapeCount; ++s)
+    model.shapeFits.push_back(areaMean(faceConfidence(state, s, model, labels[s]), state.area[s]));
+  std::sort(model.shapeFits.begin(), model.shapeFits.end());
+  return model;
+}
+
+LabelsWithConfidence labelWithModel(const SetModel& model, const RefineShape& shape, const CommonOptions& common,
+                                    const RefineOptions& options) {
+  if (model.models.empty()) throw InvalidInput("labelWithModel: the model has no cluster");
+  if (!shape.graph || !shape.features) throw InvalidInput("labelWithModel: a null graph or features pointer");
+  if (shape.features->cols() != model.scaling.weight.size())
+    throw InvalidInput("labelWithModel: the shape has " + std::to_string(shape.features->cols()) +
+                       " feature columns, the model " + std::to_string(model.scaling.weight.size()));
+  const std::vector<RefineShape> one{shape};
+  (void)refineFeatures(one, options);  // the checks of refine
+  CommonOptions c = common;
+  c.clusters = model.clusters;
+  RefineState state(one, c, options, {}, &model.scaling);
+  const Eigen::Index n = shape.graph->nodeCount();
+  std::vector<int> indexOf(model.clusters, -1);
+  for (size_t j = 0; j < model.models.size(); ++j) indexOf[model.models[j].label] = static_cast<int>(j);
+
+  Eigen::VectorXi labels =
+      refine_parts::relabelShape(state, 0, Eigen::VectorXi::Constant(n, -1), asClusterModels(model, false), indexOf, {})
+          .labels;
+  const bool withContext = state.context.enabled && model.models.front().withContext.components() > 0;
+  if (withContext) {
+    const ClusterModels cm = asClusterModels(model, true);
+    for (int iteration = 0; iteration < common.iterations; ++iteration) {
+      const Context q = refine_parts::labelContext(state, {labels});
+      refine_parts::ShapeLabels next = refine_parts::relabelShape(state, 0, labels, cm, indexOf, q);
+      labels = std::move(next.labels);
+      if (!(state.totalArea > 0) || next.changedArea < options.changedAreaThreshold * state.totalArea) break;
+    }
+  }
+  LabelsWithConfidence out;
+  out.confidence = faceConfidence(state, 0, model, labels);
+  out.fit = areaMean(out.confidence, state.area[0]);
+  out.labels = std::move(labels);
+  return out;
+}
+
+}  // namespace coseg
