@@ -232,6 +232,13 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
           if (!headerPrinted) std::cout << benchTableHeader(withPaper, withHuman) << std::endl;
           headerPrinted = true;
           std::cout << benchTableRow(r, withPaper, withHuman) << std::endl;
+          if (r.heldOut.shapes > 0)
+            std::cout << fmt::format("  held out {}: {:.1f}% co-segmented with the others, {:.1f}% labeled by their "
+                                     "model ({} alone: {:.1f}%); {:.2f} s a shape, {:.2f} s of it descriptors",
+                                     r.heldOut.shapes, 100 * r.heldOut.togetherAccuracy, 100 * r.heldOut.appliedAccuracy,
+                                     r.shapes - r.heldOut.shapes, 100 * r.heldOut.solvedAccuracy,
+                                     r.heldOut.applySecondsPerShape, r.heldOut.descriptorSecondsPerShape)
+                      << std::endl;
           if (!jsonPath.empty()) {
             jsonLines += benchJsonLine(r) + "\n";
             writeFileAtomically(jsonPath, jsonLines);
@@ -535,6 +542,9 @@ int main(int argc, char** argv) {
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
   bench->add_option("--human", benchOptions.humanDir,
                     "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
+  bench->add_option("--held-out", benchOptions.heldOut,
+                    "also label the last N shapes of each category with the model of the others (coseg apply)")
+      ->check(CLI::Range(0, 1000000));
   addMethodOptions(bench, benchOptions.run);
   bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
   app.footer("Examples:\n  coseg demo -o family/\n  coseg run family/ -k 3 -o out/ --gt family/\n"

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # libFuzzer targets (docs/robustness.md), built with COSEG_BUILD_FUZZ=ON:
 # one per reader, fuzz_<name> parsing its input as a file of that format, and
-# fuzz_describe from an OFF file to the descriptors and a refinement step.
+# fuzz_describe from an OFF file to the descriptors and a refinement step,
+# fuzz_model from a model.coseg file to the labels of a fixed shape.
 # fuzz/run.sh runs them; their seed corpora are fuzz/corpus/<name>/.
 set(COSEG_FUZZ_LOADERS off obj ply_ascii ply_binary stl_ascii stl_binary gltf glb)
 set(_format_off .off)
@@ -27,6 +28,11 @@ target_compile_definitions(fuzz_glb PRIVATE COSEG_FUZZ_GLB)
 add_executable(fuzz_describe fuzz_describe.cpp)
 target_link_libraries(fuzz_describe PRIVATE coseg_descriptors coseg_refine TBB::tbb)
 list(APPEND _targets fuzz_describe)
+
+# The model reader (model.coseg), and labeling a fixed shape with what it read.
+add_executable(fuzz_model fuzz_model.cpp)
+target_link_libraries(fuzz_model PRIVATE coseg_pipeline TBB::tbb)
+list(APPEND _targets fuzz_model)
 
 foreach(t ${_targets})
   target_link_options(${t} PRIVATE -fsanitize=fuzzer)

@@ -20,10 +20,10 @@ ci=0
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
 build=$(cd "$build" && pwd)
-targets=${FUZZ_TARGETS:-off obj ply_ascii ply_binary stl_ascii stl_binary gltf glb describe}
+targets=${FUZZ_TARGETS:-off obj ply_ascii ply_binary stl_ascii stl_binary gltf glb describe model}
 
 declare -A dict=([off]=off [obj]=obj [ply_ascii]=ply [ply_binary]=ply [stl_ascii]=stl [stl_binary]=stl
-                 [gltf]=gltf [glb]=gltf [describe]=off)
+                 [gltf]=gltf [glb]=gltf [describe]=off [model]=json)
 # Leaks: every report is a failure (no suppressions are needed; see docs/robustness.md).
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}

@@ -9,6 +9,9 @@
 #include <string>
 #include <vector>
 
+#include <limits>
+
+#include "coseg/dataset.hpp"
 #include "coseg/eval.hpp"
 #include "coseg/pipeline.hpp"
 
@@ -32,8 +35,30 @@ struct BenchOptions {
   /// (`BenchResult::human`); "" = not. Every file is read before the first
   /// category runs, so a missing or wrong-length one refuses the whole run.
   std::string humanDir;
+  /// N > 0: also label the last N shapes of each category (in name order)
+  /// with the model of the others (`coseg apply`), and score them with the
+  /// others' set mapping, beside their score in the run of all shapes
+  /// (BenchResult::heldOut). 0 = not.
+  int heldOut = 0;
   /// The method's options; clusters is set per category.
   RunOptions run;
+};
+
+/// With BenchOptions::heldOut: how the held-out shapes fare labeled by the
+/// model of the others, against co-segmented with them. Accuracies are the
+/// held-out shapes' mean Eq. 8 (fractions); NaN where not measured.
+struct HeldOutScore {
+  int shapes = 0;
+  /// The set accuracy of the run of the other shapes alone.
+  double solvedAccuracy = std::numeric_limits<double>::quiet_NaN();
+  /// In the run of all shapes, under its set mapping.
+  double togetherAccuracy = std::numeric_limits<double>::quiet_NaN();
+  /// Labeled by the others' model, under the others' set mapping.
+  double appliedAccuracy = std::numeric_limits<double>::quiet_NaN();
+  /// Wall seconds of the labeling per held-out shape, descriptors included,
+  /// and the descriptors' share of it.
+  double applySecondsPerShape = std::numeric_limits<double>::quiet_NaN();
+  double descriptorSecondsPerShape = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One category's result; the JSON Lines keys are given in `benchJsonLine`.
@@ -61,7 +86,15 @@ struct BenchResult {
   double estimatedPeakMib = 0;
   /// The paper's accuracy (fraction) for this category, NaN if unknown.
   double paperAccuracy = 0;
+  /// BenchOptions::heldOut's measure (shapes 0: not measured).
+  HeldOutScore heldOut;
 };
+
+/// The held-out measure of one category (BenchOptions::heldOut): `set` the
+/// category, `run` its options (k set), `together` the score of the run of
+/// all its shapes. \throw InvalidInput if fewer than 2 shapes would be left.
+HeldOutScore scoreHeldOut(const LabeledSet& set, const RunOptions& run, const SetScore& together, int heldOut,
+                          const ProgressCallback& progress = {});
 
 /// The paper's accuracies by category, as fractions. \throw IoError.
 std::map<std::string, double> readPaperTable(const std::string& csvPath);
@@ -79,8 +112,10 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
 /// peak_rss_mib, human_segmentations, human_rand_index_error,
 /// human_rand_index_error_area, human_rand_index_error_labels,
 /// human_cut_discrepancy, human_hamming_rm, human_hamming_rf, human_hamming,
-/// human_gce, human_lce (accuracies and errors as fractions in [0, 1]; the
-/// human measures null without human segmentations).
+/// human_gce, human_lce, held_out (accuracies and errors as fractions in
+/// [0, 1]; the human measures null without human segmentations; held_out
+/// null, or {shapes, solved_accuracy, together_accuracy, applied_accuracy,
+/// apply_seconds_per_shape, descriptor_seconds_per_shape}).
 std::string benchJsonLine(const BenchResult& r);
 
 /// The table header, one row, and the mean row; `withHuman` adds the main

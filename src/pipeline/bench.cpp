@@ -142,6 +142,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
       const auto human = readCategoryHumans(options.humanDir, set.meshFiles, &set.meshes);
       r.human = scoreTriangleLabels(set.meshes, set.truth, result.labels, set.names, false, human).human;
     }
+    if (options.heldOut > 0) r.heldOut = scoreHeldOut(set, run, final, options.heldOut, progress);
     auto p = paper.find(category);
     r.paperAccuracy = p == paper.end() ? std::numeric_limits<double>::quiet_NaN() : p->second;
     results.push_back(r);
@@ -178,6 +179,14 @@ std::string benchJsonLine(const BenchResult& r) {
   j["human_hamming"] = number(r.human.hamming);
   j["human_gce"] = number(r.human.gce);
   j["human_lce"] = number(r.human.lce);
+  const HeldOutScore& h = r.heldOut;
+  j["held_out"] = h.shapes == 0 ? nlohmann::ordered_json(nullptr)
+                                : nlohmann::ordered_json{{"shapes", h.shapes},
+                                                         {"solved_accuracy", number(h.solvedAccuracy)},
+                                                         {"together_accuracy", number(h.togetherAccuracy)},
+                                                         {"applied_accuracy", number(h.appliedAccuracy)},
+                                                         {"apply_seconds_per_shape", number(h.applySecondsPerShape)},
+                                                         {"descriptor_seconds_per_shape", number(h.descriptorSecondsPerShape)}};
   return j.dump();
 }
 

@@ -199,15 +199,18 @@ nlohmann::json modelJson(const CosegModel& m) {
           {"shape_fits", m.set.shapeFits}};
 }
 
-CosegModel modelFromJson(const nlohmann::json& j, const std::string& source) {
+namespace {
+
+CosegModel readModelJson(const nlohmann::json& j, const std::string& source) {
   const ModelReader r(source);
-  if (!j.is_object() || j.value("format", std::string()) != "coseg-model") r.fail("not a coseg model (no \"format\": \"coseg-model\")");
+  if (!j.is_object() || !j.contains("format") || j["format"] != "coseg-model") r.fail("not a coseg model (no \"format\": \"coseg-model\")");
   const long v = r.integer(r.at(j, "version", ""), "version", 0, 1L << 30);
   if (v != kModelVersion)
     r.fail("model version " + std::to_string(v) + "; this coseg reads version " + std::to_string(kModelVersion));
   CosegModel m;
   try {
     m.options = runOptionsFromJson(r.at(j, "options", ""));
+    validateCommonOptions(m.options, 1, "options");
   } catch (const InvalidInput& e) {
     r.fail(e.what());
   }
@@ -240,6 +243,16 @@ CosegModel modelFromJson(const nlohmann::json& j, const std::string& source) {
   const json& by = r.at(j, "written_by", "");
   m.writtenBy = by.is_string() ? by.get<std::string>() : "";
   return m;
+}
+
+}  // namespace
+
+CosegModel modelFromJson(const nlohmann::json& j, const std::string& source) {
+  try {
+    return readModelJson(j, source);
+  } catch (const json::exception& e) {  // what the checks do not foresee
+    throw IoError(source + ": malformed (" + e.what() + ")");
+  }
 }
 
 CosegModel parseModel(const std::string& text, const std::string& source) {

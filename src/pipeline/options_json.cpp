@@ -313,7 +313,9 @@ RefineOptions readRefine(const Reader& r) {
 
 }  // namespace
 
-RunOptions runOptionsFromJson(const nlohmann::json& j) {
+namespace {
+
+RunOptions readRunOptions(const nlohmann::json& j) {
   const Reader r(j, "");
   RunOptions o;
   r.get("clusters", o.clusters);
@@ -321,11 +323,22 @@ RunOptions runOptionsFromJson(const nlohmann::json& j) {
   r.get("iterations", o.iterations);
   r.get("restarts", o.restarts);
   r.get("descriptor_cache", o.descriptorCache);
-  o.descriptors = readDescriptors(r.child("descriptors"), j.at("descriptors"));
+  const Reader descriptors = r.child("descriptors");  // checks that the key is there
+  o.descriptors = readDescriptors(descriptors, j.at("descriptors"));
   o.patches = readPatches(r.child("patches"));
   o.initial = readInitial(r.child("initial"));
   o.refine = readRefine(r.child("refine"));
   return o;
+}
+
+}  // namespace
+
+RunOptions runOptionsFromJson(const nlohmann::json& j) {
+  try {
+    return readRunOptions(j);
+  } catch (const json::exception& e) {  // what the checks above do not foresee
+    throw InvalidInput(std::string("options: malformed (") + e.what() + ")");
+  }
 }
 
 }  // namespace coseg

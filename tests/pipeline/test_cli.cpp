@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <fstream>
@@ -448,7 +449,7 @@ TEST_F(Cli, VersionNamesTheReleaseAndTheCommit) {
 }
 
 TEST_F(Cli, EverySubcommandHasHelpWithAnExample) {
-  for (const std::string sub : {"demo", "run", "eval", "describe", "render", "bench"}) {
+  for (const std::string sub : {"demo", "run", "apply", "eval", "describe", "render", "bench"}) {
     const Result r = runCoseg(sub + " --help", dir);
     EXPECT_EQ(r.status, 0) << sub;
     const size_t example = r.out.find("Example");
@@ -744,4 +745,68 @@ TEST_F(Cli, DemoFacesSetsTheMembersSize) {
   }
   EXPECT_EQ(members, 3);
   EXPECT_NE(runCoseg("-q demo -n 2 --faces -5 -o " + (dir / "bad").string(), dir).status, 0);
+}
+
+TEST_F(Cli, RunWritesAModelAndApplyLabelsNewShapesWithIt) {
+  const std::string family = (dir / "family").string(), out = (dir / "out").string();
+  Result r = runCoseg("-q run " + family + " -k 3 --restarts 1 --names bowl,stem,base -o " + out, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::exists(dir / "out" / "model.coseg"));
+  const nlohmann::json run = nlohmann::json::parse(slurp(dir / "out" / "coseg.json"));
+  EXPECT_EQ(run["model"], "model.coseg");
+  EXPECT_EQ(run["part_names"], nlohmann::json({"bowl", "stem", "base"}));
+  const auto files = run["files"].get<std::vector<std::string>>();
+  EXPECT_NE(std::find(files.begin(), files.end(), "model.coseg"), files.end());
+
+  ASSERT_EQ(runCoseg("-q demo -n 2 --seed 9 -o " + (dir / "new").string(), dir).status, 0);
+  const std::string model = (dir / "out" / "model.coseg").string();
+  r = runCoseg("apply --model " + model + " " + (dir / "new").string() + " -o " + (dir / "applied").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("coseg apply: 2 shapes labeled"), std::string::npos) << r.out;
+  const nlohmann::json applied = nlohmann::json::parse(slurp(dir / "applied" / "coseg.json"));
+  ASSERT_EQ(applied["apply"]["shapes"].size(), 2u) << applied.dump();
+  EXPECT_EQ(applied["part_names"], nlohmann::json({"bowl", "stem", "base"}));
+  for (int i = 0; i < 2; ++i) {
+    const std::string stem = "goblet_0" + std::to_string(i);
+    const coseg::Mesh mesh = coseg::loadMesh((dir / "new" / (stem + ".off")).string());
+    const coseg::FaceLabels seg = coseg::readLabels((dir / "applied" / (stem + ".seg")).string(), coseg::LabelFormat::Psb,
+                                                    mesh.inputFaceCount);
+    EXPECT_GE(seg.label.minCoeff(), 0);
+    EXPECT_LT(seg.label.maxCoeff(), 3);
+    EXPECT_TRUE(fs::exists(dir / "applied" / (stem + ".ply")));
+    std::ifstream conf(dir / "applied" / (stem + ".conf"));
+    int count = 0;
+    for (double c; conf >> c; ++count) ASSERT_TRUE(c >= 0 && c <= 1) << c;
+    EXPECT_EQ(count, mesh.inputFaceCount);
+    const double fit = applied["apply"]["shapes"][i]["fit"].get<double>();
+    EXPECT_TRUE(fit >= 0 && fit <= 1) << fit;
+  }
+  // The same labels at 1 and 2 threads.
+  r = runCoseg("-q --threads 1 apply --model " + model + " " + (dir / "new").string() + " -o " + (dir / "one").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* stem : {"goblet_00", "goblet_01"})
+    EXPECT_EQ(slurp(dir / "one" / (std::string(stem) + ".seg")), slurp(dir / "applied" / (std::string(stem) + ".seg")));
+}
+
+TEST_F(Cli, ABadModelOrPartNamesAreRefusedInOneLine) {
+  const std::string family = (dir / "family").string();
+  Result r = runCoseg("-q run " + family + " -k 3 --restarts 1 --iterations 1 --names bowl,stem -o " +
+                          (dir / "out").string(), dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--names gives 2 names for k = 3"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+
+  ASSERT_EQ(runCoseg("-q run " + family + " -k 3 --restarts 1 --iterations 1 -o " + (dir / "out").string(), dir).status, 0);
+  const std::string text = slurp(dir / "out" / "model.coseg");
+  writeText(dir / "cut.coseg", text.substr(0, text.size() / 3));
+  r = runCoseg("apply --model " + (dir / "cut.coseg").string() + " " + family + " -o " + (dir / "applied").string(), dir);
+  EXPECT_EQ(r.status, 3) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("cut.coseg: not a coseg model, or cut short"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "applied"));
+  r = runCoseg("apply --model " + (dir / "none.coseg").string() + " " + family + " -o " + (dir / "applied").string(), dir);
+  EXPECT_EQ(r.status, 3) << r.err;
+  EXPECT_NE(r.err.find("none.coseg"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "applied"));
 }

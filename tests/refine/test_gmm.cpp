@@ -340,3 +340,21 @@ TEST(Gmm, TightnessColumnsActAsColumnsOfZeros) {
 }
 
 }  // namespace
+
+TEST(Gmm, ItsParametersRebuildItExactlyTightnessIncluded) {
+  const Planted p = sample(planted2d(), 600, 21);
+  GmmOptions o;
+  o.components = 2;
+  o.tightnessColumns = 3;
+  const GaussianMixture fitted = GaussianMixture::fit(p.X, Eigen::VectorXd::Ones(p.X.rows()), o);
+  ASSERT_EQ(fitted.extraLogConstant().size(), fitted.components());
+  EXPECT_GT(fitted.extraLogConstant().minCoeff(), 0.0) << "three columns of a small ridge raise the density";
+  const GaussianMixture rebuilt(fitted.weights(), fitted.means(), fitted.covariances(), fitted.extraLogConstant());
+  EXPECT_EQ(rebuilt.logDensity(p.X), fitted.logDensity(p.X));
+  // Without the constants the densities differ by them.
+  const GaussianMixture bare(fitted.weights(), fitted.means(), fitted.covariances());
+  EXPECT_EQ(bare.extraLogConstant(), Eigen::VectorXd::Zero(fitted.components()));
+  EXPECT_GT((bare.logDensity(p.X) - fitted.logDensity(p.X)).cwiseAbs().minCoeff(), 1e-6);
+  Eigen::VectorXd wrong = Eigen::VectorXd::Zero(fitted.components() + 1);
+  EXPECT_THROW(GaussianMixture(fitted.weights(), fitted.means(), fitted.covariances(), wrong), coseg::InvalidInput);
+}
