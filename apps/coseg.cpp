@@ -365,18 +365,6 @@ CLI::App* addApplyCommand(CLI::App& app, ApplyArgs& a) {
   return apply;
 }
 
-/// coseg.json's "apply": the model, and per shape its fit.
-nlohmann::json applyJson(const std::string& modelPath, const CosegModel& model, const RunInputs& shapes,
-                         const std::vector<AppliedShape>& applied) {
-  nlohmann::json perShape = nlohmann::json::array();
-  for (size_t i = 0; i < applied.size(); ++i)
-    perShape.push_back({{"name", shapes.names[i]}, {"fit", applied[i].result.fit}, {"fits", applied[i].fits}});
-  return {{"model", modelPath},
-          {"model_written_by", model.writtenBy},
-          {"set_fits", {{"lowest", model.set.shapeFits.front()}, {"highest", model.set.shapeFits.back()}}},
-          {"shapes", perShape}};
-}
-
 int runApply(ApplyArgs a, int threads, const Chatter& chatter) {
   checkOutputFolder(a.out);
   const CosegModel model = readModel(a.model);
@@ -397,7 +385,7 @@ int runApply(ApplyArgs a, int threads, const Chatter& chatter) {
   }
   result.initialAccuracy = std::numeric_limits<double>::quiet_NaN();
   result.seconds.total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  a.outputs.extra = {{"apply", applyJson(a.model, model, shapes, applied)}, {"part_names", model.names}};
+  a.outputs.extra = applyReportJson(a.model, model, shapes.names, applied);
   writeRunOutputs(a.out, shapes.names, shapes.meshes, result, optionsJson(model.options, threads), a.outputs, &gCancel);
   for (size_t i = 0; i < applied.size(); ++i)
     if (!applied[i].fits)
@@ -409,6 +397,32 @@ int runApply(ApplyArgs a, int threads, const Chatter& chatter) {
                              "(.seg + .ply + .conf, coseg.json)\n",
                              applied.size(), a.model, model.options.clusters, result.seconds.total, a.out);
   return 0;
+}
+
+struct BenchArgs {
+  BenchOptions options;
+  std::string dir, json;
+};
+
+CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
+  a.options.run.descriptorCache = defaultDescriptorCacheDir();
+  auto* bench = app.add_subcommand("bench", "run the method on every category of a labeled data set");
+  bench->add_option("data", a.dir, "folder of category folders")->required();
+  bench->add_option("--categories", a.options.categories, "comma-separated categories")->delimiter(',');
+  bench->add_option("--json", a.json, "write JSON Lines, one object per category");
+  bench->add_option("--paper", a.options.paperCsv, "the paper's Table 1 as CSV");
+  bench->add_option("--shapes", a.options.maxShapes, "use only the first N shapes of each category (0: all)")
+      ->check(CLI::Range(0, 1000000));
+  bench->add_option("--label-scheme", a.options.labelScheme,
+                    "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
+  bench->add_option("--human", a.options.humanDir,
+                    "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
+  bench->add_option("--held-out", a.options.heldOut,
+                    "also label the last N shapes of each category with the model of the others (coseg apply)")
+      ->check(CLI::Range(0, 1000000));
+  addMethodOptions(bench, a.options.run);
+  bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
+  return bench;
 }
 
 /// The global options: they may come before or after the subcommand.
@@ -527,26 +541,8 @@ int main(int argc, char** argv) {
   renderCmd->add_option("-o,--out", renderOut, "PNG file")->required();
   renderCmd->footer("Example:\n  coseg render mesh.off out/mesh.seg -o mesh.png");
 
-  // coseg bench
-  BenchOptions benchOptions;
-  benchOptions.run.descriptorCache = defaultDescriptorCacheDir();
-  std::string benchDir, benchJson;
-  auto* bench = app.add_subcommand("bench", "run the method on every category of a labeled data set");
-  bench->add_option("data", benchDir, "folder of category folders")->required();
-  bench->add_option("--categories", benchOptions.categories, "comma-separated categories")->delimiter(',');
-  bench->add_option("--json", benchJson, "write JSON Lines, one object per category");
-  bench->add_option("--paper", benchOptions.paperCsv, "the paper's Table 1 as CSV");
-  bench->add_option("--shapes", benchOptions.maxShapes, "use only the first N shapes of each category (0: all)")
-      ->check(CLI::Range(0, 1000000));
-  bench->add_option("--label-scheme", benchOptions.labelScheme,
-                    "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
-  bench->add_option("--human", benchOptions.humanDir,
-                    "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
-  bench->add_option("--held-out", benchOptions.heldOut,
-                    "also label the last N shapes of each category with the model of the others (coseg apply)")
-      ->check(CLI::Range(0, 1000000));
-  addMethodOptions(bench, benchOptions.run);
-  bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
+  BenchArgs benchArgs;
+  CLI::App* bench = addBenchCommand(app, benchArgs);
   app.footer("Examples:\n  coseg demo -o family/\n  coseg run family/ -k 3 -o out/ --gt family/\n"
              "  coseg <subcommand> --help\n\nExit codes (every subcommand): 0 ok, 1 bad input, 2 usage, 3 I/O, "
              "4 not enough memory, 5 solver failure, 130 / 143 interrupted (SIGINT / SIGTERM)");
@@ -596,7 +592,7 @@ int main(int argc, char** argv) {
         std::cout << "coseg render: wrote " << renderOut << "\n";
       return 0;
     }
-    if (*bench) return runBenchCommand(benchDir, benchOptions, benchJson, chatter.quiet);
+    if (*bench) return runBenchCommand(benchArgs.dir, benchArgs.options, benchArgs.json, chatter.quiet);
   } catch (...) {
     return reportFailure(std::current_exception());
   }

@@ -14,6 +14,7 @@
 #include "coseg/errors.hpp"
 #include "coseg/eval.hpp"
 #include "coseg/memory.hpp"
+#include "coseg/model.hpp"
 #include "coseg/outputs.hpp"
 #include "coseg/run_inputs.hpp"
 #include "coseg/version.hpp"
@@ -69,6 +70,7 @@ struct MethodArgs {
   py::object cache, gt, out;
   bool render, report, obj;
   int threads;
+  std::vector<std::string> names;
 };
 
 RunOptions runOptionsFrom(const MethodArgs& a) {
@@ -107,11 +109,19 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
     // As `coseg run`: the memory estimate against what the machine has free.
     const std::uint64_t estimate = checkRunFits(inputs.meshes, options, a.threads);
     const SetScorer scorer = gt ? groundTruthScorer(*gt, inputs) : SetScorer();
-    const CoSegmentation result = coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel);
+    if (!a.names.empty() && static_cast<int>(a.names.size()) != options.clusters)
+      throw InvalidInput("--names gives " + std::to_string(a.names.size()) + " names for k = " +
+                         std::to_string(options.clusters) + " parts");
+    // The model (model.coseg) is fitted only when it is written.
+    CosegModel model;
+    const CoSegmentation result =
+        coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel, out ? &model : nullptr);
+    model.names = a.names;
     nlohmann::json optionsJson = runOptionsJson(options);
     optionsJson["threads"] = a.threads;
     OutputOptions written{a.render, a.report, a.obj};
     written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
+    if (out) written.model = &model;
     report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson, written, cancel)
                  : runReportJson(inputs.names, inputs.meshes, result, optionsJson);
     report["estimated_peak_mib"] = written.estimatedPeakMib;
@@ -120,6 +130,60 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
   py::list perShape;
   for (const Eigen::VectorXi& l : labels) perShape.append(toNumpy(l));
   return py::make_tuple(perShape, toPython(report));
+}
+
+struct ApplyArgs {
+  py::object cache, out;
+  bool render, report, obj;
+  int threads;
+};
+
+/// coseg.apply: labels, confidences (per input face) and the report.
+py::tuple applyPy(const py::object& modelPath, const py::sequence& meshes, const ApplyArgs& a) {
+  if (py::isinstance<py::str>(meshes)) throw InvalidInput("meshes: expected a list of paths or (V, F) pairs, got a str");
+  if (a.threads < 0) throw InvalidInput("--threads must be >= 0, got " + std::to_string(a.threads));
+  const std::string path = *optionalPath(modelPath);
+  const std::optional<std::string> out = optionalPath(a.out);
+  const std::string cache = optionalPath(a.cache).value_or("");
+  std::vector<MeshItem> items;
+  for (size_t i = 0; i < py::len(meshes); ++i) items.push_back(meshItem(meshes[i], "meshes[" + std::to_string(i) + "]"));
+  std::vector<Eigen::VectorXi> labels;
+  std::vector<Eigen::VectorXd> confidence;
+  nlohmann::json report;
+  runInterruptibly([&](const CancelFlag* cancel) {
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                                a.threads > 0 ? a.threads : tbb::info::default_concurrency());
+    const CosegModel model = readModel(path);
+    RunInputs inputs;
+    for (size_t i = 0; i < items.size(); ++i) {
+      throwIfCancelled(cancel);
+      if (auto* p = std::get_if<std::string>(&items[i])) addMeshFiles(inputs, *p);
+      else addMesh(inputs, std::move(std::get<Mesh>(items[i])), "shape" + std::to_string(i));
+    }
+    checkRunInputs(inputs, 1);
+    const std::vector<AppliedShape> applied = applyModel(model, inputs.meshes, inputs.files, cache, {}, cancel);
+    CoSegmentation result;
+    OutputOptions written{a.render, a.report, a.obj};
+    for (const AppliedShape& s : applied) {
+      result.labels.push_back(s.result.labels);
+      written.confidence.push_back(s.result.confidence);
+    }
+    result.initialAccuracy = std::numeric_limits<double>::quiet_NaN();
+    written.extra = applyReportJson(path, model, inputs.names, applied);
+    nlohmann::json optionsJson = runOptionsJson(model.options);
+    optionsJson["threads"] = a.threads;
+    report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson, written, cancel)
+                 : runReportJson(inputs.names, inputs.meshes, result, optionsJson);
+    if (!out) report.update(written.extra);
+    for (size_t i = 0; i < inputs.meshes.size(); ++i) {
+      labels.push_back(toInputFaces(inputs.meshes[i], result.labels[i]));
+      confidence.push_back(inputFaceConfidence(inputs.meshes[i], written.confidence[i]));
+    }
+  });
+  py::list perShape, perShapeConfidence;
+  for (const Eigen::VectorXi& l : labels) perShape.append(toNumpy(l));
+  for (const Eigen::VectorXd& c : confidence) perShapeConfidence.append(toNumpy(c));
+  return py::make_tuple(perShape, perShapeConfidence, toPython(report));
 }
 
 py::object evaluatePy(const py::sequence& labels, const py::sequence& truth, const py::sequence& areas,
@@ -205,9 +269,9 @@ PYBIND11_MODULE(coseg, m) {
       "cosegment",
       [](const py::sequence& meshes, int k, std::uint64_t seed, int iterations, int restarts, int patches,
          double smoothness, int splitMerge, double context, const py::object& cache, const py::object& gt,
-         const py::object& out, bool render, bool report, bool obj, int threads) {
+         const py::object& out, bool render, bool report, bool obj, int threads, const std::vector<std::string>& names) {
         return cosegmentPy(meshes, MethodArgs{k, seed, iterations, restarts, patches, smoothness, splitMerge, context,
-                                              cache, gt, out, render, report, obj, threads});
+                                              cache, gt, out, render, report, obj, threads, names});
       },
       py::arg("meshes"), py::arg("k"), py::kw_only(), py::arg("seed") = defaults.seed,
       py::arg("iterations") = defaults.iterations, py::arg("restarts") = defaults.restarts,
@@ -215,11 +279,26 @@ PYBIND11_MODULE(coseg, m) {
       py::arg("split_merge") = defaults.refine.splitMergeCandidates, py::arg("context") = defaults.refine.contextWeight,
       py::arg("cache") = defaultDescriptorCacheDir(), py::arg("gt") = py::none(), py::arg("out") = py::none(),
       py::arg("render") = false, py::arg("report") = false, py::arg("obj") = false, py::arg("threads") = 0,
+      py::arg("names") = std::vector<std::string>(),
       "Co-segments `meshes` into k parts, like `coseg run`; each keyword is the flag of the same name "
       "(split_merge is --split-merge; cache=None is --no-cache). `meshes` is a list of paths (mesh files, "
       "folders, @lists) and (V, F) pairs. Returns (labels, report): per shape an int32 array of one label per "
       "input face, in input order; report is what coseg.json holds, as a dict. With out=, the files of "
-      "`coseg run -o` are written too. The GIL is released while it works; Ctrl-C stops it between steps.");
+      "`coseg run -o` are written too, model.coseg included. The GIL is released while it works; Ctrl-C stops "
+      "it between steps.");
+  m.def(
+      "apply",
+      [](const py::object& model, const py::sequence& meshes, const py::object& cache, const py::object& out,
+         bool render, bool report, bool obj, int threads) {
+        return applyPy(model, meshes, ApplyArgs{cache, out, render, report, obj, threads});
+      },
+      py::arg("model"), py::arg("meshes"), py::kw_only(), py::arg("cache") = defaultDescriptorCacheDir(),
+      py::arg("out") = py::none(), py::arg("render") = false, py::arg("report") = false, py::arg("obj") = false,
+      py::arg("threads") = 0,
+      "Labels new `meshes` with the model of a solved set (model.coseg, as `coseg run` or cosegment(out=) "
+      "wrote it), like `coseg apply --model`. Returns (labels, confidence, report): per shape an int32 array "
+      "of one label per input face, a float64 array of each face's confidence in [0, 1], and what coseg.json "
+      "holds, its \"apply\" entry giving each shape's fit. With out=, the files of `coseg apply -o` are written.");
   m.def("evaluate", &evaluatePy, py::arg("labels"), py::arg("truth"), py::arg("areas"), py::kw_only(),
         py::arg("meshes") = py::none(), py::arg("names") = py::none(),
         "Scores per-shape labelings against ground truth, as `coseg eval --json`: labels, truth and areas are "

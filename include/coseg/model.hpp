@@ -91,4 +91,11 @@ std::vector<AppliedShape> applyModel(const CosegModel& model, const std::vector<
                                      const std::vector<std::string>& files = {}, const std::string& cacheDir = "",
                                      const ProgressCallback& progress = {}, const CancelFlag* cancel = nullptr);
 
+/// What coseg.json holds beside a run's report for `coseg apply`: "apply"
+/// (the model's path and writer, the lowest and highest fit of the set's own
+/// shapes, and per shape its name, fit and whether it fits) and
+/// "part_names" (docs/output.md).
+nlohmann::json applyReportJson(const std::string& modelPath, const CosegModel& model,
+                               const std::vector<std::string>& names, const std::vector<AppliedShape>& applied);
+
 }  // namespace coseg

@@ -70,6 +70,12 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
                                const nlohmann::json& runOptions, const OutputOptions& options = {},
                                const CancelFlag* cancel = nullptr);
 
+/// Per-triangle confidences (OutputOptions::confidence) as one per input
+/// face: a polygon's is the area-weighted mean of its triangles' (the first
+/// triangle's where all are degenerate), a face that loading dropped has 0.
+/// \pre confidence.size() == mesh.triangleCount().
+Eigen::VectorXd inputFaceConfidence(const Mesh& mesh, const Eigen::VectorXd& confidence);
+
 /// Peak resident memory of this process in MiB (VmHWM), and a reset of that
 /// peak where the kernel allows it (so each benchmark category gets its own):
 /// freed heap memory is returned to the system first (malloc_trim), so the

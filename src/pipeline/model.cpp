@@ -306,4 +306,19 @@ std::vector<AppliedShape> applyModel(const CosegModel& model, const std::vector<
   return out;
 }
 
+nlohmann::json applyReportJson(const std::string& modelPath, const CosegModel& model,
+                               const std::vector<std::string>& names, const std::vector<AppliedShape>& applied) {
+  json perShape = json::array();
+  for (size_t i = 0; i < applied.size(); ++i)
+    perShape.push_back({{"name", i < names.size() ? names[i] : "shape" + std::to_string(i)},
+                        {"fit", applied[i].result.fit},
+                        {"fits", applied[i].fits}});
+  const std::vector<double>& fits = model.set.shapeFits;
+  json apply = {{"model", modelPath},
+                {"model_written_by", model.writtenBy},
+                {"set_fits", {{"lowest", fits.empty() ? 0.0 : fits.front()}, {"highest", fits.empty() ? 0.0 : fits.back()}}},
+                {"shapes", perShape}};
+  return {{"apply", apply}, {"part_names", model.names}};
+}
+
 }  // namespace coseg

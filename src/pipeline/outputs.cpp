@@ -36,6 +36,22 @@ void resetPeakRss() {
   if (out) out << "5";
 }
 
+Eigen::VectorXd inputFaceConfidence(const Mesh& mesh, const Eigen::VectorXd& confidence) {
+  const Eigen::VectorXd area = triangleAreas(mesh);
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(mesh.inputFaceCount), weight = sum, first = sum;
+  std::vector<bool> seen(static_cast<size_t>(mesh.inputFaceCount), false);
+  for (Eigen::Index t = 0; t < confidence.size(); ++t) {
+    const int f = mesh.inputFace[t];
+    if (f < 0 || f >= mesh.inputFaceCount) continue;
+    if (!seen[f]) first[f] = confidence[t], seen[f] = true;
+    sum[f] += area[t] * confidence[t];
+    weight[f] += area[t];
+  }
+  Eigen::VectorXd out(mesh.inputFaceCount);
+  for (Eigen::Index f = 0; f < out.size(); ++f) out[f] = weight[f] > 0 ? sum[f] / weight[f] : first[f];
+  return out;
+}
+
 namespace {
 nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 }  // namespace
@@ -117,19 +133,10 @@ namespace {
 
 // `<stem>.conf`: one confidence per input face (OutputOptions::confidence).
 void writeConfidence(const std::string& path, const Mesh& mesh, const Eigen::VectorXd& confidence) {
-  const Eigen::VectorXd area = triangleAreas(mesh);
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(mesh.inputFaceCount), weight = sum, first = sum;
-  std::vector<bool> seen(static_cast<size_t>(mesh.inputFaceCount), false);
-  for (Eigen::Index t = 0; t < confidence.size(); ++t) {
-    const int f = mesh.inputFace[t];
-    if (f < 0 || f >= mesh.inputFaceCount) continue;
-    if (!seen[f]) first[f] = confidence[t], seen[f] = true;
-    sum[f] += area[t] * confidence[t];
-    weight[f] += area[t];
-  }
+  const Eigen::VectorXd perFace = inputFaceConfidence(mesh, confidence);
   std::ostringstream text;
   text.precision(4);
-  for (Eigen::Index f = 0; f < sum.size(); ++f) text << (weight[f] > 0 ? sum[f] / weight[f] : first[f]) << "\n";
+  for (Eigen::Index f = 0; f < perFace.size(); ++f) text << perFace[f] << "\n";
   writeFileAtomically(path, text.str());
 }
 

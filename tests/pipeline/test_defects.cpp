@@ -332,7 +332,7 @@ TEST_F(DefectCorpus, ARerunReplacesTheEarlierRunWhollyAndNothingElse) {
   ASSERT_EQ(r.status, 0) << r.err;
   std::set<std::string> names;
   for (const auto& e : fs::directory_iterator(out)) names.insert(e.path().filename().string());
-  EXPECT_EQ(names, (std::set<std::string>{"coseg.json", "s0.ply", "s0.seg", "s1.ply", "s1.seg"}));
+  EXPECT_EQ(names, (std::set<std::string>{"coseg.json", "model.coseg", "s0.ply", "s0.seg", "s1.ply", "s1.seg"}));
   // A folder with files of the user's: those stay, the old run goes.
   writeText(out / "notes.txt", "mine\n");
   fs::create_directories(out / "demo");
@@ -340,7 +340,8 @@ TEST_F(DefectCorpus, ARerunReplacesTheEarlierRunWhollyAndNothingElse) {
   ASSERT_EQ(r.status, 0) << r.err;
   names.clear();
   for (const auto& e : fs::directory_iterator(out)) names.insert(e.path().filename().string());
-  EXPECT_EQ(names, (std::set<std::string>{"coseg.json", "demo", "notes.txt", "s2.ply", "s2.seg", "s3.ply", "s3.seg"}));
+  EXPECT_EQ(names, (std::set<std::string>{"coseg.json", "demo", "model.coseg", "notes.txt", "s2.ply", "s2.seg", "s3.ply",
+                                          "s3.seg"}));
   EXPECT_NE(slurp(out / "coseg.json").find("\"files\""), std::string::npos);
   for (const auto& e : fs::directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().find("coseg-staging"), std::string::npos) << e.path();

@@ -50,7 +50,8 @@ def test_labels_equal_coseg_run_byte_for_byte(cli_run, family_meshes):
         theirs = (cli_run / (pathlib.Path(path).stem + ".seg")).read_text()
         assert seg_text(mine) == theirs, path
     written = json.loads((cli_run / "coseg.json").read_text())
-    assert set(report) | {"files"} == set(written)  # the files are named only where written
+    # The files, and the model with its part names, only where written.
+    assert set(report) | {"files", "model", "part_names"} == set(written)
     for key in ("options", "shapes", "cluster_share", "clusters_used", "vanished_clusters", "iterations",
                 "restarts", "chosen_restart"):
         assert report[key] == written[key], key
@@ -95,6 +96,28 @@ def test_out_writes_what_coseg_run_writes(family_meshes, tmp_path):
         for ext in (".ply", ".obj", ".mtl"):
             assert (tmp_path / "out" / f"{stem}{ext}").is_file()
     assert json.loads((tmp_path / "out" / "coseg.json").read_text()) == report
+    assert (tmp_path / "out" / "model.coseg").is_file()
+    assert report["model"] == "model.coseg"
+
+
+def test_apply_gives_the_labels_of_coseg_apply(coseg_exe, cli_run, family_meshes, tmp_path):
+    model = cli_run / "model.coseg"
+    run_tool(coseg_exe, "-q", "apply", "--model", model, *family_meshes[:2], "--no-cache", "-o", tmp_path / "cli")
+    labels, confidence, report = coseg.apply(model, family_meshes[:2], cache=None, out=tmp_path / "py")
+    assert len(labels) == len(confidence) == 2
+    for path, mine, conf in zip(family_meshes[:2], labels, confidence):
+        stem = pathlib.Path(path).stem
+        np.testing.assert_array_equal(read_seg(tmp_path / "cli" / f"{stem}.seg"), mine)
+        assert conf.dtype == np.float64 and conf.shape == mine.shape
+        assert ((conf >= 0) & (conf <= 1)).all()
+    assert [s["name"] for s in report["apply"]["shapes"]] == [pathlib.Path(p).stem for p in family_meshes[:2]]
+    assert all(0 <= s["fit"] <= 1 for s in report["apply"]["shapes"])
+    # Arrays in give the labels of the files.
+    V, F = coseg.load_mesh(family_meshes[0])
+    from_arrays, _, _ = coseg.apply(str(model), [(V, F)], cache=None)
+    np.testing.assert_array_equal(from_arrays[0], labels[0])
+    with pytest.raises(OSError, match="nothing.coseg"):
+        coseg.apply(tmp_path / "nothing.coseg", family_meshes[:1])
 
 
 def test_load_mesh_and_descriptors_match_coseg_describe(coseg_exe, family_meshes, tmp_path):
