@@ -232,6 +232,10 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
           if (!headerPrinted) std::cout << benchTableHeader(withPaper, withHuman) << std::endl;
           headerPrinted = true;
           std::cout << benchTableRow(r, withPaper, withHuman) << std::endl;
+          if (r.coarse.clusters > 0)
+            std::cout << fmt::format("  coarser level, k = {}: {:.1f}% ({:.1f}% per shape) against the merged truth",
+                                     r.coarse.clusters, 100 * r.coarse.accuracy, 100 * r.coarse.accuracyPerShape)
+                      << std::endl;
           if (r.heldOut.shapes > 0)
             std::cout << fmt::format("  held out {}: {:.1f}% co-segmented with the others, {:.1f}% labeled by their "
                                      "model ({} alone: {:.1f}%); {:.2f} s a shape, {:.2f} s of it descriptors",
@@ -417,6 +421,9 @@ CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
   bench->add_option("--human", a.options.humanDir,
                     "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
+  bench->add_option("--levels-scheme", a.options.levelsScheme,
+                    "CSV as --label-scheme: run at the data's own k, and score the coarser level of as many parts as "
+                    "the merges leave (coseg run -k K1,K2) against the merged truth");
   bench->add_option("--held-out", a.options.heldOut,
                     "also label the last N shapes of each category with the model of the others (coseg apply)")
       ->check(CLI::Range(0, 1000000));

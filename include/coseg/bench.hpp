@@ -35,6 +35,12 @@ struct BenchOptions {
   /// (`BenchResult::human`); "" = not. Every file is read before the first
   /// category runs, so a missing or wrong-length one refuses the whole run.
   std::string humanDir;
+  /// A labeling scheme as `labelScheme`, for two levels at once: each
+  /// category it names is run at its own labels' k, and the coarser level
+  /// (clusterHierarchy, refine.hpp) with as many parts as the scheme leaves
+  /// is scored against the merged truth (BenchResult::coarse). Not with
+  /// `labelScheme`. "" = not.
+  std::string levelsScheme;
   /// N > 0: also label the last N shapes of each category (in name order)
   /// with the model of the others (`coseg apply`), and score them with the
   /// others' set mapping, beside their score in the run of all shapes
@@ -88,6 +94,15 @@ struct BenchResult {
   double paperAccuracy = 0;
   /// BenchOptions::heldOut's measure (shapes 0: not measured).
   HeldOutScore heldOut;
+  /// BenchOptions::levelsScheme's coarser level: its k (0: not measured),
+  /// and its accuracies against the merged truth.
+  struct Coarse {
+    int clusters = 0;
+    double accuracy = std::numeric_limits<double>::quiet_NaN();
+    double accuracyPerShape = std::numeric_limits<double>::quiet_NaN();
+    /// The seconds of the hierarchy and its scoring' labels (not the scoring).
+    double seconds = std::numeric_limits<double>::quiet_NaN();
+  } coarse;
 };
 
 /// The held-out measure of one category (BenchOptions::heldOut): `set` the
@@ -112,10 +127,11 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
 /// peak_rss_mib, human_segmentations, human_rand_index_error,
 /// human_rand_index_error_area, human_rand_index_error_labels,
 /// human_cut_discrepancy, human_hamming_rm, human_hamming_rf, human_hamming,
-/// human_gce, human_lce, held_out (accuracies and errors as fractions in
+/// human_gce, human_lce, held_out, coarse (accuracies and errors as fractions in
 /// [0, 1]; the human measures null without human segmentations; held_out
 /// null, or {shapes, solved_accuracy, together_accuracy, applied_accuracy,
-/// apply_seconds_per_shape, descriptor_seconds_per_shape}).
+/// apply_seconds_per_shape, descriptor_seconds_per_shape}; coarse null, or
+/// {clusters, accuracy, accuracy_per_shape, seconds}).
 std::string benchJsonLine(const BenchResult& r);
 
 /// The table header, one row, and the mean row; `withHuman` adds the main

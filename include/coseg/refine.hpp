@@ -268,6 +268,40 @@ struct LabelsWithConfidence {
 LabelsWithConfidence labelWithModel(const SetModel& model, const RefineShape& shape, const CommonOptions& common,
                                     const RefineOptions& options);
 
+/// Coarser levels of a solved set's parts (`coseg run -k 3,6`): the fine
+/// clusters merged in pairs, each time the two whose features are most
+/// alike, until as few remain as each coarser level asks for. Every fine
+/// part lies inside one coarse part by construction.
+///
+/// Alike: the Bhattacharyya distance between the two groups' Gaussians,
+/// each moment-matched to the group's cluster models (SetModel: the GMMs on
+/// the features, weighted by the clusters' areas), so that a merged group's
+/// Gaussian is that of the union of its faces. Parts of one kind (the
+/// fingers of a hand) look alike and merge first; parts that merely touch
+/// do not.
+struct ClusterHierarchy {
+  /// The levels' k, from the coarsest; the last is the fine labels' k.
+  std::vector<int> levels;
+  /// Per level, per fine cluster (k_fine entries): its cluster at that
+  /// level, in [0, levels[l]), numbered by their smallest fine cluster. A
+  /// fine cluster without a model (it ended empty) takes the parent of the
+  /// nearest cluster id that has one (the lower of two).
+  std::vector<std::vector<int>> parent;
+  /// Per merge, in order: the smallest fine cluster of each group it joined
+  /// and their distance.
+  struct Merge {
+    int a = 0, b = 0;
+    double distance = 0;
+  };
+  std::vector<Merge> merges;
+};
+
+/// The hierarchy of a solved set's clusters with coarser levels `coarser`
+/// (each in [1, model.clusters), any order; a level above the number of
+/// clusters with a model keeps them all). \throw InvalidInput for a level
+/// out of range or an empty model.
+ClusterHierarchy clusterHierarchy(const SetModel& model, const std::vector<int>& coarser);
+
 /// The smoothness edges of one shape (Eq. 7 times omega): for every dual edge
 /// of positive length, weight = smoothness * -ln(max(theta, minBend) / pi) *
 /// length / (mean dual-edge length), theta = bend capped at pi.

@@ -15,6 +15,7 @@
 
 #include "coseg/dataset.hpp"
 #include "coseg/memory.hpp"
+#include "coseg/model.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/eval.hpp"
 #include "coseg/labels.hpp"
@@ -70,6 +71,31 @@ std::vector<std::vector<Eigen::VectorXi>> readCategoryHumans(const std::string& 
 
 }  // namespace
 
+namespace {
+
+/// The coarser level of `labels` that merging the parts of `set` by `merge`
+/// asks for, scored against the merged truth.
+BenchResult::Coarse scoreCoarseLevel(const LabeledSet& set, const PartMerge& merge, const CosegModel& model,
+                                     const std::vector<Eigen::VectorXi>& labels) {
+  LabeledSet merged = set;
+  mergeParts(merged, merge);
+  BenchResult::Coarse out;
+  if (merged.labelCount >= model.set.clusters) return out;
+  const auto t0 = std::chrono::steady_clock::now();
+  const ClusterHierarchy h = clusterHierarchy(model.set, {merged.labelCount});
+  std::vector<Eigen::VectorXi> coarse = labels;
+  for (Eigen::VectorXi& l : coarse)
+    for (Eigen::Index t = 0; t < l.size(); ++t) l[t] = h.parent.front()[l[t]];
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.clusters = h.levels.front();
+  const SetScore score = scoreTriangleLabels(merged.meshes, merged.truth, coarse);
+  out.accuracy = score.accuracy;
+  out.accuracyPerShape = score.accuracyPerShape;
+  return out;
+}
+
+}  // namespace
+
 std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions& options,
                                   const std::function<void(const BenchResult&)>& onResult,
                                   const ProgressCallback& progress) {
@@ -86,8 +112,14 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     if (!fs::is_directory(fs::path(dataDir) / c)) throw IoError((fs::path(dataDir) / c).string() + ": no such category folder");
   std::map<std::string, double> paper;
   if (!options.paperCsv.empty()) paper = readPaperTable(options.paperCsv);
-  std::map<std::string, PartMerge> scheme;
+  std::map<std::string, PartMerge> scheme, levels;
   if (!options.labelScheme.empty()) scheme = readLabelScheme(options.labelScheme);
+  if (!options.levelsScheme.empty() && !options.labelScheme.empty())
+    throw InvalidInput("--levels-scheme and --label-scheme are two uses of a scheme: give one");
+  if (!options.levelsScheme.empty()) levels = readLabelScheme(options.levelsScheme);
+  for (const auto& entry : levels)
+    if (!fs::is_directory(fs::path(dataDir) / entry.first))
+      throw IoError(options.levelsScheme + ": category " + entry.first + " is not a folder of " + dataDir);
   for (const auto& entry : scheme)  // a misspelt category would merge nothing, silently
     if (!fs::is_directory(fs::path(dataDir) / entry.first))
       throw IoError(options.labelScheme + ": category " + entry.first + " is not a folder of " + dataDir);
@@ -117,9 +149,11 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     };
     RunOptions run = options.run;
     run.clusters = set.labelCount;
+    const auto coarser = levels.find(category);
+    CosegModel model;
     CoSegmentation result = coSegment(
         set.meshes, run, [&](const std::vector<Eigen::VectorXi>& l) { return setAccuracy(set.meshes, set.truth, l); },
-        progress, set.meshFiles);
+        progress, set.meshFiles, nullptr, coarser != levels.end() ? &model : nullptr);
     const SetScore final = score(result.labels);
     BenchResult r;
     r.category = category;
@@ -143,6 +177,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
       r.human = scoreTriangleLabels(set.meshes, set.truth, result.labels, set.names, false, human).human;
     }
     if (options.heldOut > 0) r.heldOut = scoreHeldOut(set, run, final, options.heldOut, progress);
+    if (coarser != levels.end()) r.coarse = scoreCoarseLevel(set, coarser->second, model, result.labels);
     auto p = paper.find(category);
     r.paperAccuracy = p == paper.end() ? std::numeric_limits<double>::quiet_NaN() : p->second;
     results.push_back(r);
@@ -179,6 +214,11 @@ std::string benchJsonLine(const BenchResult& r) {
   j["human_hamming"] = number(r.human.hamming);
   j["human_gce"] = number(r.human.gce);
   j["human_lce"] = number(r.human.lce);
+  j["coarse"] = r.coarse.clusters == 0 ? nlohmann::ordered_json(nullptr)
+                                      : nlohmann::ordered_json{{"clusters", r.coarse.clusters},
+                                                               {"accuracy", number(r.coarse.accuracy)},
+                                                               {"accuracy_per_shape", number(r.coarse.accuracyPerShape)},
+                                                               {"seconds", number(r.coarse.seconds)}};
   const HeldOutScore& h = r.heldOut;
   j["held_out"] = h.shapes == 0 ? nlohmann::ordered_json(nullptr)
                                 : nlohmann::ordered_json{{"shapes", h.shapes},

@@ -614,3 +614,53 @@ TEST(Refine, LabelsDoNotDependOnUnusedColumns) {
 }
 
 }  // namespace
+
+namespace {
+
+/// A SetModel of Gaussian clusters at `centres` (one row each), of unit
+/// covariance and equal area.
+coseg::SetModel plantedModel(const Eigen::MatrixXd& centres, const std::vector<int>& labels, int k) {
+  coseg::SetModel m;
+  m.clusters = k;
+  for (Eigen::Index i = 0; i < centres.rows(); ++i) {
+    coseg::ClusterModel c;
+    c.label = labels[static_cast<size_t>(i)];
+    c.logPrior = std::log(1.0 / static_cast<double>(centres.rows()));
+    c.features = coseg::GaussianMixture(Eigen::VectorXd::Ones(1), centres.row(i),
+                                        {Eigen::MatrixXd::Identity(centres.cols(), centres.cols())});
+    m.models.push_back(c);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(ClusterHierarchy, PartsOfOneKindMergeFirstAndLevelsNest) {
+  // Two pairs of alike clusters (0 with 2, 1 with 3), and a fifth nearer to the first pair.
+  Eigen::MatrixXd centres(5, 2);
+  centres << 0, 0, 10, 0, 0.5, 0, 10.5, 0.5, 0, 4;
+  const coseg::ClusterHierarchy h = coseg::clusterHierarchy(plantedModel(centres, {0, 1, 2, 3, 4}, 5), {3, 2});
+  ASSERT_EQ(h.levels, (std::vector<int>{2, 3, 5}));
+  ASSERT_EQ(h.parent.size(), 3u);
+  EXPECT_EQ(h.parent[1], (std::vector<int>{0, 1, 0, 1, 2}));  // k = 3: the pairs, and the fifth
+  // k = 2: the fifth joins the pair nearer to it; each k = 3 part lies in one k = 2 part.
+  for (int c = 0; c < 5; ++c)
+    for (int c2 = 0; c2 < 5; ++c2)
+      if (h.parent[1][c] == h.parent[1][c2]) EXPECT_EQ(h.parent[0][c], h.parent[0][c2]);
+  EXPECT_EQ(h.parent[0][0], h.parent[0][2]);
+  EXPECT_NE(h.parent[0][0], h.parent[0][1]);
+  EXPECT_EQ(h.parent[2], (std::vector<int>{0, 1, 2, 3, 4}));
+  ASSERT_EQ(h.merges.size(), 3u);
+  EXPECT_LE(h.merges[0].distance, h.merges[1].distance);
+  EXPECT_LE(h.merges[1].distance, h.merges[2].distance);
+  EXPECT_THROW(coseg::clusterHierarchy(plantedModel(centres, {0, 1, 2, 3, 4}, 5), {5}), coseg::InvalidInput);
+}
+
+TEST(ClusterHierarchy, AClusterThatEndedEmptyGoesWithItsNeighbour) {
+  // Clusters 0, 2, 3 have models; 1 ended empty.
+  Eigen::MatrixXd centres(3, 1);
+  centres << 0, 0.2, 9;
+  const coseg::ClusterHierarchy h = coseg::clusterHierarchy(plantedModel(centres, {0, 2, 3}, 4), {2});
+  EXPECT_EQ(h.levels.front(), 2);
+  EXPECT_EQ(h.parent.front(), (std::vector<int>{0, 0, 0, 1}));
+}
