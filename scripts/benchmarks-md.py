@@ -1,10 +1,21 @@
 #!/usr/bin/env python3
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
-usage: benchmarks-md.py [--scale SCALE.jsonl] BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
+usage: benchmarks-md.py [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
+                        [--levels LEVELS.jsonl COMMAND]
+                        BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
 
 SCALE.jsonl, optional, is the output of scripts/bench-scale.py (`make
 bench-scale`): a table of how time and memory grow with the set.
+
+--held-out takes runs of `coseg bench --held-out N`, one per seed (COMMAND
+with {seed} for the seed): a table of the held-out shapes labeled by the
+model of the others (`coseg apply`) against co-segmented with them, per
+category and seed, with the means over the seeds.
+
+--levels takes a run of `coseg bench --levels-scheme`: the coarser level
+of each category the scheme merges, beside a direct run at that k when
+MERGED.jsonl has it.
 
 MERGED.jsonl, optional, is a run of `coseg bench --label-scheme` on the
 categories whose labels the scheme merges; its table shows those categories
@@ -170,11 +181,84 @@ def scale_table(path):
     return out
 
 
+def held_out_table(paths, command):
+    runs = []
+    for path in paths:
+        rows = [json.loads(line) for line in open(path) if line.strip()]
+        runs.append({r["category"]: r for r in rows if r.get("held_out")})
+    categories = [c for c in runs[0]] if runs else []
+    out = ["", "## Labeling new shapes (`coseg apply`)", "",
+           "In each category the first shapes (in name order) are co-segmented and their model labels the last",
+           f"{next(iter(runs[0].values()))['held_out']['shapes'] if runs and runs[0] else 5}, which are scored with the first ones' set mapping ('applied'); 'together'",
+           "is the same shapes' accuracy in the run of all 20, under its mapping; 'solved' is the first ones' own",
+           "set accuracy. Seconds are per held-out shape: all of `apply`, and its descriptors alone.", "",
+           f"- command: `{command}`, seeds 1 to {len(runs)}", "",
+           "| category | " + " | ".join(f"together % s{i + 1} | applied % s{i + 1}" for i in range(len(runs))) +
+           " | together % mean | applied % mean | difference | solved % mean | seconds | of it descriptors |",
+           "|---|" + "---:|" * (2 * len(runs) + 6)]
+    def pct(v):
+        return "-" if v is None else f"{100 * v:.1f}"
+    diffs, together_all, applied_all = [], [], []
+    for c in categories:
+        cells, t, a, s, sec, desc = [], [], [], [], [], []
+        for run in runs:
+            h = run.get(c, {}).get("held_out")
+            if not h:
+                cells += ["-", "-"]
+                continue
+            cells += [pct(h["together_accuracy"]), pct(h["applied_accuracy"])]
+            t.append(h["together_accuracy"]); a.append(h["applied_accuracy"]); s.append(h["solved_accuracy"])
+            sec.append(h["apply_seconds_per_shape"]); desc.append(h["descriptor_seconds_per_shape"])
+        mt, ma = sum(t) / len(t), sum(a) / len(a)
+        diffs.append(ma - mt); together_all.append(mt); applied_all.append(ma)
+        out.append(f"| {c} | " + " | ".join(cells) + f" | {pct(mt)} | {pct(ma)} | {100 * (ma - mt):+.1f} | "
+                   f"{pct(sum(s) / len(s))} | {sum(sec) / len(sec):.2f} | {sum(desc) / len(desc):.2f} |")
+    if diffs:
+        out.append(f"| **mean** | " + " | ".join("" for _ in range(2 * len(runs))) +
+                   f" | {pct(sum(together_all) / len(diffs))} | {pct(sum(applied_all) / len(diffs))} | "
+                   f"{100 * sum(diffs) / len(diffs):+.1f} | | | |")
+        within = sum(abs(d) <= 0.03 for d in diffs)
+        out += ["", f"Within 3 points (mean over the seeds): {within} of {len(diffs)} categories."]
+    return out
+
+
+def levels_table(path, command, merged_path):
+    rows = [json.loads(line) for line in open(path) if line.strip()]
+    merged = {}
+    if merged_path:
+        merged = {r["category"]: r for r in (json.loads(line) for line in open(merged_path) if line.strip())}
+    out = ["", "## Two levels (`coseg run -k K1,K2`)", "",
+           "Each category is run at its own labels' k; its coarser level, the fine clusters merged by",
+           "`clusterHierarchy` to as many parts as `bench/paper-label-scheme.csv` leaves, is scored against",
+           "the merged truth; beside it, a run made directly at that k (the table above).", "",
+           f"- command: `{command}`", "",
+           "| category | k fine | accuracy % fine | k coarse | accuracy % coarse (merged from fine) | accuracy % direct run at k coarse |",
+           "|---|---:|---:|---:|---:|---:|"]
+    def pct(v):
+        return "-" if v is None else f"{100 * v:.1f}"
+    for r in rows:
+        co = r.get("coarse")
+        if not co:
+            continue
+        m = merged.get(r["category"])
+        out.append(f"| {r['category']} | {r['clusters']} | {pct(r['accuracy'])} | {co['clusters']} | {pct(co['accuracy'])} | "
+                   f"{pct(m['accuracy']) if m else '-'} |")
+    return out
+
+
 def main():
     scale = None
-    if len(sys.argv) > 2 and sys.argv[1] == "--scale":
-        scale = sys.argv[2]
-        del sys.argv[1:3]
+    held_out = levels = None
+    while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels"):
+        if sys.argv[1] == "--scale":
+            scale = sys.argv[2]
+            del sys.argv[1:3]
+        elif sys.argv[1] == "--held-out":
+            held_out = (sys.argv[2].split(","), sys.argv[3])
+            del sys.argv[1:4]
+        else:
+            levels = (sys.argv[2], sys.argv[3])
+            del sys.argv[1:4]
     if len(sys.argv) not in (4, 6):
         sys.exit(__doc__)
     rows = [json.loads(line) for line in open(sys.argv[1]) if line.strip()]
@@ -239,6 +323,10 @@ def main():
         acc = [merged[c]["accuracy"] if c in merged else r["accuracy"] for c, r in base.items()]
         out += ["", f"Mean over the {len(acc)} categories with these merged (the others as above): "
                 f"**{pct(sum(acc) / len(acc))}%**."]
+    if levels:
+        out += levels_table(levels[0], levels[1], sys.argv[4] if len(sys.argv) == 6 else None)
+    if held_out:
+        out += held_out_table(held_out[0], held_out[1])
     print("\n".join(out))
 
 

@@ -35,6 +35,10 @@ struct OutputOptions {
   /// each; a polygon's is the area-weighted mean of its triangles', a face
   /// that loading dropped has 0): `coseg apply`'s.
   std::vector<Eigen::VectorXd> confidence;
+  /// When given, the coarser levels of a `-k K1,K2` run (clusterHierarchy,
+  /// refine.hpp): per coarser level K, `<stem>.k<K>.seg`, and coseg.json's
+  /// "hierarchy" (docs/output.md).
+  const ClusterHierarchy* hierarchy = nullptr;
   /// Fields added to coseg.json at its top level (`coseg apply`'s "apply").
   nlohmann::json extra;
 };

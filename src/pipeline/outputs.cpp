@@ -155,6 +155,13 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
     if (options.obj) writeLabeledObj((dir / (names[i] + ".obj")).string(), meshes[i], faceLabels);
     if (i < static_cast<int>(options.confidence.size()))
       writeConfidence((dir / (names[i] + ".conf")).string(), meshes[i], options.confidence[i]);
+    if (options.hierarchy)
+      for (size_t l = 0; l + 1 < options.hierarchy->levels.size(); ++l) {
+        Eigen::VectorXi coarse = faceLabels;
+        for (Eigen::Index f = 0; f < coarse.size(); ++f)
+          if (coarse[f] >= 0) coarse[f] = options.hierarchy->parent[l][coarse[f]];
+        writeSeg((dir / (names[i] + ".k" + std::to_string(options.hierarchy->levels[l]) + ".seg")).string(), coarse);
+      }
   });
   nlohmann::json j = runReportJson(names, meshes, result, runOptions);
   if (std::isfinite(options.estimatedPeakMib)) j["estimated_peak_mib"] = options.estimatedPeakMib;
@@ -162,6 +169,11 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
     writeModel((dir / "model.coseg").string(), *options.model);
     j["model"] = "model.coseg";
     j["part_names"] = options.model->names;
+  }
+  if (options.hierarchy) {
+    nlohmann::json merges = nlohmann::json::array();
+    for (const auto& m : options.hierarchy->merges) merges.push_back({{"a", m.a}, {"b", m.b}, {"distance", m.distance}});
+    j["hierarchy"] = {{"levels", options.hierarchy->levels}, {"parent", options.hierarchy->parent}, {"merges", merges}};
   }
   if (options.extra.is_object()) j.update(options.extra);
   if (options.render || options.report) {
