@@ -168,8 +168,46 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
                   "weight of the label context in the last refinement pass (0: off)")
       ->capture_default_str()
       ->check(finiteIn(0.0, 100.0, "FLOAT in [0 - 100]"));
+  cmd->add_option_function<std::string>(
+         "--auto-k-criterion",
+         [&o](const std::string& name) {
+           try {
+             o.clusterCount.criterion = parseClusterCountCriterion(name);
+           } catch (const InvalidInput& e) {
+             throw CLI::ValidationError("--auto-k-criterion", e.what());
+           }
+         },
+         "with -k auto: how candidates are compared (finest-stable, stability, eigengap, stable-presence; "
+         "docs/cluster-count.md)")
+      ->default_str(clusterCountCriterionName(o.clusterCount.criterion));
+  cmd->add_option("--auto-k-resamples", o.clusterCount.resamples, "with -k auto: subsets of shapes for the stability")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--auto-k-keep", o.clusterCount.keepShapes,
+                  "with -k auto: fraction of the shapes each subset for the stability keeps")
+      ->capture_default_str()
+      ->check(finiteIn(0.01, 1.0, "FLOAT in [0.01 - 1]"));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
+}
+
+/// "LO-HI", the default range of -k auto.
+std::string defaultKRange() {
+  const ClusterCountOptions d;
+  return std::to_string(d.minClusters) + "-" + std::to_string(d.maxClusters);
+}
+
+/// Applies a -k value ("N", "auto", "auto:LO-HI"); a bad one is refused
+/// as a usage error naming the flag.
+void setClusters(RunOptions& o, const std::string& text, const std::string& flag) {
+  try {
+    const ClusterArgument a = parseClusterArgument(text, flag);
+    o.clusters = a.clusters;
+    o.clusterCount.minClusters = a.minClusters;
+    o.clusterCount.maxClusters = a.maxClusters;
+  } catch (const InvalidInput& e) {
+    throw CLI::ValidationError(e.what());
+  }
 }
 
 /// `coseg demo`'s flags.
@@ -310,7 +348,8 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
   if (chatter.verbose) printRunDetails(result);
   if (!chatter.quiet) {
-    std::cout << fmt::format("coseg run: {} shapes, k = {}, {} iterations, {:.1f} s", meshes.size(), o.clusters,
+    std::cout << fmt::format("coseg run: {} shapes, k = {}{}, {} iterations, {:.1f} s", meshes.size(), result.clusters,
+                             o.clusters == 0 ? " (chosen by " + clusterCountCriterionName(result.clusterCount.criterion) + ")" : "",
                              result.iterations.size(), result.seconds.total);
     if (!gt.empty() && !result.iterations.empty() && std::isfinite(result.iterations.back().accuracy))
       std::cout << fmt::format(", accuracy {:.1f}% (initial {:.1f}%)", 100 * result.iterations.back().accuracy,
@@ -322,11 +361,11 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
               << (outputs.obj ? " + .obj/.mtl" : "") << ", coseg.json" << (render ? ", PNG renders" : "")
               << (outputs.report ? ", report.html" : "") << ")\n";
   }
-  const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, o.clusters));
+  const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, result.clusters));
   if (!vanished.empty())
     std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold at least {}% of the area; {} {} "
                              "ended (nearly) empty (coseg.json: cluster_share)\n",
-                             o.clusters - static_cast<int>(vanished.size()), o.clusters, 100 * kVanishedShare,
+                             result.clusters - static_cast<int>(vanished.size()), result.clusters, 100 * kVanishedShare,
                              vanished.size() == 1 ? "cluster" : "clusters", fmt::join(vanished, ", "));
   return 0;
 }
@@ -388,7 +427,10 @@ int main(int argc, char** argv) {
                   "mesh files (.off .obj .ply .stl .gltf .glb), folders of them (taken in name order), or @LIST: "
                   "a text file naming one mesh file or folder per line")
       ->required();
-  run->add_option("-k,--clusters", runOptions.clusters, "number of parts")->required()->check(CLI::Range(2, 64));
+  run->add_option_function<std::string>(
+         "-k,--clusters", [&runOptions](const std::string& text) { setClusters(runOptions, text, "-k/--clusters"); },
+         "number of parts (2-64), or auto / auto:LO-HI to choose it (default range " + defaultKRange() + ")")
+      ->required();
   run->add_option("-o,--out", runOut, "output folder")->capture_default_str();
   run->add_option("--gt", runGt, "folder with ground truth (<id>_labels.txt, <id>.seg or gt/<id>.seg): score every iteration");
   run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");
@@ -456,6 +498,16 @@ int main(int argc, char** argv) {
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
   bench->add_option("--human", benchOptions.humanDir,
                     "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
+  bench->add_option_function<std::string>(
+         "--auto-k",
+         [&benchOptions](const std::string& text) {
+           benchOptions.autoClusters = true;
+           setClusters(benchOptions.run, text.empty() ? "auto" : text, "--auto-k");
+           if (benchOptions.run.clusters != 0)
+             throw CLI::ValidationError("--auto-k " + text + ": expected 'auto' or 'auto:LO-HI'");
+         },
+         "choose k per category (-k auto) instead of the number of truth labels; optionally auto:LO-HI")
+      ->expected(0, 1);
   addMethodOptions(bench, benchOptions.run);
   bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
   app.footer("Examples:\n  coseg demo -o family/\n  coseg run family/ -k 3 -o out/ --gt family/\n"

@@ -60,7 +60,7 @@ py::array_t<double> faceAreasPy(const py::object& mesh) {
 }
 
 struct MethodArgs {
-  int k;
+  py::object k;
   std::uint64_t seed;
   int iterations, restarts, patches;
   double smoothness;
@@ -73,7 +73,16 @@ struct MethodArgs {
 
 RunOptions runOptionsFrom(const MethodArgs& a) {
   RunOptions o;
-  o.clusters = a.k;
+  // k: an int, or "auto" / "auto:LO-HI" (or the number as a string), as `-k`.
+  if (py::isinstance<py::bool_>(a.k) || !(py::isinstance<py::int_>(a.k) || py::isinstance<py::str>(a.k)))
+    throw InvalidInput("k: expected an int or 'auto' / 'auto:LO-HI', got " +
+                       py::str(a.k.get_type().attr("__name__")).cast<std::string>());
+  const std::string text =
+      py::isinstance<py::str>(a.k) ? a.k.cast<std::string>() : py::str(a.k).cast<std::string>();
+  const ClusterArgument k = parseClusterArgument(text, "k =");
+  o.clusters = k.clusters;
+  o.clusterCount.minClusters = k.minClusters;
+  o.clusterCount.maxClusters = k.maxClusters;
   o.seed = a.seed;
   o.iterations = a.iterations;
   o.restarts = a.restarts;
@@ -203,7 +212,7 @@ PYBIND11_MODULE(coseg, m) {
   const RunOptions defaults;
   m.def(
       "cosegment",
-      [](const py::sequence& meshes, int k, std::uint64_t seed, int iterations, int restarts, int patches,
+      [](const py::sequence& meshes, const py::object& k, std::uint64_t seed, int iterations, int restarts, int patches,
          double smoothness, int splitMerge, double context, const py::object& cache, const py::object& gt,
          const py::object& out, bool render, bool report, bool obj, int threads) {
         return cosegmentPy(meshes, MethodArgs{k, seed, iterations, restarts, patches, smoothness, splitMerge, context,
@@ -215,7 +224,8 @@ PYBIND11_MODULE(coseg, m) {
       py::arg("split_merge") = defaults.refine.splitMergeCandidates, py::arg("context") = defaults.refine.contextWeight,
       py::arg("cache") = defaultDescriptorCacheDir(), py::arg("gt") = py::none(), py::arg("out") = py::none(),
       py::arg("render") = false, py::arg("report") = false, py::arg("obj") = false, py::arg("threads") = 0,
-      "Co-segments `meshes` into k parts, like `coseg run`; each keyword is the flag of the same name "
+      "Co-segments `meshes` into k parts, like `coseg run`; k is an int, or 'auto' / 'auto:LO-HI' to choose it "
+      "(report['cluster_count'] then holds every candidate's score); each keyword is the flag of the same name "
       "(split_merge is --split-merge; cache=None is --no-cache). `meshes` is a list of paths (mesh files, "
       "folders, @lists) and (V, F) pairs. Returns (labels, report): per shape an int32 array of one label per "
       "input face, in input order; report is what coseg.json holds, as a dict. With out=, the files of "

@@ -32,7 +32,10 @@ struct BenchOptions {
   /// (`BenchResult::human`); "" = not. Every file is read before the first
   /// category runs, so a missing or wrong-length one refuses the whole run.
   std::string humanDir;
-  /// The method's options; clusters is set per category.
+  /// Choose k per category (`coseg bench --auto-k`, in the range of
+  /// run.clusterCount) instead of taking the number of truth labels.
+  bool autoClusters = false;
+  /// The method's options; clusters is set per category (0 with autoClusters).
   RunOptions run;
 };
 
@@ -42,11 +45,18 @@ struct BenchResult {
   int shapes = 0;
   double faces = 0;  ///< mean input faces per shape
   int clusters = 0;
+  /// The number of ground-truth labels in the category (the k given without
+  /// `autoClusters`).
+  int truthClusters = 0;
+  /// With `autoClusters`: the choice and every candidate's score.
+  ClusterCountChoice clusterCount;
   /// Clusters that hold at least kVanishedShare of the area at the end (the
   /// refinement can empty one).
   int clustersUsed = 0;
   /// randIndexError is against the semantic labels of the data.
   double accuracy = 0, accuracyPerShape = 0, randIndexError = 0, initialAccuracy = 0;
+  /// Accuracy under the many-to-one mapping (SetScore::accuracyManyToOne).
+  double accuracyManyToOne = 0;
   /// Against the human segmentations (`scoreAgainstHumans`, means over the
   /// shapes), with `BenchOptions::humanDir`; else NaN.
   HumanScore human;
@@ -75,7 +85,9 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
                                   const ProgressCallback& progress = {});
 
 /// One JSON object with exactly the keys category, shapes, faces, clusters,
-/// clusters_used, accuracy, accuracy_per_shape, rand_index_error, initial_accuracy, seconds,
+/// truth_clusters, cluster_count (clusterCountJson, null without autoClusters),
+/// clusters_used, accuracy, accuracy_many_to_one, accuracy_per_shape,
+/// rand_index_error, initial_accuracy, seconds,
 /// peak_rss_mib, human_segmentations, human_rand_index_error,
 /// human_rand_index_error_area, human_rand_index_error_labels,
 /// human_cut_discrepancy, human_hamming_rm, human_hamming_rf, human_hamming,

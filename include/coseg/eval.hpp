@@ -258,6 +258,8 @@ struct ShapeScore {
   std::string name;
   /// Eq. 8 under the one mapping of the whole set (`SetScore::mapping`).
   double accuracy = 0;
+  /// Eq. 8 under the set's many-to-one mapping (`SetScore::manyToOneMapping`).
+  double accuracyManyToOne = 0;
   /// Eq. 8 under this shape's own best mapping.
   double accuracyPerShape = 0;
   double randIndexError = 0;
@@ -294,6 +296,10 @@ struct EvaluateOptions {
 /// `human`, over the shapes that have human segmentations.
 struct SetScore {
   double accuracy = 0;
+  /// The mean of the shapes' accuracy under `manyToOneMapping`: what a k
+  /// other than the truth's scores when extra clusters split true parts
+  /// (never below `accuracy`).
+  double accuracyManyToOne = 0;
   double accuracyPerShape = 0;
   double randIndexError = 0;
   double cutDiscrepancy = 0;
@@ -310,6 +316,10 @@ struct SetScore {
   /// sum over shapes of O_s / A_s (each shape's overlap matrix over its own
   /// scored area, so every shape weighs the same), by `maximumWeightAssignment`.
   std::vector<int> mapping;
+  /// The many-to-one mapping of the set: manyToOneMapping[l] is the truth
+  /// label that predicted label l overlaps most on the same weights (the
+  /// lowest on ties), -1 if l is unused; several labels may share one.
+  std::vector<int> manyToOneMapping;
   /// Names of the truth labels where the ground truth has them (Labeled
   /// format: truthPartNames[t] is the part of truth label t); else empty.
   std::vector<std::string> truthPartNames;
@@ -327,7 +337,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
 /// of their human scores.
 std::string formatScoreTable(const SetScore& score);
 
-/// The score as one line of JSON: {"accuracy":..,"accuracy_per_shape":..,
+/// The score as one line of JSON: {"accuracy":..,"accuracy_many_to_one":..,"accuracy_per_shape":..,
 /// "rand_index_error":..,"cut_discrepancy":..,"hamming_rm":..,"hamming_rf":..,
 /// "hamming":..,"gce":..,"lce":..,"human_segmentations":n,
 /// "human_rand_index_error":..,"human_rand_index_error_area":..,

@@ -28,6 +28,10 @@ struct OutputOptions {
   double estimatedPeakMib = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// The choice of k as coseg.json records it ("cluster_count", docs/output.md):
+/// the k chosen, the criterion, every candidate's scores, the eigenvalues.
+nlohmann::json clusterCountJson(const ClusterCountChoice& choice);
+
 /// The record of a run that coseg.json holds (docs/output.md), without the
 /// names of the files writeRunOutputs adds: `runOptions` as "options", per
 /// shape its faces, triangles, patches and area per label, the clusters

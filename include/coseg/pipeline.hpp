@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "coseg/cluster_count.hpp"
 #include "coseg/common_options.hpp"
 #include "coseg/descriptors.hpp"
 #include "coseg/dual_graph.hpp"
@@ -26,6 +27,7 @@ namespace coseg {
 /// Everything `coseg run` can set. k, the seed and the iteration count are
 /// the CommonOptions fields; each stage's own knobs are in its options
 /// struct. `coseg run --print-defaults` prints them all (docs/cli.md).
+/// clusters = 0 chooses k (`-k auto`) by `clusterCount` before the restarts.
 struct RunOptions : CommonOptions {
   /// Runs of the initial co-segmentation and the refinement, each with its
   /// own seed (the first with `seed`); the one whose final labels have the
@@ -38,6 +40,8 @@ struct RunOptions : CommonOptions {
   DescriptorOptions descriptors;
   OverSegmentationOptions patches;
   InitialOptions initial;
+  /// How k is chosen when clusters is 0 (cluster_count.hpp).
+  ClusterCountOptions clusterCount;
   /// The refinement's tightnessPrior is 7 here (0 in RefineOptions): the
   /// prior that the 7 descriptor columns a run does not weigh used to give
   /// the models as columns of zeros (refine.hpp; docs/defaults.md).
@@ -71,10 +75,16 @@ void applyPreset(RunOptions& options, Preset preset);
 
 /// Wall seconds per stage.
 struct StageSeconds {
-  double graph = 0, descriptors = 0, patches = 0, initial = 0, refine = 0, total = 0;
+  /// clusterCount: choosing k (`-k auto`; 0 when k is given).
+  double graph = 0, descriptors = 0, patches = 0, clusterCount = 0, initial = 0, refine = 0, total = 0;
 };
 
 struct CoSegmentation {
+  /// The k of the run: RunOptions::clusters, or the one chosen.
+  int clusters = 0;
+  /// With clusters = 0 in the options (`-k auto`): the choice and every
+  /// candidate's score; else empty (clusters 0, no candidates).
+  ClusterCountChoice clusterCount;
   /// Per shape, per triangle: the initial co-segmentation (clusters of patches).
   std::vector<Eigen::VectorXi> initialLabels;
   /// Per shape, per triangle: the final labels, in [0, clusters).
@@ -133,8 +143,9 @@ nlohmann::json runOptionsJson(const RunOptions& options);
 DescriptorOptions neededDescriptors(const RunOptions& options);
 
 /// Checks a run's options against its meshes, once, before any work: at
-/// least 2 shapes, k >= 2 and no more than the patches and triangles allow,
-/// iterations and restarts in range. \throw InvalidInput naming the flag.
+/// least 2 shapes, k >= 2 and no more than the patches and triangles allow
+/// (with k = 0, the range of `clusterCount` instead), iterations and
+/// restarts in range. \throw InvalidInput naming the flag.
 void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& options);
 
 /// Runs the per-shape stages on every mesh (in parallel, deterministically).
@@ -160,7 +171,11 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
                                  const RunOptions& options, const SetScorer& scorer = {},
                                  const ProgressCallback& progress = {}, const CancelFlag* cancel = nullptr);
 
-/// Co-segments `meshes` into `options.clusters` parts.
+/// The choice of k (cluster_count.hpp) on shapes already prepared, with
+/// options.initial, options.clusterCount and options.seed.
+ClusterCountChoice chooseClusterCountPrepared(const std::vector<PreparedShape>& shapes, const RunOptions& options);
+
+/// Co-segments `meshes` into `options.clusters` parts (0: k chosen first).
 /// `meshFiles`, when not empty, gives the file each mesh came from (for the
 /// descriptor cache key).
 /// \throw InvalidInput for fewer than 2 shapes, k < 2, or k above the

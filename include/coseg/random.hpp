@@ -97,6 +97,8 @@ constexpr std::uint64_t kGmmRestart = 1;
 /// SplitMix64(kSpectralStart + r) (not seeded by the run: the eigenvectors
 /// do not depend on it).
 constexpr std::uint64_t kSpectralStart = 0x5EEDull;
+/// The choice of k's subset r of shapes (cluster_count.hpp): kClusterCount + r.
+constexpr std::uint64_t kClusterCount = 0xC0047000ull;
 }  // namespace salt
 
 }  // namespace coseg::random

@@ -21,7 +21,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 ShapeScore unscored(const std::string& name, const std::string& error) {
   ShapeScore s;
   s.name = name;
-  s.accuracy = s.accuracyPerShape = s.randIndexError = s.cutDiscrepancy = kNaN;
+  s.accuracy = s.accuracyManyToOne = s.accuracyPerShape = s.randIndexError = s.cutDiscrepancy = kNaN;
   s.hammingRm = s.hammingRf = s.hamming = s.gce = s.lce = kNaN;
   s.scoredArea = kNaN;
   s.error = error;
@@ -169,6 +169,14 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
   result.mapping.assign(predictedLabels.empty() ? 0 : predictedLabels.back() + 1, -1);
   for (std::size_t p = 0; p < predictedLabels.size(); ++p)
     if (column[p] >= 0) result.mapping[predictedLabels[p]] = truthLabels[column[p]];
+  // The many-to-one mapping: each predicted label to the truth label it
+  // overlaps most on the same weights (the lowest on ties).
+  result.manyToOneMapping.assign(result.mapping.size(), -1);
+  for (std::size_t p = 0; p < predictedLabels.size(); ++p) {
+    Eigen::Index best = 0;
+    weight.row(static_cast<Eigen::Index>(p)).maxCoeff(&best);
+    if (weight.cols() > 0) result.manyToOneMapping[predictedLabels[p]] = truthLabels[best];
+  }
 
   // Per-shape metrics, each shape into its own slot.
   tbb::parallel_for(0, count, [&](int s) {
@@ -180,6 +188,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
     score.scoredArea = overlaps[s].totalArea;
     try {
       score.accuracy = accuracy(shape.area, shape.truth, shape.predicted, result.mapping);
+      score.accuracyManyToOne = accuracy(shape.area, shape.truth, shape.predicted, result.manyToOneMapping);
       if (options.accuracyOnly) {
         score.accuracyPerShape = score.randIndexError = score.cutDiscrepancy = kNaN;
         score.hammingRm = score.hammingRf = score.hamming = score.gce = score.lce = kNaN;
@@ -206,7 +215,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
   });
 
   // Means over the scored shapes, in shape order.
-  std::vector<double> acc, accShape, ri, cd, rm, rf, hd, gce, lce;
+  std::vector<double> acc, accMany, accShape, ri, cd, rm, rf, hd, gce, lce;
   std::vector<HumanScore> human;
   for (const ShapeScore& s : result.shapes) {
     if (!s.error.empty()) {
@@ -216,6 +225,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
     ++result.scoredCount;
     if (s.human.segmentations > 0) human.push_back(s.human);
     acc.push_back(s.accuracy);
+    accMany.push_back(s.accuracyManyToOne);
     accShape.push_back(s.accuracyPerShape);
     ri.push_back(s.randIndexError);
     cd.push_back(s.cutDiscrepancy);
@@ -226,6 +236,7 @@ SetScore evaluateSet(const std::vector<ShapeLabels>& shapes, const EvaluateOptio
     lce.push_back(s.lce);
   }
   result.accuracy = finiteMean(acc);
+  result.accuracyManyToOne = finiteMean(accMany);
   result.accuracyPerShape = finiteMean(accShape);
   result.randIndexError = finiteMean(ri);
   result.cutDiscrepancy = finiteMean(cd);
@@ -317,6 +328,7 @@ std::string scoreToJson(const SetScore& score) {
   };
   out << '{';
   field("accuracy", score.accuracy);
+  field("accuracy_many_to_one", score.accuracyManyToOne);
   field("accuracy_per_shape", score.accuracyPerShape);
   field("rand_index_error", score.randIndexError);
   field("cut_discrepancy", score.cutDiscrepancy);

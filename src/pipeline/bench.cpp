@@ -116,7 +116,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
       return scoreTriangleLabels(set.meshes, set.truth, triangleLabels, set.names);
     };
     RunOptions run = options.run;
-    run.clusters = set.labelCount;
+    run.clusters = options.autoClusters ? 0 : set.labelCount;
     CoSegmentation result = coSegment(
         set.meshes, run, [&](const std::vector<Eigen::VectorXi>& l) { return setAccuracy(set.meshes, set.truth, l); },
         progress, set.meshFiles);
@@ -127,10 +127,14 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     double faces = 0;
     for (const auto& m : set.meshes) faces += m.inputFaceCount;
     r.faces = faces / std::max(n, 1);
-    r.clusters = run.clusters;
-    r.clustersUsed =
-        run.clusters - static_cast<int>(vanishedClusters(clusterAreaShares(set.meshes, result.labels, run.clusters)).size());
+    r.clusters = result.clusters;
+    r.truthClusters = set.labelCount;
+    r.clusterCount = result.clusterCount;
+    r.clustersUsed = result.clusters - static_cast<int>(
+                                           vanishedClusters(clusterAreaShares(set.meshes, result.labels, result.clusters))
+                                               .size());
     r.accuracy = final.accuracy;
+    r.accuracyManyToOne = final.accuracyManyToOne;
     r.accuracyPerShape = final.accuracyPerShape;
     r.randIndexError = final.randIndexError;
     r.initialAccuracy = result.initialAccuracy;
@@ -156,8 +160,12 @@ std::string benchJsonLine(const BenchResult& r) {
   j["shapes"] = r.shapes;
   j["faces"] = r.faces;
   j["clusters"] = r.clusters;
+  j["truth_clusters"] = r.truthClusters;
+  j["cluster_count"] = r.clusterCount.candidates.empty() ? nlohmann::ordered_json(nullptr)
+                                                          : nlohmann::ordered_json(clusterCountJson(r.clusterCount));
   j["clusters_used"] = r.clustersUsed;
   j["accuracy"] = r.accuracy;
+  j["accuracy_many_to_one"] = r.accuracyManyToOne;
   j["accuracy_per_shape"] = r.accuracyPerShape;
   j["rand_index_error"] = r.randIndexError;
   j["initial_accuracy"] = std::isfinite(r.initialAccuracy) ? nlohmann::ordered_json(r.initialAccuracy) : nlohmann::ordered_json(nullptr);
@@ -166,7 +174,7 @@ std::string benchJsonLine(const BenchResult& r) {
   j["estimated_peak_mib"] = r.estimatedPeakMib;
   const StageSeconds& st = r.stageSeconds;
   j["stage_seconds"] = {{"graph", st.graph},     {"descriptors", st.descriptors}, {"patches", st.patches},
-                        {"initial", st.initial}, {"refine", st.refine},           {"total", st.total}};
+                        {"cluster_count", st.clusterCount}, {"initial", st.initial}, {"refine", st.refine},           {"total", st.total}};
   const auto number = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr); };
   j["human_segmentations"] = r.human.segmentations;
   j["human_rand_index_error"] = number(r.human.randIndexError);

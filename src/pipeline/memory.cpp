@@ -89,7 +89,9 @@ std::uint64_t estimatePeakBytes(const std::vector<Mesh>& meshes, const RunOption
   const bool full = d.compute[static_cast<int>(DescriptorKind::Agd)] ||
                     d.compute[static_cast<int>(DescriptorKind::ConformalFactor)] ||
                     d.compute[static_cast<int>(DescriptorKind::ShapeContext)];
-  const double perTriangle = kPerTriangle + kPerTrianglePerCluster * std::max(options.clusters, 1) +
+  // With k chosen (-k auto), the largest candidate bounds it.
+  const int k = options.clusters > 0 ? options.clusters : options.clusterCount.maxClusters;
+  const double perTriangle = kPerTriangle + kPerTrianglePerCluster * std::max(k, 1) +
                              (full ? kPerTriangleFullDescriptors : 0.0);
   return static_cast<std::uint64_t>(kBase + perTriangle * total + kPerShapeTriangle * transient);
 }
@@ -119,7 +121,8 @@ std::uint64_t checkRunFits(const std::vector<Mesh>& meshes, const RunOptions& op
   for (const Mesh& m : meshes) triangles += m.triangleCount();
   checkMemory(needed, room,
               fmt::format("co-segmenting {} shapes of {} triangles in all at k = {}", meshes.size(), triangles,
-                          options.clusters),
+                          options.clusters > 0 ? std::to_string(options.clusters)
+                                               : "auto (up to " + std::to_string(options.clusterCount.maxClusters) + ")"),
               maxMemoryGiB > 0 ? "that --max-memory allows"
                                : "that the machine has free (MemAvailable or the cgroup's limit)");
   return needed;

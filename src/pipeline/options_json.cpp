@@ -131,6 +131,14 @@ nlohmann::json runOptionsJson(const RunOptions& o) {
           {"descriptors", descriptorsJson(neededDescriptors(o))},
           {"patches", patchesJson(o.patches)},
           {"initial", initialJson(o.initial)},
+          {"cluster_count",
+           {{"min_clusters", o.clusterCount.minClusters},
+            {"max_clusters", o.clusterCount.maxClusters},
+            {"criterion", clusterCountCriterionName(o.clusterCount.criterion)},
+            {"tolerance", o.clusterCount.tolerance},
+            {"resamples", o.clusterCount.resamples},
+            {"keep_shapes", o.clusterCount.keepShapes},
+            {"presence_share", o.clusterCount.presenceShare}}},
           {"refine", refineJson(o.refine)}};
 }
 

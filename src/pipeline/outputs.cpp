@@ -40,12 +40,33 @@ namespace {
 nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 }  // namespace
 
+nlohmann::json clusterCountJson(const ClusterCountChoice& choice) {
+  nlohmann::json j;
+  j["clusters"] = choice.clusters;
+  j["criterion"] = clusterCountCriterionName(choice.criterion);
+  j["candidates"] = nlohmann::json::array();
+  for (const ClusterCountCandidate& c : choice.candidates)
+    j["candidates"].push_back({{"clusters", c.clusters},
+                               {"score", numberOrNull(c.score)},
+                               {"eigengap", numberOrNull(c.eigengap)},
+                               {"stability", numberOrNull(c.stability)},
+                               {"presence", numberOrNull(c.presence)},
+                               {"pair_stability", numberOrNull(c.pairStability)},
+                               {"prediction_strength", numberOrNull(c.predictionStrength)},
+                               {"subset_stability", c.subsetStability}});
+  j["eigenvalues"] = choice.eigenvalues;
+  return j;
+}
+
 nlohmann::json runReportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
                              const CoSegmentation& result, const nlohmann::json& runOptions) {
   const int n = static_cast<int>(meshes.size());
-  const int k = runOptions.value("clusters", 0);
+  const int k = result.clusters > 0 ? result.clusters : runOptions.value("clusters", 0);
   nlohmann::json j;
   j["options"] = runOptions;
+  j["clusters"] = k;
+  j["cluster_count"] = result.clusterCount.candidates.empty() ? nlohmann::json(nullptr)
+                                                               : clusterCountJson(result.clusterCount);
   j["shapes"] = nlohmann::json::array();
   for (int i = 0; i < n; ++i) {
     const Eigen::VectorXd area = triangleAreas(meshes[i]);
@@ -81,7 +102,8 @@ nlohmann::json runReportJson(const std::vector<std::string>& names, const std::v
     j["restarts"].push_back({{"seed", r.seed}, {"crease", numberOrNull(r.crease)}, {"energy", numberOrNull(r.energy)}});
   j["chosen_restart"] = result.chosenRestart;
   j["seconds"] = {{"graph", result.seconds.graph},     {"descriptors", result.seconds.descriptors},
-                  {"patches", result.seconds.patches}, {"initial", result.seconds.initial},
+                  {"patches", result.seconds.patches}, {"cluster_count", result.seconds.clusterCount},
+                  {"initial", result.seconds.initial},
                   {"refine", result.seconds.refine},   {"total", result.seconds.total}};
   j["peak_rss_mib"] = peakRssMib();
   return j;
@@ -121,7 +143,7 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
                              const CoSegmentation& result, const nlohmann::json& runOptions,
                              const OutputOptions& options, const CancelFlag* cancel) {
   const int n = static_cast<int>(meshes.size());
-  const int k = runOptions.value("clusters", 0);
+  const int k = result.clusters > 0 ? result.clusters : runOptions.value("clusters", 0);
   tbb::parallel_for(0, n, [&](int i) {
     throwIfCancelled(cancel);
     const Eigen::VectorXi faceLabels = toInputFaces(meshes[i], result.labels[i]);

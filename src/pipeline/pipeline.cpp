@@ -195,16 +195,23 @@ FaceDescriptors cachedDescriptors(const Mesh& mesh, const DualGraph& graph, cons
 void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& options) {
   const int n = static_cast<int>(meshes.size());
   if (n < 2) throw InvalidInput("co-segmentation needs at least 2 shapes, got " + std::to_string(n));
-  validateCommonOptions(options, 2, "coseg run");
+  // With k chosen (-k auto), the smallest candidate must fit.
+  RunOptions checked = options;
+  if (options.clusters == 0) {
+    validateClusterCountOptions(options.clusterCount);
+    checked.clusters = options.clusterCount.minClusters;
+  }
+  validateCommonOptions(checked, 2, "coseg run");
   if (options.restarts < 1) throw InvalidInput("--restarts must be >= 1, got " + std::to_string(options.restarts));
-  if (options.clusters > options.patches.patches * n)
-    throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but " + std::to_string(n) + " shapes of " +
+  const int k = checked.clusters;
+  if (k > options.patches.patches * n)
+    throw InvalidInput("k = " + std::to_string(k) + " parts, but " + std::to_string(n) + " shapes of " +
                        std::to_string(options.patches.patches) + " patches give only " +
                        std::to_string(options.patches.patches * n) + " patches to cluster (raise --patches)");
   for (const auto& m : meshes)
-    if (m.triangleCount() < options.clusters)
+    if (m.triangleCount() < k)
       throw InvalidInput(m.source + ": has " + std::to_string(m.triangleCount()) + " triangles, fewer than k = " +
-                         std::to_string(options.clusters));
+                         std::to_string(k));
 }
 
 DescriptorOptions neededDescriptors(const RunOptions& options) {
@@ -292,11 +299,50 @@ RefineResult refinePrepared(const std::vector<PreparedShape>& prepared, const st
   return refine(shapes, start, options, ro, scorer, cancel);
 }
 
+ClusterCountChoice chooseClusterCountPrepared(const std::vector<PreparedShape>& shapes, const RunOptions& options) {
+  std::vector<InitialShape> initialShapes(shapes.size());
+  for (size_t i = 0; i < shapes.size(); ++i)
+    initialShapes[i] = InitialShape{&shapes[i].graph.area, &shapes[i].descriptors, &shapes[i].patches};
+  ClusterCountOptions o = options.clusterCount;
+  // No candidate may exceed a mesh's triangles (each part needs one).
+  for (const PreparedShape& s : shapes) o.maxClusters = std::min<int>(o.maxClusters, s.graph.area.size());
+  o.maxClusters = std::max(o.maxClusters, o.minClusters);
+  return chooseClusterCount(initialShapes, options, options.initial, o);
+}
+
+namespace {
+
+// The set-wide stages, with k chosen first where options.clusters is 0.
+CoSegmentation setWideStages(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
+                             const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
+                             const CancelFlag* cancel) {
+  if (options.clusters > 0) {
+    CoSegmentation out = runRestarts(meshes, prepared, options, scorer, progress, cancel);
+    out.clusters = options.clusters;
+    return out;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  if (progress) progress("choosing k", 0, 1);
+  ClusterCountChoice choice = chooseClusterCountPrepared(prepared, options);
+  if (progress) progress("choosing k", 1, 1);
+  const double seconds = secondsSince(t0);
+  throwIfCancelled(cancel);
+  RunOptions chosen = options;
+  chosen.clusters = choice.clusters;
+  CoSegmentation out = runRestarts(meshes, prepared, chosen, scorer, progress, cancel);
+  out.clusters = choice.clusters;
+  out.clusterCount = std::move(choice);
+  out.seconds.clusterCount = seconds;
+  return out;
+}
+
+}  // namespace
+
 CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                                  const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
                                  const CancelFlag* cancel) {
   validateRunOptions(meshes, options);
-  return runRestarts(meshes, prepared, options, scorer, progress, cancel);
+  return setWideStages(meshes, prepared, options, scorer, progress, cancel);
 }
 
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options, const SetScorer& scorer,
@@ -306,7 +352,7 @@ CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& opti
   validateRunOptions(meshes, options);
   StageSeconds perShape;
   const std::vector<PreparedShape> prepared = prepareShapes(meshes, options, progress, meshFiles, &perShape, cancel);
-  CoSegmentation out = runRestarts(meshes, prepared, options, scorer, progress, cancel);
+  CoSegmentation out = setWideStages(meshes, prepared, options, scorer, progress, cancel);
   out.seconds.graph = perShape.graph;
   out.seconds.descriptors = perShape.descriptors;
   out.seconds.patches = perShape.patches;

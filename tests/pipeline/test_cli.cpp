@@ -237,6 +237,37 @@ TEST_F(Cli, RestartsAreRecordedAndChecked) {
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 
+// -k auto: coseg.json records the k chosen and every candidate's score, the
+// summary names it, and a range limits the candidates.
+TEST_F(Cli, AutomaticKIsRecordedWithEveryCandidate) {
+  const std::string family = (dir / "family").string();
+  Result r = runCoseg("run " + family + " -k auto --iterations 1 --restarts 1 --no-cache -o " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json j = nlohmann::json::parse(slurp(dir / "out" / "coseg.json"));
+  const int k = j["clusters"].get<int>();
+  EXPECT_EQ(j["cluster_count"]["clusters"].get<int>(), k);
+  EXPECT_EQ(j["options"]["clusters"].get<int>(), 0);
+  const auto& candidates = j["cluster_count"]["candidates"];
+  ASSERT_EQ(candidates.size(), 11u);  // the default range, 2-12
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    EXPECT_EQ(candidates[i]["clusters"].get<int>(), static_cast<int>(i) + 2);
+    EXPECT_TRUE(candidates[i]["score"].is_number());
+  }
+  EXPECT_EQ(j["shapes"][0]["label_area"].size(), static_cast<std::size_t>(k));
+  EXPECT_NE(r.out.find("k = " + std::to_string(k) + " (chosen by "), std::string::npos) << r.out;
+  r = runCoseg("-q run " + family + " -k auto:3-4 --iterations 0 --restarts 1 --no-cache -o " + (dir / "range").string(),
+               dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = nlohmann::json::parse(slurp(dir / "range" / "coseg.json"));
+  EXPECT_EQ(j["cluster_count"]["candidates"].size(), 2u);
+  EXPECT_GE(j["clusters"].get<int>(), 3);
+  EXPECT_LE(j["clusters"].get<int>(), 4);
+  // With k given there is no choice to record.
+  r = runCoseg("-q run " + family + " -k 3 --iterations 0 --restarts 1 --no-cache -o " + (dir / "given").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(slurp(dir / "given" / "coseg.json"))["cluster_count"].is_null());
+}
+
 // Every numeric flag is checked as the command line is parsed: a bad value
 // is refused with the usage exit code, one line on stderr naming the flag,
 // and nothing written.
@@ -262,6 +293,19 @@ TEST_F(Cli, EveryNumericFlagIsCheckedAtParseTime) {
       {runArgs + "--context nan", "--context"},
       {runArgs + "--context inf", "--context"},
       {"run " + family + " -k nan -o " + bad.string(), "--clusters"},
+      {"run " + family + " -k foo -o " + bad.string(), "-k"},
+      {"run " + family + " -k 1 -o " + bad.string(), "-k"},
+      {"run " + family + " -k auto:5-3 -o " + bad.string(), "-k"},
+      {"run " + family + " -k auto:1-3 -o " + bad.string(), "-k"},
+      {"run " + family + " -k auto:3-65 -o " + bad.string(), "-k"},
+      {"run " + family + " -k auto: -o " + bad.string(), "-k"},
+      {runArgs + "--auto-k-resamples 0", "--auto-k-resamples"},
+      {runArgs + "--auto-k-keep 0", "--auto-k-keep"},
+      {runArgs + "--auto-k-keep nan", "--auto-k-keep"},
+      {runArgs + "--auto-k-criterion best", "--auto-k-criterion"},
+      {benchArgs + "--auto-k foo", "--auto-k"},
+      {benchArgs + "--auto-k 4", "--auto-k"},
+      {benchArgs + "--auto-k auto:6-2", "--auto-k"},
       {"--threads nan " + runArgs, "--threads"},
       {"--threads -1 " + runArgs, "--threads"},
       {benchArgs + "--shapes -1", "--shapes"},
