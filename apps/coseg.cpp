@@ -177,8 +177,7 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
              throw CLI::ValidationError("--auto-k-criterion", e.what());
            }
          },
-         "with -k auto: how candidates are compared (finest-stable, stability, eigengap, stable-presence; "
-         "docs/cluster-count.md)")
+         "with -k auto: how candidates are compared (finest-stable, stability, eigengap; docs/cluster-count.md)")
       ->default_str(clusterCountCriterionName(o.clusterCount.criterion));
   cmd->add_option("--auto-k-resamples", o.clusterCount.resamples, "with -k auto: subsets of shapes for the stability")
       ->capture_default_str()

@@ -40,11 +40,9 @@ enum class ClusterCountCriterion {
   /// the finest of the (nearly) equally stable clusterings (a coarser level
   /// of a clear hierarchy of parts is as stable as the parts themselves).
   FinestStable,
-  /// The k of the highest stability * presence.
-  StablePresence,
 };
 
-/// "eigengap", "stability", "finest-stable", "stable-presence".
+/// "eigengap", "stability", "finest-stable".
 std::string clusterCountCriterionName(ClusterCountCriterion c);
 /// \throw InvalidInput naming the accepted names.
 ClusterCountCriterion parseClusterCountCriterion(const std::string& name);
@@ -56,11 +54,11 @@ struct ClusterCountOptions {
   int maxClusters = 12;
   ClusterCountCriterion criterion = ClusterCountCriterion::FinestStable;
   /// FinestStable's tolerance on the stability (an adjusted Rand index), >= 0.
-  double tolerance = 0.02;
+  double tolerance = 0.03;
   /// Subsets of shapes for the stability (>= 1).
-  int resamples = 8;
+  int resamples = 64;
   /// Fraction of the shapes each subset keeps, in (0, 1]; at least 2 shapes.
-  double keepShapes = 0.7;
+  double keepShapes = 0.5;
   /// A cluster is present in a shape holding at least this share of its area.
   double presenceShare = 0.01;
 };
@@ -71,10 +69,6 @@ struct ClusterCountCandidate {
   /// The criterion's value (higher is better).
   double score = 0;
   double eigengap = 0, stability = 0, presence = 0;
-  /// The mean adjusted Rand index of every pair of subsets on the patches they share.
-  double pairStability = 0;
-  /// The mean over subsets of the weighted prediction strength against the whole set's clustering.
-  double predictionStrength = 0;
   /// The stability of each subset, in order.
   std::vector<double> subsetStability;
 };
@@ -85,7 +79,7 @@ struct ClusterCountChoice {
   int clusters = 0;
   ClusterCountCriterion criterion = ClusterCountCriterion::FinestStable;
   /// FinestStable's tolerance on the stability (an adjusted Rand index), >= 0.
-  double tolerance = 0.02;
+  double tolerance = 0.03;
   /// Every candidate, by increasing k.
   std::vector<ClusterCountCandidate> candidates;
   /// The smallest eigenvalues of the whole set's normalized Laplacian, ascending.

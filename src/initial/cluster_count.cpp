@@ -53,24 +53,6 @@ double presence(const Eigen::VectorXi& cluster, int k, const initial_detail::Pat
   return total / (static_cast<double>(k) * S);
 }
 
-// Prediction strength (Tibshirani & Walther 2005), weighted: over the
-// clusters c of `reference`, the least fraction of c's pairs (by weight)
-// that `part` also puts together.
-double predictionStrength(const Eigen::VectorXi& part, const Eigen::VectorXi& reference, const Eigen::VectorXd& w) {
-  std::map<std::pair<int, int>, double> joint;
-  std::map<int, double> rows;
-  for (Eigen::Index i = 0; i < part.size(); ++i) {
-    joint[{reference[i], part[i]}] += w[i];
-    rows[reference[i]] += w[i];
-  }
-  std::map<int, double> together;
-  for (const auto& [key, v] : joint) together[key.first] += v * v;
-  double least = 1;
-  for (const auto& [c, a] : rows)
-    if (a > 0) least = std::min(least, together[c] / (a * a));
-  return least;
-}
-
 }  // namespace
 
 std::string clusterCountCriterionName(ClusterCountCriterion c) {
@@ -78,17 +60,16 @@ std::string clusterCountCriterionName(ClusterCountCriterion c) {
     case ClusterCountCriterion::Eigengap: return "eigengap";
     case ClusterCountCriterion::Stability: return "stability";
     case ClusterCountCriterion::FinestStable: return "finest-stable";
-    case ClusterCountCriterion::StablePresence: return "stable-presence";
   }
   return "?";
 }
 
 ClusterCountCriterion parseClusterCountCriterion(const std::string& name) {
   for (ClusterCountCriterion c : {ClusterCountCriterion::Eigengap, ClusterCountCriterion::Stability,
-                                  ClusterCountCriterion::FinestStable, ClusterCountCriterion::StablePresence})
+                                  ClusterCountCriterion::FinestStable})
     if (clusterCountCriterionName(c) == name) return c;
   throw InvalidInput("unknown k criterion '" + name +
-                     "' (expected eigengap, stability, finest-stable or stable-presence)");
+                     "' (expected finest-stable, stability or eigengap)");
 }
 
 namespace {
@@ -179,9 +160,6 @@ ClusterCountChoice chooseClusterCount(const std::vector<InitialShape>& shapes, c
 
   // Each subset of shapes: its own spectrum, clustered at every k.
   std::vector<std::vector<double>> agreement(options.resamples, std::vector<double>(K, 0.0));
-  std::vector<std::vector<double>> strength(options.resamples, std::vector<double>(K, 0.0));
-  std::vector<std::vector<Eigen::VectorXi>> subsetLabels(options.resamples, std::vector<Eigen::VectorXi>(K));
-  std::vector<std::vector<int>> subsetRows(options.resamples);
   tbb::parallel_for(0, options.resamples, [&](int r) {
     const std::uint64_t seed = random::deriveSeed(common.seed, random::salt::kClusterCount + static_cast<std::uint64_t>(r));
     std::vector<int> rows;
@@ -198,39 +176,7 @@ ClusterCountChoice chooseClusterCount(const std::vector<InitialShape>& shapes, c
       Eigen::VectorXi ref(m);
       for (int j = 0; j < m; ++j) ref[j] = whole[i][rows[j]];
       agreement[r][i] = weightedAdjustedRandIndex(part, ref, weight);
-      strength[r][i] = predictionStrength(part, ref, weight);
-      subsetLabels[r][i] = part;
     }
-    subsetRows[r] = rows;
-  });
-  // Every pair of subsets on the patches they share.
-  std::vector<double> pairAgreement(K, 0.0);
-  tbb::parallel_for(0, K, [&](int i) {
-    double sum = 0;
-    int pairs = 0;
-    for (int r = 0; r < options.resamples; ++r)
-      for (int q = r + 1; q < options.resamples; ++q) {
-        if (subsetLabels[r][i].size() == 0 || subsetLabels[q][i].size() == 0) continue;
-        std::vector<int> a, b;
-        std::vector<double> w;
-        std::size_t x = 0, y = 0;
-        while (x < subsetRows[r].size() && y < subsetRows[q].size()) {
-          if (subsetRows[r][x] < subsetRows[q][y]) ++x;
-          else if (subsetRows[r][x] > subsetRows[q][y]) ++y;
-          else {
-            a.push_back(subsetLabels[r][i][x]);
-            b.push_back(subsetLabels[q][i][y]);
-            w.push_back(space.shapeShare[subsetRows[r][x]]);
-            ++x, ++y;
-          }
-        }
-        if (a.empty()) continue;
-        sum += weightedAdjustedRandIndex(Eigen::Map<Eigen::VectorXi>(a.data(), a.size()),
-                                         Eigen::Map<Eigen::VectorXi>(b.data(), b.size()),
-                                         Eigen::Map<Eigen::VectorXd>(w.data(), w.size()));
-        ++pairs;
-      }
-    pairAgreement[i] = pairs ? sum / pairs : 0.0;
   });
 
   ClusterCountChoice out;
@@ -244,13 +190,10 @@ ClusterCountChoice chooseClusterCount(const std::vector<InitialShape>& shapes, c
     for (int r = 0; r < options.resamples; ++r) cand.subsetStability.push_back(agreement[r][i]);
     cand.stability = std::accumulate(cand.subsetStability.begin(), cand.subsetStability.end(), 0.0) / options.resamples;
     cand.presence = presence(whole[i], cand.clusters, space, options.presenceShare);
-    cand.pairStability = pairAgreement[i];
-    for (int r = 0; r < options.resamples; ++r) cand.predictionStrength += strength[r][i] / options.resamples;
     switch (options.criterion) {
       case ClusterCountCriterion::Eigengap: cand.score = cand.eigengap; break;
       case ClusterCountCriterion::Stability:
       case ClusterCountCriterion::FinestStable: cand.score = cand.stability; break;
-      case ClusterCountCriterion::StablePresence: cand.score = cand.stability * cand.presence; break;
     }
     if (cand.score > best) best = cand.score, out.clusters = cand.clusters;
     out.candidates.push_back(std::move(cand));

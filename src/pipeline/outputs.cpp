@@ -51,8 +51,6 @@ nlohmann::json clusterCountJson(const ClusterCountChoice& choice) {
                                {"eigengap", numberOrNull(c.eigengap)},
                                {"stability", numberOrNull(c.stability)},
                                {"presence", numberOrNull(c.presence)},
-                               {"pair_stability", numberOrNull(c.pairStability)},
-                               {"prediction_strength", numberOrNull(c.predictionStrength)},
                                {"subset_stability", c.subsetStability}});
   j["eigenvalues"] = choice.eigenvalues;
   return j;

@@ -96,7 +96,7 @@ TEST_P(PlantedParts, DefaultCriterionFindsTheirCount) {
     ASSERT_EQ(c.candidates.size(), 11u);  // k = 2..12
     for (std::size_t i = 0; i < c.candidates.size(); ++i) {
       EXPECT_EQ(c.candidates[i].clusters, static_cast<int>(i) + 2);
-      EXPECT_EQ(c.candidates[i].subsetStability.size(), 8u);
+      EXPECT_EQ(c.candidates[i].subsetStability.size(), static_cast<std::size_t>(coseg::ClusterCountOptions{}.resamples));
     }
   }
 }

@@ -58,6 +58,42 @@ INSTANTIATE_TEST_SUITE_P(Kinds, SyntheticFamily,
                          ::testing::Values(SyntheticKind::Goblet, SyntheticKind::Table, SyntheticKind::Animal),
                          [](const auto& info) { return syntheticKindName(info.param); });
 
+// -k auto on the synthetic families, whose part counts are known (goblet 3,
+// table 2, animal 4): the record of every candidate, the same labels as a
+// run given the k chosen, and that k within 1 of the parts for the table
+// and the animal (at seed 11 they get 2 and 5). The goblets' initial stage
+// is weak (0.71 initial accuracy at k = 3, above): their stability is flat
+// (0.66-0.75 for every k from 3 to 12) and the finest of the equally stable
+// k is 12, so only the contract is checked there (docs/cluster-count.md).
+TEST_P(SyntheticFamily, AutomaticKOnThePlantedFamily) {
+  SyntheticOptions so;
+  so.kind = GetParam();
+  so.shapes = 6;
+  so.maxFaces = 8000;
+  so.seed = 11;
+  const auto family = syntheticFamily(so);
+  std::vector<Mesh> meshes;
+  for (const auto& m : family) meshes.push_back(m.mesh);
+  RunOptions o;
+  o.clusters = 0;
+  o.iterations = 0;
+  o.restarts = 1;
+  const CoSegmentation r = coSegment(meshes, o);
+  const int parts = static_cast<int>(family.front().partNames.size());
+  std::cout << syntheticKindName(GetParam()) << ": " << parts << " parts, k chosen " << r.clusters << "\n";
+  if (GetParam() != SyntheticKind::Goblet) EXPECT_LE(std::abs(r.clusters - parts), 1);
+  EXPECT_EQ(r.clusterCount.clusters, r.clusters);
+  ASSERT_EQ(r.clusterCount.candidates.size(), 11u);
+  EXPECT_GE(r.clusters, 2);
+  EXPECT_LE(r.clusters, 12);
+  EXPECT_GT(r.seconds.clusterCount, 0);
+  o.clusters = r.clusters;
+  const CoSegmentation given = coSegment(meshes, o);
+  EXPECT_TRUE(given.clusterCount.candidates.empty());
+  EXPECT_EQ(given.clusters, r.clusters);
+  for (size_t i = 0; i < meshes.size(); ++i) EXPECT_EQ(r.labels[i], given.labels[i]) << i;
+}
+
 TEST(Pipeline, InputsAreNotModifiedAndResultsRepeat) {
   SyntheticOptions so;
   so.shapes = 3;
@@ -86,6 +122,10 @@ TEST(Pipeline, RejectsWhatItCannotDo) {
   o.clusters = 3;
   EXPECT_THROW(coSegment({family[0].mesh}, o), InvalidInput);
   o.clusters = 1;
+  EXPECT_THROW(coSegment({family[0].mesh, family[1].mesh}, o), InvalidInput);
+  o.clusters = 0;  // -k auto with a range that is not one
+  o.clusterCount.minClusters = 5;
+  o.clusterCount.maxClusters = 3;
   EXPECT_THROW(coSegment({family[0].mesh, family[1].mesh}, o), InvalidInput);
 }
 

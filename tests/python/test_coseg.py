@@ -223,3 +223,27 @@ def test_ctrl_c_interrupts_a_run_that_leaves_the_gil_free(family_meshes):
 def test_version_is_the_tools(coseg_exe):
     assert run_tool(coseg_exe, "--version").stdout.strip() == f"coseg {coseg.__version__} (commit {coseg.__commit__})"
     assert all(part.isdigit() for part in coseg.__version__.split("."))
+
+
+def test_k_auto_chooses_k_and_records_every_candidate(family_meshes):
+    labels, report = coseg.cosegment(family_meshes, "auto:2-4", cache=None, restarts=1, iterations=0)
+    choice = report["cluster_count"]
+    assert [c["clusters"] for c in choice["candidates"]] == [2, 3, 4]
+    assert report["clusters"] == choice["clusters"]
+    assert 2 <= report["clusters"] <= 4
+    assert max(int(label.max()) for label in labels) < report["clusters"]
+    # The same run with the chosen k given: the same labels.
+    given, plain = coseg.cosegment(family_meshes, report["clusters"], cache=None, restarts=1, iterations=0)
+    assert plain["cluster_count"] is None
+    assert all(np.array_equal(a, b) for a, b in zip(labels, given))
+
+
+@pytest.mark.parametrize("k", ["foo", "auto:5-3", "1", "auto:1-4"])
+def test_bad_k_is_refused_by_name(family_meshes, k):
+    with pytest.raises(ValueError, match=r"^k = "):
+        coseg.cosegment(family_meshes, k, cache=None)
+
+
+def test_k_of_another_type_is_refused(family_meshes):
+    with pytest.raises(ValueError, match="k: expected an int"):
+        coseg.cosegment(family_meshes, 3.0, cache=None)
