@@ -286,6 +286,14 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
 /// --verbose: per restart its seed and crease score, per iteration its
 /// energy, and the seconds per stage.
 void printRunDetails(const CoSegmentation& result) {
+  if (!result.clusterCount.candidates.empty()) {
+    std::string scores;
+    for (const ClusterCountCandidate& c : result.clusterCount.candidates)
+      scores += fmt::format("{}{} {:.3f}", scores.empty() ? "" : ", ", c.clusters, c.score);
+    std::cerr << fmt::format("coseg: k = {} chosen ({}) in {:.1f} s; score by k: {}\n", result.clusters,
+                             clusterCountCriterionName(result.clusterCount.criterion), result.seconds.clusterCount,
+                             scores);
+  }
   for (size_t r = 0; r < result.restarts.size(); ++r)
     std::cerr << fmt::format("coseg: restart {}: seed {}, crease {:.4f}, energy {:.6g}{}\n", r + 1,
                              result.restarts[r].seed, result.restarts[r].crease, result.restarts[r].energy,

@@ -3,9 +3,11 @@
 /// \file cluster_count.hpp
 /// Choosing k, the number of parts, without being told (`coseg run -k auto`):
 /// every candidate k in [minClusters, maxClusters] is scored on the initial
-/// co-segmentation's spectrum (initial.hpp), and the best one is returned
-/// with every candidate's score. docs/cluster-count.md has the measurements
-/// behind the criterion.
+/// co-segmentation (initial.hpp), and one is chosen, by default the finest
+/// stable k (ClusterCountCriterion::FinestStable), and returned with every
+/// candidate's scores. docs/cluster-count.md has the measurements behind the
+/// criterion: on the PSB it is within 1 of the truth's count on about 6 of
+/// 10 development categories, little better than a constant k = 5.
 ///
 /// Candidates are scored by:
 /// - eigengap: lambda_k - lambda_{k-1}, the gap after the k smallest
