@@ -85,8 +85,8 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
                                   const ProgressCallback& progress = {});
 
 /// One JSON object with exactly the keys category, shapes, faces, clusters,
-/// truth_clusters, cluster_count (clusterCountJson, null without autoClusters),
-/// clusters_used, accuracy, accuracy_many_to_one, accuracy_per_shape,
+/// clusters_used, truth_clusters, cluster_count (clusterCountJson, null
+/// without autoClusters), accuracy, accuracy_many_to_one, accuracy_per_shape,
 /// rand_index_error, initial_accuracy, seconds,
 /// peak_rss_mib, human_segmentations, human_rand_index_error,
 /// human_rand_index_error_area, human_rand_index_error_labels,

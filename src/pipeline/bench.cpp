@@ -160,10 +160,10 @@ std::string benchJsonLine(const BenchResult& r) {
   j["shapes"] = r.shapes;
   j["faces"] = r.faces;
   j["clusters"] = r.clusters;
+  j["clusters_used"] = r.clustersUsed;
   j["truth_clusters"] = r.truthClusters;
   j["cluster_count"] = r.clusterCount.candidates.empty() ? nlohmann::ordered_json(nullptr)
                                                           : nlohmann::ordered_json(clusterCountJson(r.clusterCount));
-  j["clusters_used"] = r.clustersUsed;
   j["accuracy"] = r.accuracy;
   j["accuracy_many_to_one"] = r.accuracyManyToOne;
   j["accuracy_per_shape"] = r.accuracyPerShape;
