@@ -209,6 +209,27 @@ void setClusters(RunOptions& o, const std::string& text, const std::string& flag
   }
 }
 
+/// `coseg run -k`: a number of parts, or auto / auto:LO-HI.
+void addClustersOption(CLI::App* run, RunOptions& o) {
+  run->add_option_function<std::string>(
+         "-k,--clusters", [&o](const std::string& text) { setClusters(o, text, "-k/--clusters"); },
+         "number of parts (2-64), or auto / auto:LO-HI to choose it (default range " + defaultKRange() + ")")
+      ->required();
+}
+
+/// `coseg bench --auto-k [auto:LO-HI]`.
+void addAutoKOption(CLI::App* bench, BenchOptions& o) {
+  bench->add_option_function<std::string>(
+         "--auto-k",
+         [&o](const std::string& text) {
+           o.autoClusters = true;
+           setClusters(o.run, text.empty() ? "auto" : text, "--auto-k");
+           if (o.run.clusters != 0) throw CLI::ValidationError("--auto-k " + text + ": expected 'auto' or 'auto:LO-HI'");
+         },
+         "choose k per category (-k auto) instead of the number of truth labels; optionally auto:LO-HI")
+      ->expected(0, 1);
+}
+
 /// `coseg demo`'s flags.
 struct DemoArgs {
   std::string out = "coseg-demo", kind = "goblet";
@@ -434,10 +455,7 @@ int main(int argc, char** argv) {
                   "mesh files (.off .obj .ply .stl .gltf .glb), folders of them (taken in name order), or @LIST: "
                   "a text file naming one mesh file or folder per line")
       ->required();
-  run->add_option_function<std::string>(
-         "-k,--clusters", [&runOptions](const std::string& text) { setClusters(runOptions, text, "-k/--clusters"); },
-         "number of parts (2-64), or auto / auto:LO-HI to choose it (default range " + defaultKRange() + ")")
-      ->required();
+  addClustersOption(run, runOptions);
   run->add_option("-o,--out", runOut, "output folder")->capture_default_str();
   run->add_option("--gt", runGt, "folder with ground truth (<id>_labels.txt, <id>.seg or gt/<id>.seg): score every iteration");
   run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");
@@ -505,16 +523,7 @@ int main(int argc, char** argv) {
                     "CSV category,part,merged_into: score against coarser ground truth (k counts the merged parts)");
   bench->add_option("--human", benchOptions.humanDir,
                     "folder of the benchmark's human segmentations (<id>/<id>_<n>.seg): score against them too");
-  bench->add_option_function<std::string>(
-         "--auto-k",
-         [&benchOptions](const std::string& text) {
-           benchOptions.autoClusters = true;
-           setClusters(benchOptions.run, text.empty() ? "auto" : text, "--auto-k");
-           if (benchOptions.run.clusters != 0)
-             throw CLI::ValidationError("--auto-k " + text + ": expected 'auto' or 'auto:LO-HI'");
-         },
-         "choose k per category (-k auto) instead of the number of truth labels; optionally auto:LO-HI")
-      ->expected(0, 1);
+  addAutoKOption(bench, benchOptions);
   addMethodOptions(bench, benchOptions.run);
   bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
   app.footer("Examples:\n  coseg demo -o family/\n  coseg run family/ -k 3 -o out/ --gt family/\n"
