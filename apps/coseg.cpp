@@ -169,8 +169,69 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
                   "weight of the label context in the last refinement pass (0: off)")
       ->capture_default_str()
       ->check(finiteIn(0.0, 100.0, "FLOAT in [0 - 100]"));
+  cmd->add_option_function<std::string>(
+         "--auto-k-criterion",
+         [&o](const std::string& name) {
+           try {
+             o.clusterCount.criterion = parseClusterCountCriterion(name);
+           } catch (const InvalidInput& e) {
+             throw CLI::ValidationError("--auto-k-criterion", e.what());
+           }
+         },
+         "with -k auto: how candidates are compared (finest-stable, stability, eigengap; docs/cluster-count.md)")
+      ->default_str(clusterCountCriterionName(o.clusterCount.criterion));
+  cmd->add_option("--auto-k-resamples", o.clusterCount.resamples, "with -k auto: subsets of shapes for the stability")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--auto-k-keep", o.clusterCount.keepShapes,
+                  "with -k auto: fraction of the shapes each subset for the stability keeps")
+      ->capture_default_str()
+      ->check(finiteIn(0.01, 1.0, "FLOAT in [0.01 - 1]"));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
+}
+
+/// "LO-HI", the default range of -k auto.
+std::string defaultKRange() {
+  const ClusterCountOptions d;
+  return std::to_string(d.minClusters) + "-" + std::to_string(d.maxClusters);
+}
+
+/// Applies a -k value ("N", "auto", "auto:LO-HI"); a bad one is refused
+/// as a usage error naming the flag.
+void setClusters(RunOptions& o, const std::string& text, const std::string& flag, std::vector<int>* coarser = nullptr) {
+  try {
+    const ClusterArgument a = parseClusterArgument(text, flag);
+    if (!a.coarser.empty() && !coarser) throw InvalidInput(flag + " " + text + ": one number of parts here");
+    if (coarser) *coarser = a.coarser;
+    o.clusters = a.clusters;
+    o.clusterCount.minClusters = a.minClusters;
+    o.clusterCount.maxClusters = a.maxClusters;
+  } catch (const InvalidInput& e) {
+    throw CLI::ValidationError(e.what());
+  }
+}
+
+/// `coseg run -k`: a number of parts, or auto / auto:LO-HI.
+void addClustersOption(CLI::App* run, RunOptions& o, std::vector<int>& coarser) {
+  run->add_option_function<std::string>(
+         "-k,--clusters", [&o, &coarser](const std::string& text) { setClusters(o, text, "-k/--clusters", &coarser); },
+         "number of parts (2-64); several (3,6) for nested levels; or auto / auto:LO-HI to choose it (default "
+         "range " + defaultKRange() + ")")
+      ->required();
+}
+
+/// `coseg bench --auto-k [auto:LO-HI]`.
+void addAutoKOption(CLI::App* bench, BenchOptions& o) {
+  bench->add_option_function<std::string>(
+         "--auto-k",
+         [&o](const std::string& text) {
+           o.autoClusters = true;
+           setClusters(o.run, text.empty() ? "auto" : text, "--auto-k");
+           if (o.run.clusters != 0) throw CLI::ValidationError("--auto-k " + text + ": expected 'auto' or 'auto:LO-HI'");
+         },
+         "choose k per category (-k auto) instead of the number of truth labels; optionally auto:LO-HI")
+      ->expected(0, 1);
 }
 
 /// `coseg demo`'s flags.
@@ -261,6 +322,14 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
 /// --verbose: per restart its seed and crease score, per iteration its
 /// energy, and the seconds per stage.
 void printRunDetails(const CoSegmentation& result) {
+  if (!result.clusterCount.candidates.empty()) {
+    std::string scores;
+    for (const ClusterCountCandidate& c : result.clusterCount.candidates)
+      scores += fmt::format("{}{} {:.3f}", scores.empty() ? "" : ", ", c.clusters, c.score);
+    std::cerr << fmt::format("coseg: k = {} chosen ({}) in {:.1f} s; score by k: {}\n", result.clusters,
+                             clusterCountCriterionName(result.clusterCount.criterion), result.seconds.clusterCount,
+                             scores);
+  }
   for (size_t r = 0; r < result.restarts.size(); ++r)
     std::cerr << fmt::format("coseg: restart {}: seed {}, crease {:.4f}, energy {:.6g}{}\n", r + 1,
                              result.restarts[r].seed, result.restarts[r].crease, result.restarts[r].energy,
@@ -296,11 +365,21 @@ void checkCacheFolder(std::string& cache) {
   }
 }
 
+/// What `coseg run` takes beyond the method's options: part names, and
+/// the coarser levels of `-k 3,6`.
+struct RunExtras {
+  std::vector<std::string> partNames;
+  std::vector<int> coarser;
+};
+
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
-           int threads, double maxMemoryGiB, const OutputOptions& outputs, const std::vector<std::string>& partNames,
+           int threads, double maxMemoryGiB, const OutputOptions& outputs, const RunExtras& extras,
            const Chatter& chatter) {
+  const std::vector<std::string>& partNames = extras.partNames;
   // Check the output folder and every input before any heavy work.
   checkOutputFolder(out);
+  if (!partNames.empty() && o.clusters == 0)
+    throw InvalidInput("--names needs -k N: under -k auto the number of parts is known only after the run");
   if (!partNames.empty() && static_cast<int>(partNames.size()) != o.clusters)
     throw InvalidInput(fmt::format("--names gives {} names for k = {} parts", partNames.size(), o.clusters));
   RunInputs shapes;
@@ -325,10 +404,16 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   OutputOptions written = outputs;
   written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
   written.model = &model;
+  ClusterHierarchy hierarchy;
+  if (!extras.coarser.empty()) {
+    hierarchy = clusterHierarchy(model.set, extras.coarser);
+    written.hierarchy = &hierarchy;
+  }
   writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
   if (chatter.verbose) printRunDetails(result);
   if (!chatter.quiet) {
-    std::cout << fmt::format("coseg run: {} shapes, k = {}, {} iterations, {:.1f} s", meshes.size(), o.clusters,
+    std::cout << fmt::format("coseg run: {} shapes, k = {}{}, {} iterations, {:.1f} s", meshes.size(), result.clusters,
+                             o.clusters == 0 ? " (chosen by " + clusterCountCriterionName(result.clusterCount.criterion) + ")" : "",
                              result.iterations.size(), result.seconds.total);
     if (!gt.empty() && !result.iterations.empty() && std::isfinite(result.iterations.back().accuracy))
       std::cout << fmt::format(", accuracy {:.1f}% (initial {:.1f}%)", 100 * result.iterations.back().accuracy,
@@ -338,13 +423,15 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
     const bool render = outputs.render || outputs.report;
     std::cout << "\ncoseg run: wrote " << out << "/ (" << meshes.size() << " .seg + .ply"
               << (outputs.obj ? " + .obj/.mtl" : "") << ", coseg.json, model.coseg" << (render ? ", PNG renders" : "")
-              << (outputs.report ? ", report.html" : "") << ")\n";
+              << (outputs.report ? ", report.html" : "")
+              << (extras.coarser.empty() ? "" : fmt::format(", levels k = {} as <stem>.k<K>.seg", fmt::join(extras.coarser, ", ")))
+              << ")\n";
   }
-  const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, o.clusters));
+  const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, result.clusters));
   if (!vanished.empty())
     std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold at least {}% of the area; {} {} "
                              "ended (nearly) empty (coseg.json: cluster_share)\n",
-                             o.clusters - static_cast<int>(vanished.size()), o.clusters, 100 * kVanishedShare,
+                             result.clusters - static_cast<int>(vanished.size()), result.clusters, 100 * kVanishedShare,
                              vanished.size() == 1 ? "cluster" : "clusters", fmt::join(vanished, ", "));
   return 0;
 }
@@ -427,6 +514,7 @@ CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
   bench->add_option("--held-out", a.options.heldOut,
                     "also label the last N shapes of each category with the model of the others (coseg apply)")
       ->check(CLI::Range(0, 1000000));
+  addAutoKOption(bench, a.options);
   addMethodOptions(bench, a.options.run);
   bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
   return bench;
@@ -489,14 +577,14 @@ int main(int argc, char** argv) {
                   "mesh files (.off .obj .ply .stl .gltf .glb), folders of them (taken in name order), or @LIST: "
                   "a text file naming one mesh file or folder per line")
       ->required();
-  run->add_option("-k,--clusters", runOptions.clusters, "number of parts")->required()->check(CLI::Range(2, 64));
+  RunExtras extras;
+  addClustersOption(run, runOptions, extras.coarser);
   run->add_option("-o,--out", runOut, "output folder")->capture_default_str();
   run->add_option("--gt", runGt, "folder with ground truth (<id>_labels.txt, <id>.seg or gt/<id>.seg): score every iteration");
   run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");
   run->add_flag("--report", outputs.report, "write report.html (implies --render)");
   run->add_flag("--obj", outputs.obj, "also write <stem>.obj + <stem>.mtl, one material per part");
-  std::vector<std::string> partNames;
-  run->add_option("--names", partNames, "a name per part, comma-separated (k names): kept in model.coseg")
+  run->add_option("--names", extras.partNames, "a name per part, comma-separated (k names): kept in model.coseg")
       ->delimiter(',');
   double maxMemoryGiB = 0;
   run->add_option("--max-memory", maxMemoryGiB,
@@ -567,7 +655,7 @@ int main(int argc, char** argv) {
     tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
     if (*demo) return runDemo(demoArgs, chatter);
-    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, maxMemoryGiB, outputs, partNames, chatter);
+    if (*run) return runRun(inputs, runOptions, runOut, runGt, threads, maxMemoryGiB, outputs, extras, chatter);
     if (*apply) return runApply(applyArgs, threads, chatter);
     if (*eval) {
       FolderEvalOptions fo;

@@ -61,7 +61,7 @@ py::array_t<double> faceAreasPy(const py::object& mesh) {
 }
 
 struct MethodArgs {
-  int k;
+  py::object k;
   std::uint64_t seed;
   int iterations, restarts, patches;
   double smoothness;
@@ -73,9 +73,19 @@ struct MethodArgs {
   std::vector<std::string> names;
 };
 
-RunOptions runOptionsFrom(const MethodArgs& a) {
+RunOptions runOptionsFrom(const MethodArgs& a, std::vector<int>& coarser) {
   RunOptions o;
-  o.clusters = a.k;
+  // k: an int, or "auto" / "auto:LO-HI" (or the number as a string), as `-k`.
+  if (py::isinstance<py::bool_>(a.k) || !(py::isinstance<py::int_>(a.k) || py::isinstance<py::str>(a.k)))
+    throw InvalidInput("k: expected an int or 'auto' / 'auto:LO-HI', got " +
+                       py::str(a.k.get_type().attr("__name__")).cast<std::string>());
+  const std::string text =
+      py::isinstance<py::str>(a.k) ? a.k.cast<std::string>() : py::str(a.k).cast<std::string>();
+  const ClusterArgument k = parseClusterArgument(text, "k =");
+  coarser = k.coarser;
+  o.clusters = k.clusters;
+  o.clusterCount.minClusters = k.minClusters;
+  o.clusterCount.maxClusters = k.maxClusters;
   o.seed = a.seed;
   o.iterations = a.iterations;
   o.restarts = a.restarts;
@@ -90,8 +100,11 @@ RunOptions runOptionsFrom(const MethodArgs& a) {
 py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
   if (py::isinstance<py::str>(meshes)) throw InvalidInput("meshes: expected a list of paths or (V, F) pairs, got a str");
   if (a.threads < 0) throw InvalidInput("--threads must be >= 0, got " + std::to_string(a.threads));
-  const RunOptions options = runOptionsFrom(a);
+  std::vector<int> coarser;
+  const RunOptions options = runOptionsFrom(a, coarser);
   const std::optional<std::string> gt = optionalPath(a.gt), out = optionalPath(a.out);
+  if (!a.names.empty() && options.clusters == 0)
+    throw InvalidInput("--names needs -k N: under -k auto the number of parts is known only after the run");
   std::vector<MeshItem> items;
   for (size_t i = 0; i < py::len(meshes); ++i) items.push_back(meshItem(meshes[i], "meshes[" + std::to_string(i) + "]"));
   std::vector<Eigen::VectorXi> labels;
@@ -112,18 +125,23 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
     if (!a.names.empty() && static_cast<int>(a.names.size()) != options.clusters)
       throw InvalidInput("--names gives " + std::to_string(a.names.size()) + " names for k = " +
                          std::to_string(options.clusters) + " parts");
-    // The model (model.coseg) is fitted only when it is written.
+    // The model (model.coseg) is fitted only when it is written or levels need it.
     CosegModel model;
+    const bool withModel = out || !coarser.empty();
     const CoSegmentation result =
-        coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel, out ? &model : nullptr);
+        coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel, withModel ? &model : nullptr);
     model.names = a.names;
+    ClusterHierarchy hierarchy;
+    if (!coarser.empty()) hierarchy = clusterHierarchy(model.set, coarser);
     nlohmann::json optionsJson = runOptionsJson(options);
     optionsJson["threads"] = a.threads;
     OutputOptions written{a.render, a.report, a.obj};
     written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
     if (out) written.model = &model;
+    if (!coarser.empty()) written.hierarchy = &hierarchy;
     report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson, written, cancel)
                  : runReportJson(inputs.names, inputs.meshes, result, optionsJson);
+    if (!out && !coarser.empty()) report["hierarchy"] = hierarchyJson(hierarchy);
     report["estimated_peak_mib"] = written.estimatedPeakMib;
     for (size_t i = 0; i < inputs.meshes.size(); ++i) labels.push_back(toInputFaces(inputs.meshes[i], result.labels[i]));
   });
@@ -267,7 +285,7 @@ PYBIND11_MODULE(coseg, m) {
   const RunOptions defaults;
   m.def(
       "cosegment",
-      [](const py::sequence& meshes, int k, std::uint64_t seed, int iterations, int restarts, int patches,
+      [](const py::sequence& meshes, const py::object& k, std::uint64_t seed, int iterations, int restarts, int patches,
          double smoothness, int splitMerge, double context, const py::object& cache, const py::object& gt,
          const py::object& out, bool render, bool report, bool obj, int threads, const std::vector<std::string>& names) {
         return cosegmentPy(meshes, MethodArgs{k, seed, iterations, restarts, patches, smoothness, splitMerge, context,
@@ -280,7 +298,8 @@ PYBIND11_MODULE(coseg, m) {
       py::arg("cache") = defaultDescriptorCacheDir(), py::arg("gt") = py::none(), py::arg("out") = py::none(),
       py::arg("render") = false, py::arg("report") = false, py::arg("obj") = false, py::arg("threads") = 0,
       py::arg("names") = std::vector<std::string>(),
-      "Co-segments `meshes` into k parts, like `coseg run`; each keyword is the flag of the same name "
+      "Co-segments `meshes` into k parts, like `coseg run`; k is an int, or 'auto' / 'auto:LO-HI' to choose it "
+      "(report['cluster_count'] then holds every candidate's score); each keyword is the flag of the same name "
       "(split_merge is --split-merge; cache=None is --no-cache). `meshes` is a list of paths (mesh files, "
       "folders, @lists) and (V, F) pairs. Returns (labels, report): per shape an int32 array of one label per "
       "input face, in input order; report is what coseg.json holds, as a dict. With out=, the files of "

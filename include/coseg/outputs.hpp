@@ -43,6 +43,10 @@ struct OutputOptions {
   nlohmann::json extra;
 };
 
+/// The choice of k as coseg.json records it ("cluster_count", docs/output.md):
+/// the k chosen, the criterion, every candidate's scores, the eigenvalues.
+nlohmann::json clusterCountJson(const ClusterCountChoice& choice);
+
 /// The record of a run that coseg.json holds (docs/output.md), without the
 /// names of the files writeRunOutputs adds: `runOptions` as "options", per
 /// shape its faces, triangles, patches and area per label, the clusters
@@ -73,6 +77,10 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
                                const std::vector<Mesh>& meshes, const CoSegmentation& result,
                                const nlohmann::json& runOptions, const OutputOptions& options = {},
                                const CancelFlag* cancel = nullptr);
+
+/// coseg.json's "hierarchy" (OutputOptions::hierarchy): "levels", "parent"
+/// (per level, per fine cluster) and "merges" ({"a", "b", "distance"}).
+nlohmann::json hierarchyJson(const ClusterHierarchy& hierarchy);
 
 /// Per-triangle confidences (OutputOptions::confidence) as one per input
 /// face: a polygon's is the area-weighted mean of its triangles' (the first

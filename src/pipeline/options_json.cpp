@@ -136,6 +136,14 @@ nlohmann::json runOptionsJson(const RunOptions& o) {
           {"descriptors", descriptorsJson(neededDescriptors(o))},
           {"patches", patchesJson(o.patches)},
           {"initial", initialJson(o.initial)},
+          {"cluster_count",
+           {{"min_clusters", o.clusterCount.minClusters},
+            {"max_clusters", o.clusterCount.maxClusters},
+            {"criterion", clusterCountCriterionName(o.clusterCount.criterion)},
+            {"tolerance", o.clusterCount.tolerance},
+            {"resamples", o.clusterCount.resamples},
+            {"keep_shapes", o.clusterCount.keepShapes},
+            {"presence_share", o.clusterCount.presenceShare}}},
           {"refine", refineJson(o.refine)}};
 }
 
@@ -327,6 +335,14 @@ RunOptions readRunOptions(const nlohmann::json& j) {
   o.descriptors = readDescriptors(descriptors, j.at("descriptors"));
   o.patches = readPatches(r.child("patches"));
   o.initial = readInitial(r.child("initial"));
+  const Reader count = r.child("cluster_count");
+  count.get("min_clusters", o.clusterCount.minClusters);
+  count.get("max_clusters", o.clusterCount.maxClusters);
+  o.clusterCount.criterion = parseClusterCountCriterion(count.text("criterion"));
+  count.get("tolerance", o.clusterCount.tolerance);
+  count.get("resamples", o.clusterCount.resamples);
+  count.get("keep_shapes", o.clusterCount.keepShapes);
+  count.get("presence_share", o.clusterCount.presenceShare);
   o.refine = readRefine(r.child("refine"));
   return o;
 }
