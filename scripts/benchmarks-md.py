@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
-usage: benchmarks-md.py [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
+usage: benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
                         [--levels LEVELS.jsonl COMMAND]
                         BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
+
+--commit names the commit BENCH.jsonl was measured at, where that is not
+HEAD (the sections below name their own commands).
 
 SCALE.jsonl, optional, is the output of scripts/bench-scale.py (`make
 bench-scale`): a table of how time and memory grow with the set.
@@ -249,8 +252,12 @@ def levels_table(path, command, merged_path):
 def main():
     scale = None
     held_out = levels = None
-    while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels"):
-        if sys.argv[1] == "--scale":
+    commit = None
+    while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit"):
+        if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
+            commit = sys.argv[2]
+            del sys.argv[1:3]
+        elif sys.argv[1] == "--scale":
             scale = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--held-out":
@@ -267,9 +274,10 @@ def main():
         for r in csv.DictReader(f):
             paper[r["category"]] = float(r["accuracy_percent"])
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     except OSError:
-        commit = ""
+        head = ""
+    commit = commit or head
     out = ["# Benchmarks", "",
            "Written by `scripts/benchmarks-md.py` from the JSON Lines of `coseg bench`; do not edit by hand.", "",
            f"- command: `{sys.argv[3]}`",
