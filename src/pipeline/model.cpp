@@ -261,6 +261,8 @@ CosegModel parseModel(const std::string& text, const std::string& source) {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw IoError(source + ": not a coseg model, or cut short (JSON error at byte " + std::to_string(e.byte) + ")");
+  } catch (const json::exception& e) {  // a number too large for a double, ...
+    throw IoError(source + ": not a coseg model (" + e.what() + ")");
   }
   return modelFromJson(j, source);
 }

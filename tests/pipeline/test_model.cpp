@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "coseg/dataset.hpp"
 #include "coseg/errors.hpp"
@@ -234,4 +235,21 @@ TEST(Model, BadFilesAreRefusedNamingTheFileAndTheFault) {
   EXPECT_NE(refusal(j.dump()).find("shape_fits is missing"), std::string::npos) << refusal(j.dump());
 
   EXPECT_THROW(readModel("/nonexistent/model.coseg"), IoError);
+}
+
+TEST(Model, TheFuzzRegressionInputsAreRefusedOrRead) {
+  const fs::path dir = fs::path(COSEG_SOURCE_DIR) / "tests" / "fuzz-regressions" / "model";
+  ASSERT_TRUE(fs::is_directory(dir)) << dir;
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    try {
+      parseModel(text, entry.path().string());
+    } catch (const IoError& e) {
+      EXPECT_NE(std::string(e.what()).find(entry.path().filename().string()), std::string::npos) << e.what();
+    }
+    ++files;
+  }
+  EXPECT_GT(files, 0);
 }
