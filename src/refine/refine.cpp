@@ -288,6 +288,11 @@ ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::Vector
   return out;
 }
 
+void validateInputs(const std::vector<RefineShape>& shapes, const RefineOptions& options) {
+  validateOptions(options);
+  validateShapes(shapes, options);
+}
+
 RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common,
                          const RefineOptions& options, const Scorer& scorer, const FeatureScaling* fixed)
     : options(options), scorer(scorer), clusters(common.clusters), seed(common.seed), shapeCount(shapes.size()) {

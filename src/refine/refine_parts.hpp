@@ -101,6 +101,10 @@ struct ShapeLabels {
 
 // refine.cpp
 
+/// refine's checks of its shapes and options, without its work.
+/// \throw InvalidInput as refine.
+void validateInputs(const std::vector<RefineShape>& shapes, const RefineOptions& options);
+
 /// Step 1 of an iteration: one GMM per cluster on its faces (of positive
 /// area) across the set, area weighted (Eq. 4), rows in shape then face
 /// order, and priors proportional to the clusters' areas. A cluster without

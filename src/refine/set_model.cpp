@@ -104,7 +104,7 @@ void checkLabels(const std::vector<RefineShape>& shapes, const Labels& labels, i
 SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
                      const CommonOptions& common, const RefineOptions& options) {
   validateCommonOptions(common, 1, "fitSetModel");
-  (void)refineFeatures(shapes, options);  // the checks of refine
+  refine_parts::validateInputs(shapes, options);
   checkLabels(shapes, labels, common.clusters);
   RefineState state(shapes, common, options, {});
   const std::uint64_t base = random::deriveSeed(common.seed, random::salt::kSetModel);
@@ -148,7 +148,7 @@ LabelsWithConfidence labelWithModel(const SetModel& model, const RefineShape& sh
     throw InvalidInput("labelWithModel: the shape has " + std::to_string(shape.features->cols()) +
                        " feature columns, the model " + std::to_string(model.scaling.weight.size()));
   const std::vector<RefineShape> one{shape};
-  (void)refineFeatures(one, options);  // the checks of refine
+  refine_parts::validateInputs(one, options);
   CommonOptions c = common;
   c.clusters = model.clusters;
   RefineState state(one, c, options, {}, &model.scaling);
