@@ -2,7 +2,8 @@
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
 usage: benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
-                        [--levels LEVELS.jsonl COMMAND]
+                        [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
+                        [--preset-paper PAPER_PRESET.jsonl COMMAND]
                         BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
 
 --commit names the commit BENCH.jsonl was measured at, where that is not
@@ -19,6 +20,13 @@ category and seed, with the means over the seeds.
 --levels takes a run of `coseg bench --levels-scheme`: the coarser level
 of each category the scheme merges, beside a direct run at that k when
 MERGED.jsonl has it.
+
+--seeds takes runs of `coseg bench --seed N`, one per seed (COMMAND with
+{seed}): each category's accuracy per seed, its mean and its range (max -
+min), and the parts each seed left missing.
+
+--preset-paper takes a run of `coseg bench --preset paper`: the published
+method as written, per category beside the defaults of BENCH.jsonl.
 
 MERGED.jsonl, optional, is a run of `coseg bench --label-scheme` on the
 categories whose labels the scheme merges; its table shows those categories
@@ -225,6 +233,64 @@ def held_out_table(paths, command):
     return out
 
 
+def pct(v):
+    return "-" if v is None else f"{100 * v:.1f}"
+
+
+def seeds_table(paths, command):
+    runs = []
+    for path in paths:
+        runs.append({r["category"]: r for r in (json.loads(line) for line in open(path) if line.strip())})
+    categories = list(runs[0]) if runs else []
+    out = ["", "## Seeds", "",
+           "The defaults at each seed: every randomized step (the patches' seeds, k-means, the restarts) draws",
+           "from it. The range is the highest accuracy less the lowest; 'missing' counts, over the seeds, the",
+           "clusters that end with less than half the area of the category's smallest ground-truth part.", "",
+           f"- command: `{command}`, seeds 1 to {len(runs)}", "",
+           "| category | " + " | ".join(f"seed {i + 1} %" for i in range(len(runs))) + " | mean % | range | missing |",
+           "|---|" + "---:|" * (len(runs) + 3)]
+    means, ranges, seed_means = [], [], [[] for _ in runs]
+    for c in categories:
+        acc = [run[c]["accuracy"] for run in runs if c in run]
+        for i, run in enumerate(runs):
+            if c in run:
+                seed_means[i].append(run[c]["accuracy"])
+        missing = sum(run[c].get("parts_missing", 0) for run in runs if c in run)
+        m, r = sum(acc) / len(acc), max(acc) - min(acc)
+        means.append(m); ranges.append(r)
+        out.append(f"| {c} | " + " | ".join(pct(run[c]["accuracy"]) if c in run else "-" for run in runs) +
+                   f" | {pct(m)} | {100 * r:.1f} | {missing} |")
+    if means:
+        out.append("| **mean** | " + " | ".join(f"{pct(sum(v) / len(v))}" for v in seed_means) +
+                   f" | **{pct(sum(means) / len(means))}** | {100 * max(ranges):.1f} (largest) | |")
+        within = sum(r <= 0.03 for r in ranges)
+        out += ["", f"Range at most 3 points: {within} of {len(ranges)} categories."]
+    return out
+
+
+def preset_paper_table(path, command, rows):
+    paper_rows = [json.loads(line) for line in open(path) if line.strip()]
+    base = {r["category"]: r for r in rows}
+    out = ["", "## The paper's method as written (`--preset paper`)", "",
+           "The published pipeline: AGD, CF, SDF and SC at the paper's weights in both stages, one global",
+           "sigma in Eq. 3, GMMs of K = 3 components, no split-and-merge, no label context, no tightness",
+           "prior, one run. Its stopping rule reads the ground truth (accuracy >= 0.9) and is left out.", "",
+           f"- command: `{command}`", "",
+           "| category | k | accuracy % (paper preset) | initial % | seconds | accuracy % (defaults) |",
+           "|---|---:|---:|---:|---:|---:|"]
+    for r in paper_rows:
+        b = base.get(r["category"])
+        out.append(f"| {r['category']} | {r['clusters']} | {pct(r['accuracy'])} | {pct(r['initial_accuracy'])} | "
+                   f"{r['seconds']:.1f} | {pct(b['accuracy']) if b else '-'} |")
+    if paper_rows:
+        n = len(paper_rows)
+        b = [base[r["category"]]["accuracy"] for r in paper_rows if r["category"] in base]
+        out.append(f"| **mean** | | **{pct(sum(r['accuracy'] for r in paper_rows) / n)}** | "
+                   f"{pct(sum(r['initial_accuracy'] for r in paper_rows) / n)} | "
+                   f"{sum(r['seconds'] for r in paper_rows) / n:.1f} | {pct(sum(b) / len(b)) if b else '-'} |")
+    return out
+
+
 def levels_table(path, command, merged_path):
     rows = [json.loads(line) for line in open(path) if line.strip()]
     merged = {}
@@ -253,13 +319,21 @@ def main():
     scale = None
     held_out = levels = None
     commit = None
-    while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit"):
+    seeds = preset_paper = None
+    while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
+                                                "--preset-paper"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--scale":
             scale = sys.argv[2]
             del sys.argv[1:3]
+        elif sys.argv[1] == "--seeds":
+            seeds = (sys.argv[2].split(","), sys.argv[3])
+            del sys.argv[1:4]
+        elif sys.argv[1] == "--preset-paper":
+            preset_paper = (sys.argv[2], sys.argv[3])
+            del sys.argv[1:4]
         elif sys.argv[1] == "--held-out":
             held_out = (sys.argv[2].split(","), sys.argv[3])
             del sys.argv[1:4]
@@ -286,27 +360,32 @@ def main():
            "Accuracy is the paper's Eq. 8 (area-weighted fraction of correctly labeled faces) with one",
            "label mapping for the whole category, averaged over its shapes; 'per shape' maps each shape",
            "separately. k is the number of ground-truth labels in the category; one fixed set of defaults;",
-           "'used' is the number of clusters that hold at least 0.1% of the area at the end (the refinement can empty one).", "",
-           "| category | shapes | faces | k | used | accuracy % | per shape % | Rand index error % (semantic labels) | initial % | seconds | peak MiB | paper % |",
-           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    def pct(v):
-        return "-" if v is None else f"{100 * v:.1f}"
+           "'used' is the number of clusters that hold at least 0.1% of the area at the end (the refinement can empty one);",
+           "'missing' the clusters that end with less than half the area of the category's smallest ground-truth part.", "",
+           "| category | shapes | faces | k | used | missing | accuracy % | per shape % | Rand index error % (semantic labels) | initial % | seconds | peak MiB | paper % |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         p = paper.get(r["category"])
         out.append(f"| {r['category']} | {r['shapes']} | {r['faces']:.0f} | {r['clusters']} | {r.get('clusters_used', '-')} | "
+                   f"{r.get('parts_missing', '-')} | "
                    f"{pct(r['accuracy'])} | {pct(r['accuracy_per_shape'])} | {pct(r['rand_index_error'])} | {pct(r['initial_accuracy'])} | "
                    f"{r['seconds']:.1f} | {r['peak_rss_mib']:.0f} | {'-' if p is None else f'{p:.1f}'} |")
     if rows:
         n = len(rows)
         mean = lambda key: sum(r[key] for r in rows if r[key] is not None) / max(1, sum(r[key] is not None for r in rows))
         ps = [paper[r["category"]] for r in rows if r["category"] in paper]
-        out.append(f"| **mean** | {sum(r['shapes'] for r in rows)} | {mean('faces'):.0f} | | | **{pct(mean('accuracy'))}** | "
+        out.append(f"| **mean** | {sum(r['shapes'] for r in rows)} | {mean('faces'):.0f} | | | "
+                   f"{sum(r.get('parts_missing', 0) for r in rows)} | **{pct(mean('accuracy'))}** | "
                    f"{pct(mean('accuracy_per_shape'))} | {pct(mean('rand_index_error'))} | {pct(mean('initial_accuracy'))} | "
                    f"{mean('seconds'):.1f} | {max(r['peak_rss_mib'] for r in rows):.0f} | "
                    f"{(sum(ps) / len(ps)) if ps else 0:.1f} |")
         out.append("")
         out.append(f"{n} categories. The paper reports 90.5% mean accuracy over these 15 categories "
                    "(91.6% over its 23) and about 8 minutes per 20-shape category on a 2010 dual-core CPU.")
+    if preset_paper:
+        out += preset_paper_table(preset_paper[0], preset_paper[1], rows)
+    if seeds:
+        out += seeds_table(seeds[0], seeds[1])
     out += stage_table(rows)
     if scale:
         out += scale_table(scale)

@@ -84,6 +84,12 @@ struct BenchResult {
   /// Clusters that hold at least kVanishedShare of the area at the end (the
   /// refinement can empty one).
   int clustersUsed = 0;
+  /// The smallest cluster's share of the area at the end, and the smallest
+  /// ground-truth part's (clusterAreaShares, means of per-shape shares).
+  double smallestClusterShare = 0, smallestTruthShare = 0;
+  /// Clusters that end with less than half the smallest ground-truth part's
+  /// share: requested parts the run did not find.
+  int partsMissing = 0;
   /// randIndexError is against the semantic labels of the data.
   double accuracy = 0, accuracyPerShape = 0, randIndexError = 0, initialAccuracy = 0;
   /// Accuracy under the many-to-one mapping (SetScore::accuracyManyToOne).
@@ -133,7 +139,8 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
                                   const ProgressCallback& progress = {});
 
 /// One JSON object with exactly the keys category, shapes, faces, clusters,
-/// clusters_used, truth_clusters, cluster_count (clusterCountJson, null
+/// clusters_used, smallest_cluster_share, smallest_truth_share,
+/// parts_missing, truth_clusters, cluster_count (clusterCountJson, null
 /// without autoClusters), accuracy, accuracy_many_to_one, accuracy_per_shape,
 /// rand_index_error, initial_accuracy, seconds,
 /// peak_rss_mib, human_segmentations, human_rand_index_error,

@@ -59,8 +59,9 @@ struct AlphaExpansionResult {
 };
 
 /// Minimizes E(L) by alpha-expansion from `initial` (nodes labels in
-/// [0, labels)). Labels are tried in a fixed order until `labels` consecutive
-/// moves fail to lower the energy. A move whose cut raises the energy (only
+/// [0, labels)). Labels are tried in a fixed order until every label's move
+/// fails to lower the energy: `labels` consecutive failures, or `labels - 1`
+/// after a success (the label that succeeded cannot gain again). A move whose cut raises the energy (only
 /// possible through floating-point rounding) is rejected and reported once
 /// on stderr. Deterministic.
 /// \throw InvalidInput on mismatched sizes, labels or edge ends out of

@@ -31,7 +31,8 @@
 ///   does not depend on the mesh's scale.
 /// - A cluster that has no face (of positive area) left is dropped: the
 ///   iteration does not use its label again (a split-and-merge move may
-///   refill it; see splitMergeCandidates).
+///   refill it, as it refills one below `refillShare`; see
+///   splitMergeCandidates).
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -123,6 +124,15 @@ struct RefineOptions {
   double splitMergeMinShare = 0.5;
   /// A move is kept only if it lowers the energy by at least this fraction.
   double splitMergeMinGain = 0.05;
+  /// A cluster left with less than this share of the set's area is lost,
+  /// though it may keep a few faces: the moves refill it first, by a split
+  /// of another cluster into its label, and a refill that brings the
+  /// clusters above this share back to more than before passes without the
+  /// energy test (the energy of posteriors is lowest when one cluster holds
+  /// everything); of those, the one whose boundaries follow creases best is
+  /// kept. The user asked for k parts. 0: only a cluster with no face left
+  /// is refilled, and by the energy test.
+  double refillShare = 0.002;
   int splitMergeRounds = 2;
   int splitMergeIterations = 3;
   /// A prior for tight clusters, in units of columns of zeros

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -94,6 +95,20 @@ BenchResult::Coarse scoreCoarseLevel(const LabeledSet& set, const PartMerge& mer
   return out;
 }
 
+/// BenchResult's clustersUsed, smallest shares and partsMissing.
+void countParts(const LabeledSet& set, const CoSegmentation& result, BenchResult& r) {
+  const std::vector<double> shares = clusterAreaShares(set.meshes, result.labels, result.clusters);
+  r.clustersUsed = result.clusters - static_cast<int>(vanishedClusters(shares).size());
+  std::vector<Eigen::VectorXi> truth;
+  for (size_t i = 0; i < set.meshes.size(); ++i) truth.push_back(toTriangles(set.meshes[i], set.truth[i]));
+  const std::vector<double> truthShares = clusterAreaShares(set.meshes, truth, set.labelCount);
+  r.smallestClusterShare = shares.empty() ? 0.0 : *std::min_element(shares.begin(), shares.end());
+  r.smallestTruthShare = 1.0;
+  for (double a : truthShares)
+    if (a > 0) r.smallestTruthShare = std::min(r.smallestTruthShare, a);
+  r.partsMissing = static_cast<int>(vanishedClusters(shares, 0.5 * r.smallestTruthShare).size());
+}
+
 }  // namespace
 
 std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions& options,
@@ -164,9 +179,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     r.clusters = result.clusters;
     r.truthClusters = set.labelCount;
     r.clusterCount = result.clusterCount;
-    r.clustersUsed = result.clusters - static_cast<int>(
-                                           vanishedClusters(clusterAreaShares(set.meshes, result.labels, result.clusters))
-                                               .size());
+    countParts(set, result, r);
     r.accuracy = final.accuracy;
     r.accuracyManyToOne = final.accuracyManyToOne;
     r.accuracyPerShape = final.accuracyPerShape;
@@ -197,6 +210,9 @@ std::string benchJsonLine(const BenchResult& r) {
   j["faces"] = r.faces;
   j["clusters"] = r.clusters;
   j["clusters_used"] = r.clustersUsed;
+  j["smallest_cluster_share"] = r.smallestClusterShare;
+  j["smallest_truth_share"] = r.smallestTruthShare;
+  j["parts_missing"] = r.partsMissing;
   j["truth_clusters"] = r.truthClusters;
   j["cluster_count"] = r.clusterCount.candidates.empty() ? nlohmann::ordered_json(nullptr)
                                                           : nlohmann::ordered_json(clusterCountJson(r.clusterCount));
@@ -244,8 +260,8 @@ std::string fixed3(double v) { return std::isfinite(v) ? fmt::format("{:.3f}", v
 }  // namespace
 
 std::string benchTableHeader(bool withPaper, bool withHuman) {
-  std::string h = fmt::format("{:<10} {:>6} {:>8} {:>3} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8}", "category", "shapes",
-                              "faces", "k", "used", "acc%", "acc/sh%", "RIerr%", "init%", "seconds", "MiB");
+  std::string h = fmt::format("{:<10} {:>6} {:>8} {:>3} {:>4} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8}", "category", "shapes",
+                              "faces", "k", "used", "miss", "acc%", "acc/sh%", "RIerr%", "init%", "seconds", "MiB");
   if (withPaper) h += fmt::format(" {:>7}", "paper%");
   if (withHuman)
     h += fmt::format(" {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}", "hRI%", "hRIa%", "hRIl%", "hCD", "hHD%", "hGCE%",
@@ -254,9 +270,10 @@ std::string benchTableHeader(bool withPaper, bool withHuman) {
 }
 
 std::string benchTableRow(const BenchResult& r, bool withPaper, bool withHuman) {
-  std::string s = fmt::format("{:<10} {:>6} {:>8.0f} {:>3} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8.1f} {:>8.0f}", r.category, r.shapes,
+  std::string s = fmt::format("{:<10} {:>6} {:>8.0f} {:>3} {:>4} {:>4} {:>7} {:>9} {:>7} {:>7} {:>8.1f} {:>8.0f}", r.category, r.shapes,
                               r.faces, r.clusters > 0 ? std::to_string(r.clusters) : std::string("-"),
-                              r.clusters > 0 ? std::to_string(r.clustersUsed) : std::string("-"), pct(r.accuracy), pct(r.accuracyPerShape), pct(r.randIndexError),
+                              r.clusters > 0 ? std::to_string(r.clustersUsed) : std::string("-"),
+                              std::to_string(r.partsMissing), pct(r.accuracy), pct(r.accuracyPerShape), pct(r.randIndexError),
                               pct(r.initialAccuracy), r.seconds, r.peakRssMib);
   if (withPaper) s += fmt::format(" {:>7}", pct(r.paperAccuracy));
   if (withHuman)
@@ -274,6 +291,7 @@ std::string benchTableMean(const std::vector<BenchResult>& results, bool withPap
   for (const auto& r : results) {
     m.shapes += r.shapes;
     m.faces += r.faces / results.size();
+    m.partsMissing += r.partsMissing;
     m.accuracy += r.accuracy / results.size();
     m.accuracyPerShape += r.accuracyPerShape / results.size();
     m.randIndexError += r.randIndexError / results.size();

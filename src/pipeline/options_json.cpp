@@ -116,6 +116,7 @@ json refineJson(const RefineOptions& o) {
           {"split_merge_candidates", o.splitMergeCandidates},
           {"split_merge_min_share", o.splitMergeMinShare},
           {"split_merge_min_gain", o.splitMergeMinGain},
+          {"refill_share", o.refillShare},
           {"split_merge_rounds", o.splitMergeRounds},
           {"split_merge_iterations", o.splitMergeIterations},
           {"tightness_prior", o.tightnessPrior},
@@ -166,6 +167,12 @@ class Reader {
     }
     if constexpr (std::is_floating_point_v<T>)
       if (!std::isfinite(out)) throw InvalidInput(where(key) + "is not finite");
+  }
+  /// get(), or `absent` where the key is missing (a field added since v1).
+  template <typename T>
+  void getOptional(const char* key, T& out, T absent) const {
+    if (j_.contains(key)) get(key, out);
+    else out = absent;
   }
   Reader child(const char* key) const { return Reader(at(key), path_.empty() ? key : path_ + "." + key); }
   std::string text(const char* key) const {
@@ -309,6 +316,7 @@ RefineOptions readRefine(const Reader& r) {
   r.get("split_merge_candidates", o.splitMergeCandidates);
   r.get("split_merge_min_share", o.splitMergeMinShare);
   r.get("split_merge_min_gain", o.splitMergeMinGain);
+  r.getOptional("refill_share", o.refillShare, 0.0);  // absent: written before refills
   r.get("split_merge_rounds", o.splitMergeRounds);
   r.get("split_merge_iterations", o.splitMergeIterations);
   r.get("tightness_prior", o.tightnessPrior);

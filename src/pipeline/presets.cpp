@@ -22,13 +22,14 @@ void applyPreset(RunOptions& options, Preset preset) {
     // Section 6: (AGD, CF, SDF, SC) weighted (0.7, 0.7, 0.3, 0.3) in the
     // initial stage and (0.3, 0.3, 0.7, 0.7) in the refinement; Eq. 3 with
     // one global sigma; GMMs of K = 3 full-covariance components; the
-    // iteration alone (no split-and-merge, no label context, no prior for
-    // tight clusters), one run.
+    // iteration alone (no split-and-merge or refills, no label context, no
+    // prior for tight clusters), one run.
     fresh.initial.weights = {0.7, 0.7, 0.3, 0.3, 0.0, 0.0};
     fresh.initial.scaleNeighbor = 0;
     fresh.refine.weights = {0.3, 0.3, 0.7, 0.7, 0.0, 0.0};
     fresh.refine.gmm.components = 3;
     fresh.refine.splitMergeCandidates = 0;
+    fresh.refine.refillShare = 0;
     fresh.refine.contextWeight = 0;
     fresh.refine.tightnessPrior = 0;
     fresh.restarts = 1;

@@ -158,9 +158,14 @@ AlphaExpansionResult alphaExpansion(const LabelingProblem& problem, const Eigen:
   ExpansionMove move(problem);
   Eigen::VectorXi proposal;
   int failures = 0;  // consecutive moves that did not lower the energy
-  while (result.sweeps < options.maxSweeps && failures < problem.labels) {
+  // Converged after `labels` consecutive failures, or `labels - 1` after a
+  // success: the label that succeeded need not be tried again, as a move from
+  // the best expansion of alpha to alpha cannot lower the energy (its moves
+  // are a subset of the ones it was best among).
+  int enough = problem.labels;
+  while (result.sweeps < options.maxSweeps && failures < enough) {
     ++result.sweeps;
-    for (int alpha = 0; alpha < problem.labels && failures < problem.labels; ++alpha) {
+    for (int alpha = 0; alpha < problem.labels && failures < enough; ++alpha) {
       bool improved = false;
       if (move.propose(result.labels, alpha, proposal)) {
         const double energy = energyOf(problem, proposal);
@@ -177,6 +182,7 @@ AlphaExpansionResult alphaExpansion(const LabelingProblem& problem, const Eigen:
         }
       }
       failures = improved ? 0 : failures + 1;
+      if (improved) enough = problem.labels - 1;
       result.energyPerMove.push_back(result.energy);
     }
   }

@@ -47,6 +47,7 @@ void validateOptions(const RefineOptions& o) {
     throw InvalidInput("RefineOptions: contextWeight and contextFloor must be >= 0, contextScale > 0");
   if (!(o.splitMergeMinGain >= 0 && o.splitMergeMinGain < 1))
     throw InvalidInput("RefineOptions.splitMergeMinGain must be in [0, 1)");
+  if (!(o.refillShare >= 0 && o.refillShare < 1)) throw InvalidInput("RefineOptions.refillShare must be in [0, 1)");
   if (o.tightnessPrior < 0 || (o.tightnessPrior > 0 && !(o.gmm.regularization > 0)))
     throw InvalidInput("RefineOptions.tightnessPrior is " + std::to_string(o.tightnessPrior) +
                        ", must be >= 0 (and > 0 needs gmm.regularization > 0)");

@@ -103,6 +103,24 @@ SplitFits fitSplits(const RefineState& state, const Pass& pass, int round) {
   return fits;
 }
 
+/// Per cluster, its share of the set's area.
+std::vector<double> areaShares(const RefineState& state, const Labels& labels) {
+  std::vector<double> share(state.clusters, 0.0);
+  for (size_t s = 0; s < state.shapeCount; ++s)
+    for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+      if (labels[s][t] >= 0) share[labels[s][t]] += std::max(0.0, state.area[s][t]);
+  for (double& a : share) a = state.totalArea > 0 ? a / state.totalArea : 0.0;
+  return share;
+}
+
+/// The clusters that hold at least RefineOptions::refillShare of the area
+/// (with a share of 0: any area).
+int presentClusters(const RefineState& state, const Labels& labels) {
+  int n = 0;
+  for (double a : areaShares(state, labels)) n += a > 0 && a >= state.options.refillShare;
+  return n;
+}
+
 /// Split-and-merge candidates from a pass's last models, best first, at most
 /// splitMergeCandidates: a cluster that lost its faces is refilled first, by
 /// the splits of most gain; then pairs by the overlap of their posteriors,
@@ -130,8 +148,11 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
   };
   // A cluster that lost all its faces: first, splits into its free id.
   int freeId = -1;
+  const std::vector<double> share = areaShares(state, pass.labels);
   for (int c = 0; c < state.clusters && freeId < 0; ++c)
-    if (std::find(pass.last.active.begin(), pass.last.active.end(), c) == pass.last.active.end()) freeId = c;
+    if (std::find(pass.last.active.begin(), pass.last.active.end(), c) == pass.last.active.end() ||
+        share[c] < state.options.refillShare)
+      freeId = c;
   if (freeId >= 0) {
     std::vector<int> order;
     for (int j = 0; j < k; ++j)
@@ -225,10 +246,13 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
     const int presenceNow = cappedPresence(state, current.labels, cap);
     // A move passes below this energy, with no fewer active clusters and no
     // lower presence; of those, the highest crease score wins, if it beats
-    // the current labeling's.
+    // the current labeling's. A refill that brings back a lost cluster
+    // (refillShare) passes on the presence alone and wins over the others.
     const double required = energyNow - std::max(1e-6, o.splitMergeMinGain) * std::abs(energyNow);
     double bestCrease = creaseScore(state.graphs, current.labels);
     std::optional<Pass> winner;
+    bool winnerRefills = false;
+    const int presentNow = presentClusters(state, current.labels);
     // Every trial pass of every round gets its own seeds.
     const std::uint64_t roundSalt = static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(candidates);
     for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
@@ -238,6 +262,15 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
       const IterationRecord& last = trial.records.back();
       if (last.activeClusters < activeNow || cappedPresence(state, trial.labels, cap) < presenceNow) continue;
       const double trialCrease = creaseScore(state.graphs, trial.labels);
+      if (o.refillShare > 0 && moves[m].into < 0 && presentClusters(state, trial.labels) > presentNow) {
+        if (!winnerRefills || trialCrease > bestCrease) {
+          bestCrease = trialCrease;
+          winner = std::move(trial);
+          winnerRefills = true;
+        }
+        continue;
+      }
+      if (winnerRefills) continue;
       if (last.energy < required && trialCrease > bestCrease) {
         bestCrease = trialCrease;
         winner = std::move(trial);

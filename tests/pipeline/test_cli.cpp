@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -204,6 +205,7 @@ TEST_F(Cli, PrintDefaultsShowsEveryOptionAndTheDocsShowTheSame) {
   EXPECT_EQ(paper["refine"]["weights"]["sc"], 0.7);
   EXPECT_EQ(paper["refine"]["gmm"]["components"], 3);
   EXPECT_EQ(paper["refine"]["split_merge_candidates"], 0);
+  EXPECT_EQ(paper["refine"]["refill_share"], 0.0);
   EXPECT_EQ(paper["refine"]["context_weight"], 0.0);
   EXPECT_EQ(paper["refine"]["tightness_prior"], 0);
   EXPECT_EQ(paper["restarts"], 1);
@@ -703,6 +705,26 @@ TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
   EXPECT_NE(r.out.find("hRI%"), std::string::npos) << r.out;
   const nlohmann::json line = nlohmann::json::parse(slurp(dir / "bench.jsonl"));
   EXPECT_EQ(line["human_segmentations"], 4);
+  // The parts found: the smallest truth part's share is the least, over the
+  // parts, of its mean share of each goblet's area; a cluster below half of
+  // it counts as a missing part.
+  std::map<int, double> partShare;
+  for (const std::string& stem : stems) {
+    const coseg::Mesh mesh = coseg::loadMesh((dir / "family" / (stem + ".off")).string());
+    const Eigen::VectorXi truth =
+        coseg::readLabels((dir / "family" / (stem + "_labels.txt")).string(), coseg::LabelFormat::Labeled,
+                          mesh.inputFaceCount)
+            .label;
+    const Eigen::VectorXd area = coseg::triangleAreas(mesh);
+    for (Eigen::Index t = 0; t < area.size(); ++t)
+      partShare[truth[mesh.inputFace[t]]] += area[t] / area.sum() / static_cast<double>(stems.size());
+  }
+  double smallest = 1;
+  for (const auto& [part, share] : partShare) smallest = std::min(smallest, share);
+  EXPECT_NEAR(line["smallest_truth_share"].get<double>(), smallest, 1e-9) << line;
+  EXPECT_EQ(line["parts_missing"].get<int>() == 0,
+            line["smallest_cluster_share"].get<double>() >= 0.5 * smallest) << line;
+  EXPECT_NE(r.out.find(" miss "), std::string::npos) << r.out;
   EXPECT_TRUE(line["human_rand_index_error"].is_number()) << line;
   EXPECT_TRUE(line["human_cut_discrepancy"].is_number()) << line;
   // The run's stages, each timed, fit inside the category's own seconds.

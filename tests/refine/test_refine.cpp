@@ -322,6 +322,48 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == fixed.labels[s]);
 }
 
+/// Per cluster in [0, k), its share of the set's area.
+std::vector<double> shares(const PlantedSet& set, const std::vector<Eigen::VectorXi>& labels, int k) {
+  std::vector<double> out(k, 0.0);
+  double total = 0;
+  for (size_t s = 0; s < labels.size(); ++s)
+    for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+      out[labels[s][t]] += set.graphs[s].area[t];
+      total += set.graphs[s].area[t];
+    }
+  for (double& a : out) a /= total;
+  return out;
+}
+
+TEST(Refine, ALostClusterIsRefilledEvenAgainstTheEnergy) {
+  // mergedAndSplitSet's parts; the start has part 0 as cluster 0, parts 1
+  // and 2 merged as cluster 2, and cluster 1 left with two faces in the
+  // corner of each shape: lost, though not empty.
+  PlantedSet set = mergedAndSplitSet(4, false);
+  for (size_t s = 0; s < set.initial.size(); ++s) {
+    for (Eigen::Index t = 0; t < set.initial[s].size(); ++t) set.initial[s][t] = set.truth[s][t] == 0 ? 0 : 2;
+    set.initial[s][0] = set.initial[s][1] = 1;
+  }
+  RefineOptions refill;
+  refill.contextWeight = 0;
+  refill.splitMergeMinGain = 0.9;  // no move passes the energy test
+  ASSERT_GT(refill.refillShare, 0.0);
+  RefineOptions without = refill;
+  without.refillShare = 0;
+  const coseg::RefineResult lost = coseg::refine(set.shapes(), set.initial, common(3), without);
+  const std::vector<double> lostShares = shares(set, lost.labels, 3);
+  EXPECT_LT(*std::min_element(lostShares.begin(), lostShares.end()), 0.002);
+  // The refill splits cluster 2 into its parts, which the energy test alone
+  // would not let through: every requested cluster is there.
+  const coseg::RefineResult found = coseg::refine(set.shapes(), set.initial, common(3), refill);
+  const std::vector<double> foundShares = shares(set, found.labels, 3);
+  EXPECT_GT(*std::min_element(foundShares.begin(), foundShares.end()), 0.05);
+  EXPECT_GE(bestOf3(found.labels, set.truth), 0.95);
+  RefineOptions bad = refill;
+  bad.refillShare = 1;
+  EXPECT_THROW(coseg::refine(set.shapes(), set.initial, common(3), bad), coseg::InvalidInput);
+}
+
 TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   // As above, but every shape adds its own offset (0, 6, 12) to feature 3
   // on parts 1 and 2, so that the merged cluster's faces differ from shape
