@@ -674,6 +674,7 @@ TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
   std::vector<std::string> stems;
   for (int i = 0; i < 4; ++i) stems.push_back("goblet_0" + std::to_string(i));
   fs::create_directories(dir / "pred");
+  std::map<int, double> partShare;
   for (const std::string& stem : stems) {
     const coseg::Mesh mesh = coseg::loadMesh((dir / "family" / (stem + ".off")).string());
     const Eigen::VectorXi truth =
@@ -683,6 +684,10 @@ TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
     fs::create_directories(dir / "human" / stem);
     coseg::writeSeg((dir / "human" / stem / (stem + "_0.seg")).string(), truth);
     coseg::writeSeg((dir / "pred" / (stem + ".seg")).string(), truth);
+    // Each part's mean share of the goblets' area, for bench's parts_missing.
+    const Eigen::VectorXd area = coseg::triangleAreas(mesh);
+    for (Eigen::Index t = 0; t < area.size(); ++t)
+      partShare[truth[mesh.inputFace[t]]] += area[t] / area.sum() / static_cast<double>(stems.size());
   }
   const std::string evalArgs = "eval --gt " + (dir / "family").string() + " --pred " + (dir / "pred").string() +
                                " --human " + (dir / "human").string() + " --json";
@@ -708,17 +713,6 @@ TEST_F(Cli, HumanSegmentationsAreScoredAndBadOnesRefused) {
   // The parts found: the smallest truth part's share is the least, over the
   // parts, of its mean share of each goblet's area; a cluster below half of
   // it counts as a missing part.
-  std::map<int, double> partShare;
-  for (const std::string& stem : stems) {
-    const coseg::Mesh mesh = coseg::loadMesh((dir / "family" / (stem + ".off")).string());
-    const Eigen::VectorXi truth =
-        coseg::readLabels((dir / "family" / (stem + "_labels.txt")).string(), coseg::LabelFormat::Labeled,
-                          mesh.inputFaceCount)
-            .label;
-    const Eigen::VectorXd area = coseg::triangleAreas(mesh);
-    for (Eigen::Index t = 0; t < area.size(); ++t)
-      partShare[truth[mesh.inputFace[t]]] += area[t] / area.sum() / static_cast<double>(stems.size());
-  }
   double smallest = 1;
   for (const auto& [part, share] : partShare) smallest = std::min(smallest, share);
   EXPECT_NEAR(line["smallest_truth_share"].get<double>(), smallest, 1e-9) << line;
