@@ -2,7 +2,7 @@
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
 usage: benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
-                        [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
+                        [--held-out-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
                         [--preset-paper PAPER_PRESET.jsonl COMMAND]
                         BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
 
@@ -13,7 +13,8 @@ SCALE.jsonl, optional, is the output of scripts/bench-scale.py (`make
 bench-scale`): a table of how time and memory grow with the set.
 
 --held-out takes runs of `coseg bench --held-out N`, one per seed (COMMAND
-with {seed} for the seed): a table of the held-out shapes labeled by the
+with {seed} for the seed; --held-out-commit REV names their commit where it
+is not BENCH.jsonl's): a table of the held-out shapes labeled by the
 model of the others (`coseg apply`) against co-segmented with them, per
 category and seed, with the means over the seeds.
 
@@ -192,7 +193,7 @@ def scale_table(path):
     return out
 
 
-def held_out_table(paths, command):
+def held_out_table(paths, command, commit=None):
     runs = []
     for path in paths:
         rows = [json.loads(line) for line in open(path) if line.strip()]
@@ -203,7 +204,7 @@ def held_out_table(paths, command):
            f"{next(iter(runs[0].values()))['held_out']['shapes'] if runs and runs[0] else 5}, which are scored with the first ones' set mapping ('applied'); 'together'",
            "is the same shapes' accuracy in the run of all 20, under its mapping; 'solved' is the first ones' own",
            "set accuracy. Seconds are per held-out shape: all of `apply`, and its descriptors alone.", "",
-           f"- command: `{command}`, seeds 1 to {len(runs)}", "",
+           f"- command: `{command}`, seeds 1 to {len(runs)}" + (f", at commit {commit}" if commit else ""), "",
            "| category | " + " | ".join(f"together % s{i + 1} | applied % s{i + 1}" for i in range(len(runs))) +
            " | together % mean | applied % mean | difference | solved % mean | seconds | of it descriptors |",
            "|---|" + "---:|" * (2 * len(runs) + 6)]
@@ -319,14 +320,17 @@ def main():
     scale = None
     held_out = levels = None
     commit = None
-    seeds = preset_paper = None
+    seeds = preset_paper = held_out_commit = None
     while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
-                                                "--preset-paper"):
+                                                "--preset-paper", "--held-out-commit"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--scale":
             scale = sys.argv[2]
+            del sys.argv[1:3]
+        elif sys.argv[1] == "--held-out-commit":  # where the held-out runs predate BENCH.jsonl's commit
+            held_out_commit = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--seeds":
             seeds = (sys.argv[2].split(","), sys.argv[3])
@@ -413,7 +417,7 @@ def main():
     if levels:
         out += levels_table(levels[0], levels[1], sys.argv[4] if len(sys.argv) == 6 else None)
     if held_out:
-        out += held_out_table(held_out[0], held_out[1])
+        out += held_out_table(held_out[0], held_out[1], held_out_commit)
     print("\n".join(out))
 
 
