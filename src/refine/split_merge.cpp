@@ -122,7 +122,7 @@ int presentClusters(const RefineState& state, const Labels& labels) {
 }
 
 /// Split-and-merge candidates from a pass's last models, best first, at most
-/// splitMergeCandidates: a cluster that lost its faces is refilled first, by
+/// splitMergeCandidates: a lost cluster (refillShare) is refilled first, by
 /// the splits of most gain; then pairs by the overlap of their posteriors,
 /// each with the other cluster whose split gains the most.
 std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass, int round) {
@@ -146,7 +146,8 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
     }
     move.component = componentOf[split];
   };
-  // A cluster that lost all its faces: first, splits into its free id.
+  // A cluster that lost all its faces, or all but a few (refillShare):
+  // first, splits into its id.
   int freeId = -1;
   const std::vector<double> share = areaShares(state, pass.labels);
   for (int c = 0; c < state.clusters && freeId < 0; ++c)
