@@ -2,19 +2,20 @@
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
 usage: benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
-                        [--held-out-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
+                        [--sections-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
                         [--preset-paper PAPER_PRESET.jsonl COMMAND]
                         BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
 
 --commit names the commit BENCH.jsonl was measured at, where that is not
-HEAD (the sections below name their own commands).
+HEAD (the sections below name their own commands); --sections-commit REV
+the commit of the --held-out, --levels and MERGED runs, where they are
+older.
 
 SCALE.jsonl, optional, is the output of scripts/bench-scale.py (`make
 bench-scale`): a table of how time and memory grow with the set.
 
 --held-out takes runs of `coseg bench --held-out N`, one per seed (COMMAND
-with {seed} for the seed; --held-out-commit REV names their commit where it
-is not BENCH.jsonl's): a table of the held-out shapes labeled by the
+with {seed} for the seed): a table of the held-out shapes labeled by the
 model of the others (`coseg apply`) against co-segmented with them, per
 category and seed, with the means over the seeds.
 
@@ -276,23 +277,23 @@ def preset_paper_table(path, command, rows):
            "The published pipeline: AGD, CF, SDF and SC at the paper's weights in both stages, one global",
            "sigma in Eq. 3, GMMs of K = 3 components, no split-and-merge, no label context, no tightness",
            "prior, one run. Its stopping rule reads the ground truth (accuracy >= 0.9) and is left out.", "",
-           f"- command: `{command}`", "",
-           "| category | k | accuracy % (paper preset) | initial % | seconds | accuracy % (defaults) |",
+           f"- command: `{command}`" + (f", at commit {commit}" if commit else ""), "",
+           "| category | k | accuracy % (paper preset) | per shape % | initial % | accuracy % (defaults) |",
            "|---|---:|---:|---:|---:|---:|"]
     for r in paper_rows:
         b = base.get(r["category"])
-        out.append(f"| {r['category']} | {r['clusters']} | {pct(r['accuracy'])} | {pct(r['initial_accuracy'])} | "
-                   f"{r['seconds']:.1f} | {pct(b['accuracy']) if b else '-'} |")
+        out.append(f"| {r['category']} | {r['clusters']} | {pct(r['accuracy'])} | {pct(r['accuracy_per_shape'])} | "
+                   f"{pct(r['initial_accuracy'])} | {pct(b['accuracy']) if b else '-'} |")
     if paper_rows:
         n = len(paper_rows)
         b = [base[r["category"]]["accuracy"] for r in paper_rows if r["category"] in base]
         out.append(f"| **mean** | | **{pct(sum(r['accuracy'] for r in paper_rows) / n)}** | "
-                   f"{pct(sum(r['initial_accuracy'] for r in paper_rows) / n)} | "
-                   f"{sum(r['seconds'] for r in paper_rows) / n:.1f} | {pct(sum(b) / len(b)) if b else '-'} |")
+                   f"{pct(sum(r['accuracy_per_shape'] for r in paper_rows) / n)} | "
+                   f"{pct(sum(r['initial_accuracy'] for r in paper_rows) / n)} | {pct(sum(b) / len(b)) if b else '-'} |")
     return out
 
 
-def levels_table(path, command, merged_path):
+def levels_table(path, command, merged_path, commit=None):
     rows = [json.loads(line) for line in open(path) if line.strip()]
     merged = {}
     if merged_path:
@@ -320,17 +321,17 @@ def main():
     scale = None
     held_out = levels = None
     commit = None
-    seeds = preset_paper = held_out_commit = None
+    seeds = preset_paper = sections_commit = None
     while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
-                                                "--preset-paper", "--held-out-commit"):
+                                                "--preset-paper", "--sections-commit"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--scale":
             scale = sys.argv[2]
             del sys.argv[1:3]
-        elif sys.argv[1] == "--held-out-commit":  # where the held-out runs predate BENCH.jsonl's commit
-            held_out_commit = sys.argv[2]
+        elif sys.argv[1] == "--sections-commit":  # where those runs predate BENCH.jsonl's commit
+            sections_commit = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--seeds":
             seeds = (sys.argv[2].split(","), sys.argv[3])
@@ -403,7 +404,7 @@ def main():
                 "Human models; it gives neither the scheme nor the models. `bench/paper-label-scheme.csv` is a guess",
                 "(Airplane: engine into wing; Armadillo: ear into head, hand into lowerArm, foot into lowerLeg;",
                 "Hand: the four fingers into one), and k becomes the number of merged parts.", "",
-                f"- command: `{sys.argv[5]}`", "",
+                f"- command: `{sys.argv[5]}`" + (f", at commit {sections_commit}" if sections_commit else ""), "",
                 "| category | k | accuracy % | initial % | k (own labels) | accuracy % (own labels) | paper % |",
                 "|---|---:|---:|---:|---:|---:|---:|"]
         for c, m in merged.items():
@@ -415,9 +416,9 @@ def main():
         out += ["", f"Mean over the {len(acc)} categories with these merged (the others as above): "
                 f"**{pct(sum(acc) / len(acc))}%**."]
     if levels:
-        out += levels_table(levels[0], levels[1], sys.argv[4] if len(sys.argv) == 6 else None)
+        out += levels_table(levels[0], levels[1], sys.argv[4] if len(sys.argv) == 6 else None, sections_commit)
     if held_out:
-        out += held_out_table(held_out[0], held_out[1], held_out_commit)
+        out += held_out_table(held_out[0], held_out[1], sections_commit)
     print("\n".join(out))
 
 
