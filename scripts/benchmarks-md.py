@@ -2,14 +2,13 @@
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
 usage: benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
-                        [--sections-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
+                        [--held-out-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
                         [--preset-paper PAPER_PRESET.jsonl COMMAND]
                         BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
 
 --commit names the commit BENCH.jsonl was measured at, where that is not
-HEAD (the sections below name their own commands); --sections-commit REV
-the commit of the --held-out, --levels and MERGED runs, where they are
-older.
+HEAD (the sections below name their own commands); --held-out-commit REV
+that of the --held-out runs, where they are older.
 
 SCALE.jsonl, optional, is the output of scripts/bench-scale.py (`make
 bench-scale`): a table of how time and memory grow with the set.
@@ -277,7 +276,7 @@ def preset_paper_table(path, command, rows):
            "The published pipeline: AGD, CF, SDF and SC at the paper's weights in both stages, one global",
            "sigma in Eq. 3, GMMs of K = 3 components, no split-and-merge, no label context, no tightness",
            "prior, one run. Its stopping rule reads the ground truth (accuracy >= 0.9) and is left out.", "",
-           f"- command: `{command}`" + (f", at commit {commit}" if commit else ""), "",
+           f"- command: `{command}`", "",
            "| category | k | accuracy % (paper preset) | per shape % | initial % | accuracy % (defaults) |",
            "|---|---:|---:|---:|---:|---:|"]
     for r in paper_rows:
@@ -293,7 +292,7 @@ def preset_paper_table(path, command, rows):
     return out
 
 
-def levels_table(path, command, merged_path, commit=None):
+def levels_table(path, command, merged_path):
     rows = [json.loads(line) for line in open(path) if line.strip()]
     merged = {}
     if merged_path:
@@ -321,17 +320,17 @@ def main():
     scale = None
     held_out = levels = None
     commit = None
-    seeds = preset_paper = sections_commit = None
+    seeds = preset_paper = held_out_commit = None
     while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
-                                                "--preset-paper", "--sections-commit"):
+                                                "--preset-paper", "--held-out-commit"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--scale":
             scale = sys.argv[2]
             del sys.argv[1:3]
-        elif sys.argv[1] == "--sections-commit":  # where those runs predate BENCH.jsonl's commit
-            sections_commit = sys.argv[2]
+        elif sys.argv[1] == "--held-out-commit":  # where those runs predate BENCH.jsonl's commit
+            held_out_commit = sys.argv[2]
             del sys.argv[1:3]
         elif sys.argv[1] == "--seeds":
             seeds = (sys.argv[2].split(","), sys.argv[3])
@@ -404,7 +403,7 @@ def main():
                 "Human models; it gives neither the scheme nor the models. `bench/paper-label-scheme.csv` is a guess",
                 "(Airplane: engine into wing; Armadillo: ear into head, hand into lowerArm, foot into lowerLeg;",
                 "Hand: the four fingers into one), and k becomes the number of merged parts.", "",
-                f"- command: `{sys.argv[5]}`" + (f", at commit {sections_commit}" if sections_commit else ""), "",
+                f"- command: `{sys.argv[5]}`", "",
                 "| category | k | accuracy % | initial % | k (own labels) | accuracy % (own labels) | paper % |",
                 "|---|---:|---:|---:|---:|---:|---:|"]
         for c, m in merged.items():
@@ -416,9 +415,9 @@ def main():
         out += ["", f"Mean over the {len(acc)} categories with these merged (the others as above): "
                 f"**{pct(sum(acc) / len(acc))}%**."]
     if levels:
-        out += levels_table(levels[0], levels[1], sys.argv[4] if len(sys.argv) == 6 else None, sections_commit)
+        out += levels_table(levels[0], levels[1], sys.argv[4] if len(sys.argv) == 6 else None)
     if held_out:
-        out += held_out_table(held_out[0], held_out[1], sections_commit)
+        out += held_out_table(held_out[0], held_out[1], held_out_commit)
     print("\n".join(out))
 
 
