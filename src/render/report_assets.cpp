@@ -114,7 +114,7 @@ function geometryOf(index) {
   return entry;
 }
 
-const renderer = new THREE.WebGLRenderer({ antialias: true });
+const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
 renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
 box.textContent = "";
 box.appendChild(renderer.domElement);
