@@ -49,6 +49,10 @@ import subprocess
 import sys
 
 
+def pct(v):
+    return "-" if v is None else f"{100 * v:.1f}"
+
+
 def machine():
     cpu = platform.processor() or "unknown CPU"
     try:
@@ -208,8 +212,6 @@ def held_out_table(paths, command, commit=None):
            "| category | " + " | ".join(f"together % s{i + 1} | applied % s{i + 1}" for i in range(len(runs))) +
            " | together % mean | applied % mean | difference | solved % mean | seconds | of it descriptors |",
            "|---|" + "---:|" * (2 * len(runs) + 6)]
-    def pct(v):
-        return "-" if v is None else f"{100 * v:.1f}"
     diffs, together_all, applied_all = [], [], []
     for c in categories:
         cells, t, a, s, sec, desc = [], [], [], [], [], []
@@ -232,10 +234,6 @@ def held_out_table(paths, command, commit=None):
         within = sum(abs(d) <= 0.03 for d in diffs)
         out += ["", f"Within 3 points (mean over the seeds): {within} of {len(diffs)} categories."]
     return out
-
-
-def pct(v):
-    return "-" if v is None else f"{100 * v:.1f}"
 
 
 def seeds_table(paths, command):
@@ -304,8 +302,6 @@ def levels_table(path, command, merged_path):
            f"- command: `{command}`", "",
            "| category | k fine | accuracy % fine | k coarse | accuracy % coarse (merged from fine) | accuracy % direct run at k coarse |",
            "|---|---:|---:|---:|---:|---:|"]
-    def pct(v):
-        return "-" if v is None else f"{100 * v:.1f}"
     for r in rows:
         co = r.get("coarse")
         if not co:
