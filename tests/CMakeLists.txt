@@ -28,13 +28,7 @@ foreach(stage ${_stages})
                                  COSEG_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                  COSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
       target_link_libraries(${_exe} PRIVATE coseg_${stage} GTest::gtest GTest::gtest_main)
-      set(_props FIXTURES_REQUIRED psb TIMEOUT 1800)
-      if(_name STREQUAL "test_report_browser")
-        # Headless Chromium's software WebGL falls behind the page on a
-        # loaded machine and screenshots a blank canvas: run it alone.
-        list(APPEND _props RUN_SERIAL TRUE)
-      endif()
-      gtest_discover_tests(${_exe} DISCOVERY_TIMEOUT 60 PROPERTIES ${_props})
+      gtest_discover_tests(${_exe} DISCOVERY_TIMEOUT 60 PROPERTIES FIXTURES_REQUIRED psb TIMEOUT 1800)
     endforeach()
   endif()
 endforeach()

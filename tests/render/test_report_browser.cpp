@@ -45,8 +45,8 @@ std::string findChromium() {
 
 std::string threeJs() { return std::string(COSEG_BINARY_DIR) + "/report/node_modules/three/build/three.module.min.js"; }
 
-// Runs headless Chromium on `url` with `mode` ("--dump-dom" or
-// "--screenshot=<png>"); stdout to `out`, the browser log (console messages
+// Runs headless Chromium on `url` with `mode` (flags ending in
+// "--dump-dom"); stdout to `out`, the browser log (console messages
 // included) to `log`. Software WebGL through SwiftShader.
 int runChromium(const std::string& chromium, const fs::path& work, const std::string& url, const std::string& mode,
                 const fs::path& out, const fs::path& log, int virtualTimeMs = 15000) {
@@ -75,6 +75,52 @@ std::vector<std::string> consoleProblems(const std::string& log) {
       bad.push_back(line);
   }
   return bad;
+}
+
+// A page that frames `target` (800 x 600), waits until its viewer is ready
+// and writes "<pre id=canvas>data:image/png;base64,...</pre>" with the
+// canvas's pixels. Needs --allow-file-access-from-files to reach the frame.
+void writeHarness(const fs::path& file, const std::string& target) {
+  std::ofstream(file) << R"(<!doctype html><html><body style="margin:0">
+<iframe id="f" src=")" << target << R"(" style="width:800px;height:600px;border:0"></iframe>
+<pre id="canvas"></pre>
+<script>
+function poll() {
+  const doc = document.getElementById("f").contentDocument;
+  if (!doc || !doc.body || doc.body.dataset.viewer !== "ready") { setTimeout(poll, 50); return; }
+  const c = doc.querySelector("canvas");
+  requestAnimationFrame(() => { document.getElementById("canvas").textContent = c.toDataURL("image/png"); });
+}
+poll();
+</script></body></html>
+)";
+}
+
+// The PNG bytes of the harness's data URL in `dom`; empty when it has none.
+std::string canvasPng(const std::string& dom) {
+  const std::string tag = "data:image/png;base64,";
+  const auto at = dom.find(tag);
+  if (at == std::string::npos) return "";
+  std::string out;
+  unsigned bits = 0;
+  int nbits = 0;
+  for (std::size_t i = at + tag.size(); i < dom.size(); ++i) {
+    const char c = dom[i];
+    int v = -1;
+    if (c >= 'A' && c <= 'Z') v = c - 'A';
+    else if (c >= 'a' && c <= 'z') v = c - 'a' + 26;
+    else if (c >= '0' && c <= '9') v = c - '0' + 52;
+    else if (c == '+') v = 62;
+    else if (c == '/') v = 63;
+    else break;  // '=' padding or the end of the element
+    bits = (bits << 6) | static_cast<unsigned>(v);
+    nbits += 6;
+    if (nbits >= 8) {
+      nbits -= 8;
+      out.push_back(static_cast<char>((bits >> nbits) & 0xff));
+    }
+  }
+  return out;
 }
 
 ReportData twoCubeReport(const Mesh& cubes, const fs::path& dir) {
@@ -119,35 +165,31 @@ TEST(ReportBrowser, ViewerRendersTheLabelColoursWithoutConsoleErrors) {
   EXPECT_NE(dom.find("<canvas"), std::string::npos);
   for (const auto& line : consoleProblems(slurp(dir / "dom.log"))) ADD_FAILURE() << "console: " << line;
 
-  // The full-window viewer (#viewer): the canvas fills the window below a
-  // thin tool bar, so the screenshot's lower part is the canvas.
-  const fs::path shot = dir / "viewer.png";
-  // SwiftShader draws in Chromium's GPU process, which can fall behind the
-  // page's virtual clock on a loaded machine and leave a blank frame in the
-  // screenshot; a blank shot is taken again, with more virtual time each
-  // time (15 to 75 s, up to 5 times), before the test calls the canvas blank.
+  // The full-window viewer (#viewer), read back from its WebGL drawing
+  // buffer: a harness page holds the report in a frame, waits for the viewer
+  // to be ready and writes the canvas as a PNG data URL into its own DOM.
+  // A screenshot would depend on when the compositor last took a frame.
+  writeHarness(dir / "harness.html", "report.html#viewer");
+  ASSERT_EQ(runChromium(chromium, dir, "file://" + fs::absolute(dir / "harness.html").string(),
+                        "--allow-file-access-from-files --dump-dom", dir / "canvas.html", dir / "canvas.log"),
+            0)
+      << slurp(dir / "canvas.log");
+  for (const auto& line : consoleProblems(slurp(dir / "canvas.log"))) ADD_FAILURE() << "console: " << line;
+  const std::string png = canvasPng(slurp(dir / "canvas.html"));
+  ASSERT_FALSE(png.empty()) << "the harness got no canvas; log:\n" << slurp(dir / "canvas.log");
   int w = 0, h = 0, ch = 0;
-  const int y0 = 60;  // below the tool bar
-  double variance = 0;
-  std::array<long, 2> n{0, 0};
-  for (int attempt = 0; attempt < 5 && variance <= 500.0; ++attempt) {
-    ASSERT_EQ(runChromium(chromium, dir, url + "#viewer", "--screenshot=" + shot.string(), dir / "shot.out",
-                          dir / "shot.log", 15000 * (attempt + 1)),
-              0)
-        << slurp(dir / "shot.log");
-    for (const auto& line : consoleProblems(slurp(dir / "shot.log"))) ADD_FAILURE() << "console: " << line;
-    unsigned char* px = stbi_load(shot.string().c_str(), &w, &h, &ch, 3);
-    ASSERT_NE(px, nullptr) << "no screenshot";
-    ASSERT_GT(h, 100);
-    variance = pixelVariance(px, w, y0, h);
-    const auto counts = hueCounts(px, w, y0, h);
-    n = {static_cast<long>(counts[0]), static_cast<long>(counts[1])};
-    stbi_image_free(px);
-  }
+  unsigned char* px = stbi_load_from_memory(reinterpret_cast<const unsigned char*>(png.data()),
+                                            static_cast<int>(png.size()), &w, &h, &ch, 3);
+  ASSERT_NE(px, nullptr) << "the canvas data URL is not a PNG";
+  ASSERT_GT(w, 100);
+  ASSERT_GT(h, 100);
+  const double variance = pixelVariance(px, w, 0, h);
+  const auto counts = hueCounts(px, w, 0, h);
+  stbi_image_free(px);
   EXPECT_GT(variance, 500.0) << "the viewer's canvas is blank";
-  const long area = long(w) * (h - y0);
-  EXPECT_GT(n[0], area / 100) << "too few pixels of label 0's colour in the viewer";
-  EXPECT_GT(n[1], area / 100) << "too few pixels of label 1's colour in the viewer";
+  const long area = long(w) * h;
+  EXPECT_GT(static_cast<long>(counts[0]), area / 100) << "too few pixels of label 0's colour in the viewer";
+  EXPECT_GT(static_cast<long>(counts[1]), area / 100) << "too few pixels of label 1's colour in the viewer";
 }
 
 TEST(ReportBrowser, StaticReportOpensCleanlyWithoutThreeJs) {
