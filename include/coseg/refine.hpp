@@ -100,7 +100,10 @@ struct RefineOptions {
   /// whose posteriors overlap most (area-weighted P_a . P_b / |P_a| |P_b|)
   /// and splitting, by a two-Gaussian fit, the cluster whose log-likelihood
   /// that fit raises most (a cluster that lost all its faces is refilled by
-  /// such a split first). The split is fitted within shapes: each shape's
+  /// such a split first; a part split into two groups of shapes, two
+  /// clusters no shape holds together, is merged by one more move on top of
+  /// the candidates, which passes if the presence rises; docs/refine.md).
+  /// The split is fitted within shapes: each shape's
   /// own mean of the split cluster is subtracted from its faces' features
   /// first, so that the split follows what varies inside the shapes, not
   /// what tells them apart. Each move is refined for `splitMergeIterations`

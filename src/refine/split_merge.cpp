@@ -21,6 +21,8 @@ namespace {
 struct SplitMergeMove {
   int into = -1, from = -1, split = -1;
   std::vector<Eigen::VectorXi> component;  // per shape, per face: 0 or 1 (faces of `split` only)
+  /// Merges a role split into two groups of shapes (roleSplits).
+  bool joinsRole = false;
 };
 
 /// Per active cluster j of a pass: its two-Gaussian split, fitted within
@@ -121,10 +123,55 @@ int presentClusters(const RefineState& state, const Labels& labels) {
   return n;
 }
 
+/// Per shape, per cluster: whether the cluster holds at least 2% of the
+/// shape's area (one scan). The presence guard and the role splits use it.
+std::vector<std::vector<bool>> presence(const RefineState& state, const Labels& labels) {
+  std::vector<std::vector<bool>> out(state.shapeCount, std::vector<bool>(state.clusters, false));
+  std::vector<double> a(state.clusters);
+  for (size_t s = 0; s < state.shapeCount; ++s) {
+    std::fill(a.begin(), a.end(), 0.0);
+    double total = 0;
+    for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+      const double at = std::max(0.0, state.area[s][t]);
+      total += at;
+      if (labels[s][t] >= 0) a[labels[s][t]] += at;
+    }
+    for (int c = 0; c < state.clusters; ++c) out[s][c] = a[c] >= 0.02 * total && a[c] > 0;
+  }
+  return out;
+}
+
+/// Pairs of active clusters (indices into pass.last.active) that play one
+/// role in two groups of shapes: no shape holds both, and together they
+/// are in more shapes than either alone. Most shapes covered first.
+std::vector<std::pair<int, int>> roleSplits(const RefineState& state, const Pass& pass) {
+  const std::vector<std::vector<bool>> in = presence(state, pass.labels);
+  const int k = static_cast<int>(pass.last.active.size());
+  std::vector<std::pair<int, std::pair<int, int>>> found;
+  for (int a = 0; a < k; ++a)
+    for (int b = a + 1; b < k; ++b) {
+      const int ca = pass.last.active[a], cb = pass.last.active[b];
+      int na = 0, nb = 0, both = 0;
+      for (size_t s = 0; s < state.shapeCount; ++s) {
+        na += in[s][ca];
+        nb += in[s][cb];
+        both += in[s][ca] && in[s][cb];
+      }
+      if (both == 0 && na > 0 && nb > 0) found.push_back({-(na + nb), {a, b}});
+    }
+  std::stable_sort(found.begin(), found.end(),
+                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::vector<std::pair<int, int>> out;
+  for (const auto& f : found) out.push_back(f.second);
+  return out;
+}
+
 /// Split-and-merge candidates from a pass's last models, best first, at most
 /// splitMergeCandidates: a lost cluster (refillShare) is refilled first, by
 /// the splits of most gain; then pairs by the overlap of their posteriors,
-/// each with the other cluster whose split gains the most.
+/// each with the other cluster whose split gains the most. Unless refills
+/// fill the list, one more: the first role split (roleSplits) merged, with
+/// the split of most gain among the other clusters.
 std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass, int round) {
   const int k = static_cast<int>(pass.last.active.size());
   const int candidates = state.options.splitMergeCandidates;
@@ -168,28 +215,42 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
       moves.push_back(std::move(move));
     }
   }
+  // Merge the pair (a, b), the bigger keeping its id, and split the other
+  // cluster whose split gains the most; false where no cluster can split.
+  auto pairMove = [&](int a, int b, SplitMergeMove& move) {
+    int split = -1;
+    for (int j = 0; j < k; ++j)
+      if (j != a && j != b && std::isfinite(fits.gain[j]) && (split < 0 || fits.gain[j] > fits.gain[split])) split = j;
+    if (split < 0) return false;
+    const bool firstBigger = G(a, a) >= G(b, b);
+    move.into = pass.last.active[firstBigger ? a : b];
+    move.from = pass.last.active[firstBigger ? b : a];
+    splitOf(move, split);
+    return true;
+  };
+  // A role split into two groups of shapes, tried on top of the candidates.
+  std::vector<SplitMergeMove> roleMoves;
+  for (const auto& [a, b] : roleSplits(state, pass)) {
+    SplitMergeMove move;
+    move.joinsRole = true;
+    if (!pairMove(a, b, move)) continue;
+    roleMoves.push_back(std::move(move));
+    break;
+  }
   std::vector<std::pair<double, std::pair<int, int>>> pairs;
   for (int a = 0; a < k; ++a)
     for (int b = a + 1; b < k; ++b)
       if (G(a, a) > 0 && G(b, b) > 0) pairs.push_back({-G(a, b) / std::sqrt(G(a, a) * G(b, b)), {a, b}});
   std::sort(pairs.begin(), pairs.end());
   for (const auto& [overlap, ab] : pairs) {
-    int split = -1;
-    for (int j = 0; j < k; ++j)
-      if (j != ab.first && j != ab.second && std::isfinite(fits.gain[j]) && (split < 0 || fits.gain[j] > fits.gain[split]))
-        split = j;
-    if (split < 0) continue;
     SplitMergeMove move;
-    // The bigger of the pair keeps its id.
-    const bool firstBigger = G(ab.first, ab.first) >= G(ab.second, ab.second);
-    move.into = pass.last.active[firstBigger ? ab.first : ab.second];
-    move.from = pass.last.active[firstBigger ? ab.second : ab.first];
-    splitOf(move, split);
+    if (!pairMove(ab.first, ab.second, move)) continue;
     moves.push_back(std::move(move));
     if (static_cast<int>(moves.size()) >= candidates) break;
   }
   // The refills may have filled the list before the first pair was added.
   if (static_cast<int>(moves.size()) > candidates) moves.resize(candidates);
+  for (auto& m : roleMoves) moves.push_back(std::move(m));
   return moves;
 }
 
@@ -203,20 +264,11 @@ Labels applyMove(const RefineState& state, const Labels& labels, const SplitMerg
   return out;
 }
 
-/// Per cluster, the shapes where it holds at least 2% of the area (one scan).
+/// Per cluster, the shapes where it holds at least 2% of the area.
 std::vector<int> shapesWith(const RefineState& state, const Labels& labels) {
   std::vector<int> count(state.clusters, 0);
-  std::vector<double> a(state.clusters);
-  for (size_t s = 0; s < state.shapeCount; ++s) {
-    std::fill(a.begin(), a.end(), 0.0);
-    double total = 0;
-    for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
-      const double at = std::max(0.0, state.area[s][t]);
-      total += at;
-      if (labels[s][t] >= 0) a[labels[s][t]] += at;
-    }
-    for (int c = 0; c < state.clusters; ++c) count[c] += a[c] >= 0.02 * total && a[c] > 0;
-  }
+  for (const std::vector<bool>& in : presence(state, labels))
+    for (int c = 0; c < state.clusters; ++c) count[c] += in[c];
   return count;
 }
 
@@ -247,12 +299,13 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
     const int presenceNow = cappedPresence(state, current.labels, cap);
     // A move passes below this energy, with no fewer active clusters and no
     // lower presence; of those, the highest crease score wins, if it beats
-    // the current labeling's. A refill that brings back a lost cluster
-    // (refillShare) passes on the presence alone and wins over the others.
+    // the current labeling's. A repair passes without the energy test and
+    // wins over the others: a refill that brings back a lost cluster
+    // (refillShare), or the merge of a role split that raises the presence.
     const double required = energyNow - std::max(1e-6, o.splitMergeMinGain) * std::abs(energyNow);
     double bestCrease = creaseScore(state.graphs, current.labels);
     std::optional<Pass> winner;
-    bool winnerRefills = false;
+    bool winnerRepairs = false;
     const int presentNow = presentClusters(state, current.labels);
     // Every trial pass of every round gets its own seeds.
     const std::uint64_t roundSalt = static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(candidates);
@@ -261,17 +314,22 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
                            1 + roundSalt + static_cast<std::uint64_t>(m), false);
       if (trial.records.empty()) continue;
       const IterationRecord& last = trial.records.back();
-      if (last.activeClusters < activeNow || cappedPresence(state, trial.labels, cap) < presenceNow) continue;
+      const int presenceTrial = cappedPresence(state, trial.labels, cap);
+      if (last.activeClusters < activeNow || presenceTrial < presenceNow) continue;
       const double trialCrease = creaseScore(state.graphs, trial.labels);
-      if (o.refillShare > 0 && moves[m].into < 0 && presentClusters(state, trial.labels) > presentNow) {
-        if (!winnerRefills || trialCrease > bestCrease) {
+      // Repairs: a refill that brings back a lost cluster, and a merge of a
+      // role split that raises the presence.
+      const bool repairs = (o.refillShare > 0 && moves[m].into < 0 && presentClusters(state, trial.labels) > presentNow) ||
+                           (moves[m].joinsRole && presenceTrial > presenceNow);
+      if (repairs) {
+        if (!winnerRepairs || trialCrease > bestCrease) {
           bestCrease = trialCrease;
           winner = std::move(trial);
-          winnerRefills = true;
+          winnerRepairs = true;
         }
         continue;
       }
-      if (winnerRefills) continue;
+      if (winnerRepairs) continue;
       if (last.energy < required && trialCrease > bestCrease) {
         bestCrease = trialCrease;
         winner = std::move(trial);

@@ -364,6 +364,63 @@ TEST(Refine, ALostClusterIsRefilledEvenAgainstTheEnergy) {
   EXPECT_THROW(coseg::refine(set.shapes(), set.initial, common(3), bad), coseg::InvalidInput);
 }
 
+// Six grids with mergedAndSplitSet's three parts. Part 0 of shapes 4 and 5
+// is off the others' in feature 0, far enough that the plain iteration
+// keeps the start's two clusters for it. Start: part 0 as cluster 0 in
+// shapes 0-3 and as cluster 1 in shapes 4-5 (one role split into two
+// groups of shapes), parts 1 and 2 merged into cluster 2.
+PlantedSet roleSplitSet(unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  PlantedSet set;
+  for (int shape = 0; shape < 6; ++shape) {
+    const int side = 34 + 2 * shape;
+    set.graphs.push_back(gridDualGraph(side));
+    DualGraph& g = set.graphs.back();
+    const int n = g.nodeCount();
+    const bool groupB = shape >= 4;
+    Eigen::VectorXi truth(n), initial(n);
+    Eigen::MatrixXd f(n, 3);
+    for (int t = 0; t < n; ++t) {
+      const double x = g.centroid(t, 0), y = g.centroid(t, 1);
+      int part = x < 0.45 * side ? 0 : 1;
+      if (std::hypot(x - 0.72 * side, y - 0.5 * side) < 0.2 * side) part = 2;
+      truth[t] = part;
+      initial[t] = part == 0 ? (groupB ? 1 : 0) : 2;
+      f(t, 0) = (part == 0 && groupB ? 4.0 : 0.0) + normal(rng);
+      f(t, 1) = (part == 0 ? 0.0 : 4.0) + normal(rng);
+      f(t, 2) = (part == 2 ? 4.0 : 0.0) + normal(rng);
+    }
+    for (auto& e : g.edges) e.bend = truth[e.a] != truth[e.b] ? M_PI / 2 : 0.05;
+    set.features.push_back(f);
+    set.truth.push_back(truth);
+    set.initial.push_back(initial);
+  }
+  return set;
+}
+
+TEST(Refine, ARoleSplitIntoGroupsOfShapesIsJoinedEvenAgainstTheEnergy) {
+  // No shape holds both cluster 0 and cluster 1 (roleSplitSet): the moves
+  // merge them, with the split of cluster 2 into its parts, though no move
+  // passes the energy test: the presence rises (capped at 3 of 6 shapes:
+  // 3 + 2 + 3 before, 3 + 3 + 3 after).
+  const PlantedSet set = roleSplitSet(7);
+  RefineOptions plain;
+  plain.contextWeight = 0;
+  plain.splitMergeCandidates = 0;
+  const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, common(3), plain);
+  EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
+  EXPECT_EQ((stuck.labels[0].array() == 1).count(), 0) << "the plain iteration keeps the role split";
+  RefineOptions moves = plain;
+  moves.splitMergeCandidates = 2;
+  moves.splitMergeMinGain = 0.9;  // no move passes the energy test
+  const coseg::RefineResult joined = coseg::refine(set.shapes(), set.initial, common(3), moves);
+  EXPECT_GE(bestOf3(joined.labels, set.truth), 0.95);
+  // Every cluster is then in every shape.
+  for (size_t s = 0; s < joined.labels.size(); ++s)
+    for (int c = 0; c < 3; ++c) EXPECT_GT((joined.labels[s].array() == c).count(), 0) << "shape " << s << ", cluster " << c;
+}
+
 TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   // As above, but every shape adds its own offset (0, 6, 12) to feature 3
   // on parts 1 and 2, so that the merged cluster's faces differ from shape
@@ -688,7 +745,9 @@ TEST(ClusterHierarchy, PartsOfOneKindMergeFirstAndLevelsNest) {
   // k = 2: the fifth joins the pair nearer to it; each k = 3 part lies in one k = 2 part.
   for (int c = 0; c < 5; ++c)
     for (int c2 = 0; c2 < 5; ++c2)
-      if (h.parent[1][c] == h.parent[1][c2]) EXPECT_EQ(h.parent[0][c], h.parent[0][c2]);
+      if (h.parent[1][c] == h.parent[1][c2]) {
+        EXPECT_EQ(h.parent[0][c], h.parent[0][c2]);
+      }
   EXPECT_EQ(h.parent[0][0], h.parent[0][2]);
   EXPECT_NE(h.parent[0][0], h.parent[0][1]);
   EXPECT_EQ(h.parent[2], (std::vector<int>{0, 1, 2, 3, 4}));
