@@ -229,12 +229,12 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
     return true;
   };
   // A role split into two groups of shapes, tried on top of the candidates.
-  std::vector<SplitMergeMove> roleMoves;
+  std::optional<SplitMergeMove> roleMove;
   for (const auto& [a, b] : roleSplits(state, pass)) {
     SplitMergeMove move;
     move.joinsRole = true;
     if (!pairMove(a, b, move)) continue;
-    roleMoves.push_back(std::move(move));
+    roleMove = std::move(move);
     break;
   }
   std::vector<std::pair<double, std::pair<int, int>>> pairs;
@@ -250,7 +250,7 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
   }
   // The refills may have filled the list before the first pair was added.
   if (static_cast<int>(moves.size()) > candidates) moves.resize(candidates);
-  for (auto& m : roleMoves) moves.push_back(std::move(m));
+  if (roleMove) moves.push_back(std::move(*roleMove));
   return moves;
 }
 

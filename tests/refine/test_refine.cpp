@@ -254,6 +254,14 @@ double bestOf3(const std::vector<Eigen::VectorXi>& labels, const std::vector<Eig
   return best;
 }
 
+// The three parts of a planted side x side grid: 0 left of x = 0.45 side,
+// 1 right of it, 2 a disc of radius 0.2 side in part 1.
+int plantedPart(const DualGraph& g, int t, int side) {
+  const double x = g.centroid(t, 0), y = g.centroid(t, 1);
+  if (std::hypot(x - 0.72 * side, y - 0.5 * side) < 0.2 * side) return 2;
+  return x < 0.45 * side ? 0 : 1;
+}
+
 // Three parts on creased grids (sides 40, 36, 38): part 0 (left; its lower
 // and upper halves differ a little in feature 0), part 1 (right) and part 2
 // (a disc in part 1, far from it in feature 2). Start: the two halves of
@@ -271,10 +279,8 @@ PlantedSet mergedAndSplitSet(unsigned seed, bool shapeOffsets) {
     Eigen::VectorXi truth(n), initial(n);
     Eigen::MatrixXd f(n, shapeOffsets ? 4 : 3);
     for (int t = 0; t < n; ++t) {
-      const double x = g.centroid(t, 0), y = g.centroid(t, 1);
-      const bool upper = y >= 0.5 * side;
-      int part = x < 0.45 * side ? 0 : 1;
-      if (std::hypot(x - 0.72 * side, y - 0.5 * side) < 0.2 * side) part = 2;
+      const bool upper = g.centroid(t, 1) >= 0.5 * side;
+      const int part = plantedPart(g, t, side);
       truth[t] = part;
       initial[t] = part == 0 ? (upper ? 1 : 0) : 2;
       f(t, 0) = (part == 0 && upper ? 1.5 : 0.0) + normal(rng);
@@ -382,9 +388,7 @@ PlantedSet roleSplitSet(unsigned seed) {
     Eigen::VectorXi truth(n), initial(n);
     Eigen::MatrixXd f(n, 3);
     for (int t = 0; t < n; ++t) {
-      const double x = g.centroid(t, 0), y = g.centroid(t, 1);
-      int part = x < 0.45 * side ? 0 : 1;
-      if (std::hypot(x - 0.72 * side, y - 0.5 * side) < 0.2 * side) part = 2;
+      const int part = plantedPart(g, t, side);
       truth[t] = part;
       initial[t] = part == 0 ? (groupB ? 1 : 0) : 2;
       f(t, 0) = (part == 0 && groupB ? 4.0 : 0.0) + normal(rng);
