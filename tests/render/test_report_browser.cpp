@@ -49,14 +49,13 @@ std::string threeJs() { return std::string(COSEG_BINARY_DIR) + "/report/node_mod
 // "--dump-dom"); stdout to `out`, the browser log (console messages
 // included) to `log`. Software WebGL through SwiftShader.
 int runChromium(const std::string& chromium, const fs::path& work, const std::string& url, const std::string& mode,
-                const fs::path& out, const fs::path& log, int virtualTimeMs = 15000) {
+                const fs::path& out, const fs::path& log) {
   static int run = 0;
   const fs::path profile = work / ("profile" + std::to_string(run++));
   const std::string cmd = "timeout 120 '" + chromium + "' --headless --no-sandbox --disable-gpu --disable-quic" +
                           " --no-first-run --disable-background-networking --disable-component-update" +
                           " --disable-sync --use-angle=swiftshader --enable-unsafe-swiftshader" +
-                          " --enable-logging=stderr --v=0 --window-size=800,600 --virtual-time-budget=" +
-                          std::to_string(virtualTimeMs) +
+                          " --enable-logging=stderr --v=0 --window-size=800,600 --virtual-time-budget=15000" +
                           " --user-data-dir='" + profile.string() + "' " + mode + " '" + url + "' >'" +
                           out.string() + "' 2>'" + log.string() + "'";
   return std::system(cmd.c_str());
