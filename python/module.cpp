@@ -135,7 +135,8 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
     if (!coarser.empty()) hierarchy = clusterHierarchy(model.set, coarser);
     nlohmann::json optionsJson = runOptionsJson(options);
     optionsJson["threads"] = a.threads;
-    OutputOptions written{a.render, a.report, a.obj};
+    OutputOptions written;
+    written.render = a.render, written.report = a.report, written.obj = a.obj;
     written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
     if (out) written.model = &model;
     if (!coarser.empty()) written.hierarchy = &hierarchy;
@@ -181,7 +182,8 @@ py::tuple applyPy(const py::object& modelPath, const py::sequence& meshes, const
     checkRunInputs(inputs, 1);
     const std::vector<AppliedShape> applied = applyModel(model, inputs.meshes, inputs.files, cache, {}, cancel);
     CoSegmentation result;
-    OutputOptions written{a.render, a.report, a.obj};
+    OutputOptions written;
+    written.render = a.render, written.report = a.report, written.obj = a.obj;
     for (const AppliedShape& s : applied) {
       result.labels.push_back(s.result.labels);
       written.confidence.push_back(s.result.confidence);

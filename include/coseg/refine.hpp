@@ -157,7 +157,9 @@ struct RefineOptions {
   /// cluster then learns which parts it borders (an upper arm the torso, a
   /// lower arm the hand), which the descriptors alone cannot tell apart. It
   /// comes last because it holds errors of its start as firmly as the right
-  /// labels. 0 = off.
+  /// labels. After it, a cluster still lost (refillShare) is refilled by a
+  /// split of another cluster's connected pieces by their mean context:
+  /// alike parts that border differently (docs/refine.md). 0 = off.
   double contextWeight = 0.5;
   double contextScale = 0.1;
   /// Variance floor of a context column, in proximity units (squared, times

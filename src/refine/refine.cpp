@@ -374,6 +374,8 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   if (state.context.enabled && !current.records.empty()) {
     current = refine_parts::runPass(state, current.labels, common.iterations, random::salt::kContextPass, true);
     result.iterations.insert(result.iterations.end(), current.records.begin(), current.records.end());
+    // A cluster still lost is refilled with the context (split_merge.cpp).
+    refine_parts::runSplitMerge(state, current, result.iterations, true);
   }
   result.labels = std::move(current.labels);
   return result;

@@ -154,7 +154,11 @@ Eigen::VectorXd modelLogDensity(const RefineState& state, const GaussianMixture&
 
 /// The split-and-merge rounds (RefineOptions::splitMergeCandidates) from
 /// `current`, which becomes each round's winning trial; the winners'
-/// iterations are appended to `records`.
-void runSplitMerge(const RefineState& state, Pass& current, std::vector<IterationRecord>& records);
+/// iterations are appended to `records`. With `withContext` (after the
+/// label-context pass) the moves are refills only: a lost cluster is
+/// refilled by a split of another cluster's connected pieces by what they
+/// border (their mean label context), and the trials see the context too.
+void runSplitMerge(const RefineState& state, Pass& current, std::vector<IterationRecord>& records,
+                   bool withContext = false);
 
 }  // namespace coseg::refine_parts

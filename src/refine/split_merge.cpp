@@ -36,20 +36,6 @@ struct SplitFits {
   std::vector<Eigen::MatrixXd> offset;
 };
 
-Eigen::MatrixXd clusterShapeMeans(const RefineState& state, const Labels& labels, int c) {
-  Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(state.shapeCount), state.d);
-  for (size_t s = 0; s < state.shapeCount; ++s) {
-    double w = 0;
-    for (Eigen::Index t = 0; t < labels[s].size(); ++t)
-      if (labels[s][t] == c && state.area[s][t] > 0) {
-        mean.row(static_cast<Eigen::Index>(s)) += state.area[s][t] * state.features[s].row(t);
-        w += state.area[s][t];
-      }
-    if (w > 0) mean.row(static_cast<Eigen::Index>(s)) /= w;
-  }
-  return mean;
-}
-
 /// k x k: the area-weighted overlaps P_a . P_b of the pass's posteriors,
 /// summed over shapes in order (Ueda et al. 2000).
 Eigen::MatrixXd posteriorGram(const RefineState& state, const Pass& pass) {
@@ -72,26 +58,87 @@ Eigen::MatrixXd posteriorGram(const RefineState& state, const Pass& pass) {
   return G;
 }
 
-/// Each active cluster's split, fitted on its faces' features after each
-/// shape's own mean of the cluster is removed: the split follows what varies
-/// inside the shapes, not what tells them apart.
-SplitFits fitSplits(const RefineState& state, const Pass& pass, int round) {
+/// Shape s's input to the split of cluster c: without a context, the
+/// features; with the label context q, per face of c the area-weighted mean
+/// context (the weighted proximities to every other cluster) of its
+/// connected piece of c, so that the split divides c's pieces by what they
+/// border, not its faces (rows of other clusters are 0). `pieces`, when
+/// given, receives the number of c's pieces holding >= 2% of the shape's
+/// area.
+Eigen::MatrixXd splitInput(const RefineState& state, const Labels& labels, size_t s, int c, const Context& q,
+                           int* pieces = nullptr) {
+  if (q.empty()) return state.features[s];
+  const DualGraph& g = *state.graphs[s];
+  const Eigen::VectorXi& l = labels[s];
+  const Eigen::Index n = l.size();
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(n, state.context.columns);
+  std::vector<char> seen(static_cast<size_t>(n), 0);
+  std::vector<int> piece;
+  const double total = std::max(state.area[s].sum(), 1e-300);
+  if (pieces) *pieces = 0;
+  for (Eigen::Index t0 = 0; t0 < n; ++t0) {
+    if (l[t0] != c || seen[t0]) continue;
+    piece.assign(1, static_cast<int>(t0));
+    seen[t0] = 1;
+    for (size_t i = 0; i < piece.size(); ++i)
+      for (int e = g.offset[piece[i]]; e < g.offset[piece[i] + 1]; ++e)
+        if (const int u = g.neighbor[e]; l[u] == c && !seen[u]) seen[u] = 1, piece.push_back(u);
+    Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(state.context.columns);
+    double w = 0;
+    for (int t : piece) {
+      Eigen::Index col = 0;
+      for (int c2 = 0; c2 < state.clusters; ++c2)
+        if (c2 != c) mean[col++] += state.area[s][t] * q[s](t, c2);
+      w += state.area[s][t];
+    }
+    if (w > 0) mean *= state.options.contextWeight / w;
+    for (int t : piece) X.row(t) = mean;
+    if (pieces && w >= 0.02 * total) ++*pieces;
+  }
+  return X;
+}
+
+/// Each active cluster's split, fitted on its faces' splitInput after each
+/// shape's own mean of the cluster is removed: the split follows what
+/// varies inside the shapes, not what tells them apart. With a context q,
+/// only a cluster in two or more pieces in at least half of the shapes is
+/// split.
+SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const Context& q) {
   const int k = static_cast<int>(pass.last.active.size());
   SplitFits fits{std::vector<double>(k, -std::numeric_limits<double>::infinity()),
                  std::vector<std::optional<GaussianMixture>>(k), std::vector<Eigen::MatrixXd>(k)};
   tbb::parallel_for(0, k, [&](int j) {
     const int c = pass.last.active[j];
+    std::vector<Eigen::MatrixXd> input(state.shapeCount);
+    std::vector<Eigen::Index> perShape(state.shapeCount, 0);
     Eigen::Index count = 0;
-    for (size_t s = 0; s < state.shapeCount; ++s)
+    size_t inPieces = 0;
+    for (size_t s = 0; s < state.shapeCount; ++s) {
+      int pieces = 0;
+      input[s] = splitInput(state, pass.labels, s, c, q, &pieces);
+      inPieces += pieces >= 2;
       for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
-        if (pass.labels[s][t] == c && state.area[s][t] > 0) ++count;
-    if (count < 4) return;
-    ClusterRows rows = gatherCluster(state, pass.labels, c, count);
-    fits.offset[j] = clusterShapeMeans(state, pass.labels, c);
+        if (pass.labels[s][t] == c && state.area[s][t] > 0) ++perShape[s];
+      count += perShape[s];
+    }
+    if (count < 4 || (!q.empty() && 2 * inPieces < state.shapeCount)) return;
+    ClusterRows rows{Eigen::MatrixXd(count, input[0].cols()), Eigen::VectorXd(count)};
+    // Each shape's block of rows loses its weighted mean.
+    fits.offset[j] = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(state.shapeCount), rows.X.cols());
     Eigen::Index row = 0;
-    for (size_t s = 0; s < state.shapeCount; ++s)
+    for (size_t s = 0; s < state.shapeCount; ++s) {
+      const Eigen::Index first = row;
+      double w = 0;
       for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
-        if (pass.labels[s][t] == c && state.area[s][t] > 0) rows.X.row(row++) -= fits.offset[j].row(s);
+        if (pass.labels[s][t] == c && state.area[s][t] > 0) {
+          rows.X.row(row) = input[s].row(t);
+          rows.w[row] = state.area[s][t];
+          fits.offset[j].row(s) += rows.w[row] * rows.X.row(row), w += rows.w[row];
+          ++row;
+        }
+      if (w > 0) fits.offset[j].row(s) /= w;
+      rows.X.middleRows(first, row - first).rowwise() -= fits.offset[j].row(s);
+    }
     GmmOptions g = state.options.gmm;
     g.tightnessColumns = state.options.tightnessPrior;
     g.seed = random::deriveSeed(random::deriveSeed(state.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
@@ -171,28 +218,13 @@ std::vector<std::pair<int, int>> roleSplits(const RefineState& state, const Pass
 /// the splits of most gain; then pairs by the overlap of their posteriors,
 /// each with the other cluster whose split gains the most. Unless refills
 /// fill the list, one more: the first role split (roleSplits) merged, with
-/// the split of most gain among the other clusters.
-std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass, int round) {
+/// the split of most gain among the other clusters. With the context
+/// (runSplitMerge's withContext), the refills alone, by the context splits.
+std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass, int round, bool withContext) {
   const int k = static_cast<int>(pass.last.active.size());
   const int candidates = state.options.splitMergeCandidates;
   std::vector<SplitMergeMove> moves;
   if (k < 1) return moves;
-  const Eigen::MatrixXd G = posteriorGram(state, pass);
-  const SplitFits fits = fitSplits(state, pass, round);
-  // Per split cluster, once: which of its two Gaussians each face is nearer
-  // (several moves often split the same cluster).
-  std::vector<std::vector<Eigen::VectorXi>> componentOf(k);
-  auto splitOf = [&](SplitMergeMove& move, int split) {
-    move.split = pass.last.active[split];
-    if (componentOf[split].empty()) {
-      componentOf[split].resize(state.shapeCount);
-      tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
-        const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(state.features[s].rowwise() - fits.offset[split].row(s));
-        componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
-      });
-    }
-    move.component = componentOf[split];
-  };
   // A cluster that lost all its faces, or all but a few (refillShare):
   // first, splits into its id.
   int freeId = -1;
@@ -201,6 +233,26 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
     if (std::find(pass.last.active.begin(), pass.last.active.end(), c) == pass.last.active.end() ||
         share[c] < state.options.refillShare)
       freeId = c;
+  // With the context there are refills only.
+  if (withContext && freeId < 0) return moves;
+  const Eigen::MatrixXd G = withContext ? Eigen::MatrixXd() : posteriorGram(state, pass);
+  const Context q = withContext ? labelContext(state, pass.labels) : Context{};
+  const SplitFits fits = fitSplits(state, pass, round, q);
+  // Per split cluster, once: which of its two Gaussians each face is nearer
+  // (several moves often split the same cluster).
+  std::vector<std::vector<Eigen::VectorXi>> componentOf(k);
+  auto splitOf = [&](SplitMergeMove& move, int split) {
+    move.split = pass.last.active[split];
+    if (componentOf[split].empty()) {
+      componentOf[split].resize(state.shapeCount);
+      tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
+        const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(
+            splitInput(state, pass.labels, s, move.split, q).rowwise() - fits.offset[split].row(s));
+        componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
+      });
+    }
+    move.component = componentOf[split];
+  };
   if (freeId >= 0) {
     std::vector<int> order;
     for (int j = 0; j < k; ++j)
@@ -215,6 +267,7 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
       moves.push_back(std::move(move));
     }
   }
+  if (withContext) return moves;
   // Merge the pair (a, b), the bigger keeping its id, and split the other
   // cluster whose split gains the most; false where no cluster can split.
   auto pairMove = [&](int a, int b, SplitMergeMove& move) {
@@ -284,7 +337,7 @@ int cappedPresence(const RefineState& state, const Labels& labels, int cap) {
 
 }  // namespace
 
-void runSplitMerge(const RefineState& state, Pass& current, std::vector<IterationRecord>& records) {
+void runSplitMerge(const RefineState& state, Pass& current, std::vector<IterationRecord>& records, bool withContext) {
   const RefineOptions& o = state.options;
   const int candidates = o.splitMergeCandidates;
   // The presence is capped at splitMergeMinShare of the shapes (all of them for 0).
@@ -293,7 +346,7 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
                       : static_cast<int>(state.shapeCount);
   for (int round = 0; round < o.splitMergeRounds && candidates > 0; ++round) {
     if (current.records.empty()) break;
-    const std::vector<SplitMergeMove> moves = rankMoves(state, current, round);
+    const std::vector<SplitMergeMove> moves = rankMoves(state, current, round, withContext);
     const double energyNow = current.records.back().energy;
     const int activeNow = current.records.back().activeClusters;
     const int presenceNow = cappedPresence(state, current.labels, cap);
@@ -308,10 +361,11 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
     bool winnerRepairs = false;
     const int presentNow = presentClusters(state, current.labels);
     // Every trial pass of every round gets its own seeds.
-    const std::uint64_t roundSalt = static_cast<std::uint64_t>(round) * 2 * static_cast<std::uint64_t>(candidates);
+    const std::uint64_t roundSalt =
+        static_cast<std::uint64_t>(round + (withContext ? o.splitMergeRounds : 0)) * 2 * static_cast<std::uint64_t>(candidates);
     for (int m = 0; m < static_cast<int>(moves.size()); ++m) {
       Pass trial = runPass(state, applyMove(state, current.labels, moves[m]), o.splitMergeIterations,
-                           1 + roundSalt + static_cast<std::uint64_t>(m), false);
+                           1 + roundSalt + static_cast<std::uint64_t>(m), withContext);
       if (trial.records.empty()) continue;
       const IterationRecord& last = trial.records.back();
       const int presenceTrial = cappedPresence(state, trial.labels, cap);

@@ -81,7 +81,9 @@ TEST_P(SyntheticFamily, AutomaticKOnThePlantedFamily) {
   const CoSegmentation r = coSegment(meshes, o);
   const int parts = static_cast<int>(family.front().partNames.size());
   std::cout << syntheticKindName(GetParam()) << ": " << parts << " parts, k chosen " << r.clusters << "\n";
-  if (GetParam() != SyntheticKind::Goblet) EXPECT_LE(std::abs(r.clusters - parts), 1);
+  if (GetParam() != SyntheticKind::Goblet) {
+    EXPECT_LE(std::abs(r.clusters - parts), 1);
+  }
   EXPECT_EQ(r.clusterCount.clusters, r.clusters);
   ASSERT_EQ(r.clusterCount.candidates.size(), 11u);
   EXPECT_GE(r.clusters, 2);

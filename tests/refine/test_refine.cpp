@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -241,16 +240,18 @@ TEST(Refine, EmptyClusterIsDroppedAndUnlabeledFacesGetALabel) {
   EXPECT_GE(accuracy(r.labels, set.truth), 0.95);
 }
 
-// Accuracy under the best one-to-one map of 3 labels to the 3 regions.
-double bestOf3(const std::vector<Eigen::VectorXi>& labels, const std::vector<Eigen::VectorXi>& truth) {
-  std::array<int, 3> perm = {0, 1, 2};
+/// The accuracy under the best one-to-one mapping of the labels onto the
+/// truth's (every permutation of k labels; k small).
+double bestPermutation(const std::vector<Eigen::VectorXi>& labels, const std::vector<Eigen::VectorXi>& truth, int k) {
+  std::vector<int> map(k);
+  for (int c = 0; c < k; ++c) map[c] = c;
   double best = 0;
   do {
     std::vector<Eigen::VectorXi> mapped = labels;
     for (auto& l : mapped)
-      for (Eigen::Index t = 0; t < l.size(); ++t) l[t] = perm[l[t]];
+      for (Eigen::Index t = 0; t < l.size(); ++t) l[t] = map[l[t]];
     best = std::max(best, accuracy(mapped, truth));
-  } while (std::next_permutation(perm.begin(), perm.end()));
+  } while (std::next_permutation(map.begin(), map.end()));
   return best;
 }
 
@@ -309,13 +310,13 @@ TEST(Refine, SplitAndMergeUndoesAMergedAndASplitCluster) {
   plain.splitMergeCandidates = 0;  // the paper's iteration alone
   plain.contextWeight = 0;         // no last pass, whose energies differ
   const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, common(3), plain);
-  EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
+  EXPECT_LT(bestPermutation(stuck.labels, set.truth, 3), 0.85);
   for (const auto& it : stuck.iterations) EXPECT_EQ(it.activeClusters, 3);
   RefineOptions moves = plain;
   moves.splitMergeCandidates = 3;
-  const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
+  const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestPermutation(l, set.truth, 3); };
   const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), moves, scorer);
-  EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
+  EXPECT_GE(bestPermutation(fixed.labels, set.truth, 3), 0.95);
   ASSERT_GT(fixed.iterations.size(), stuck.iterations.size());
   EXPECT_LT(fixed.iterations.back().energy, stuck.iterations.back().energy);
   for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
@@ -364,7 +365,7 @@ TEST(Refine, ALostClusterIsRefilledEvenAgainstTheEnergy) {
   const coseg::RefineResult found = coseg::refine(set.shapes(), set.initial, common(3), refill);
   const std::vector<double> foundShares = shares(set, found.labels, 3);
   EXPECT_GT(*std::min_element(foundShares.begin(), foundShares.end()), 0.05);
-  EXPECT_GE(bestOf3(found.labels, set.truth), 0.95);
+  EXPECT_GE(bestPermutation(found.labels, set.truth, 3), 0.95);
   RefineOptions bad = refill;
   bad.refillShare = 1;
   EXPECT_THROW(coseg::refine(set.shapes(), set.initial, common(3), bad), coseg::InvalidInput);
@@ -413,13 +414,13 @@ TEST(Refine, ARoleSplitIntoGroupsOfShapesIsJoinedEvenAgainstTheEnergy) {
   plain.contextWeight = 0;
   plain.splitMergeCandidates = 0;
   const coseg::RefineResult stuck = coseg::refine(set.shapes(), set.initial, common(3), plain);
-  EXPECT_LT(bestOf3(stuck.labels, set.truth), 0.85);
+  EXPECT_LT(bestPermutation(stuck.labels, set.truth, 3), 0.85);
   EXPECT_EQ((stuck.labels[0].array() == 1).count(), 0) << "the plain iteration keeps the role split";
   RefineOptions moves = plain;
   moves.splitMergeCandidates = 2;
   moves.splitMergeMinGain = 0.9;  // no move passes the energy test
   const coseg::RefineResult joined = coseg::refine(set.shapes(), set.initial, common(3), moves);
-  EXPECT_GE(bestOf3(joined.labels, set.truth), 0.95);
+  EXPECT_GE(bestPermutation(joined.labels, set.truth, 3), 0.95);
   // Every cluster is then in every shape.
   for (size_t s = 0; s < joined.labels.size(); ++s)
     for (int c = 0; c < 3; ++c) EXPECT_GT((joined.labels[s].array() == c).count(), 0) << "shape " << s << ", cluster " << c;
@@ -433,9 +434,9 @@ TEST(Refine, SplitsWithinShapesFollowPartsNotShapes) {
   const PlantedSet set = mergedAndSplitSet(5, true);
   RefineOptions within;
   within.splitMergeCandidates = 3;
-  const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestOf3(l, set.truth); };
+  const auto scorer = [&](const std::vector<Eigen::VectorXi>& l) { return bestPermutation(l, set.truth, 3); };
   const coseg::RefineResult fixed = coseg::refine(set.shapes(), set.initial, common(3), within, scorer);
-  EXPECT_GE(bestOf3(fixed.labels, set.truth), 0.95);
+  EXPECT_GE(bestPermutation(fixed.labels, set.truth, 3), 0.95);
   for (const auto& it : fixed.iterations) EXPECT_EQ(it.activeClusters, 3);
 }
 
@@ -498,6 +499,34 @@ TEST(Refine, LabelContextIsALastRecordedPass) {
     RefineOptions bad = context;
     edit(bad);
     EXPECT_THROW(coseg::refine(set.shapes(), set.initial, common(4), bad), coseg::InvalidInput);
+  }
+}
+
+TEST(Refine, PartsThatDifferOnlyByWhatTheyBorderComeApart) {
+  // B and D have the same features; only their neighbours tell them apart.
+  // The paper's iteration (presets.cpp: no moves, no refills, no context, no
+  // tightness prior, K = 3) gives B's faces to D, whose area is larger.
+  // coseg's defaults lose B the same way in the plain passes, keep it lost
+  // in the label-context pass (it has no faces left to model), and then
+  // refill it by a split fitted on the label context: D's faces that
+  // border A.
+  RefineOptions paper = flatGridOptions();
+  paper.splitMergeCandidates = 0;
+  paper.refillShare = 0;
+  paper.contextWeight = 0;
+  paper.tightnessPrior = 0;
+  paper.gmm.components = 3;
+  for (unsigned seed : {12u, 13u, 14u}) {
+    const PlantedSet set = bandSet(seed);
+    const coseg::RefineResult ours = coseg::refine(set.shapes(), set.initial, common(4), flatGridOptions());
+    EXPECT_GE(bestPermutation(ours.labels, set.truth, 4), 0.95) << "seed " << seed;
+    const coseg::RefineResult theirs = coseg::refine(set.shapes(), set.initial, common(4), paper);
+    EXPECT_LT(bestPermutation(theirs.labels, set.truth, 4), 0.9) << "seed " << seed;
+    if (seed == 12) {  // the same labels at one thread
+      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+      const coseg::RefineResult serial = coseg::refine(set.shapes(), set.initial, common(4), flatGridOptions());
+      for (size_t s = 0; s < serial.labels.size(); ++s) EXPECT_TRUE(serial.labels[s] == ours.labels[s]);
+    }
   }
 }
 
@@ -769,3 +798,4 @@ TEST(ClusterHierarchy, AClusterThatEndedEmptyGoesWithItsNeighbour) {
   EXPECT_EQ(h.levels.front(), 2);
   EXPECT_EQ(h.parent.front(), (std::vector<int>{0, 0, 0, 1}));
 }
+
