@@ -109,20 +109,22 @@ SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const
                  std::vector<std::optional<GaussianMixture>>(k), std::vector<Eigen::MatrixXd>(k)};
   tbb::parallel_for(0, k, [&](int j) {
     const int c = pass.last.active[j];
-    std::vector<Eigen::MatrixXd> input(state.shapeCount);
-    std::vector<Eigen::Index> perShape(state.shapeCount, 0);
+    // The context's inputs, per shape (the features are read in place).
+    std::vector<Eigen::MatrixXd> input(q.empty() ? 0 : state.shapeCount);
     Eigen::Index count = 0;
     size_t inPieces = 0;
     for (size_t s = 0; s < state.shapeCount; ++s) {
-      int pieces = 0;
-      input[s] = splitInput(state, pass.labels, s, c, q, &pieces);
-      inPieces += pieces >= 2;
+      if (!q.empty()) {
+        int pieces = 0;
+        input[s] = splitInput(state, pass.labels, s, c, q, &pieces);
+        inPieces += pieces >= 2;
+      }
       for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
-        if (pass.labels[s][t] == c && state.area[s][t] > 0) ++perShape[s];
-      count += perShape[s];
+        if (pass.labels[s][t] == c && state.area[s][t] > 0) ++count;
     }
     if (count < 4 || (!q.empty() && 2 * inPieces < state.shapeCount)) return;
-    ClusterRows rows{Eigen::MatrixXd(count, input[0].cols()), Eigen::VectorXd(count)};
+    const auto& source = q.empty() ? state.features : input;
+    ClusterRows rows{Eigen::MatrixXd(count, source[0].cols()), Eigen::VectorXd(count)};
     // Each shape's block of rows loses its weighted mean.
     fits.offset[j] = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(state.shapeCount), rows.X.cols());
     Eigen::Index row = 0;
@@ -131,7 +133,7 @@ SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const
       double w = 0;
       for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
         if (pass.labels[s][t] == c && state.area[s][t] > 0) {
-          rows.X.row(row) = input[s].row(t);
+          rows.X.row(row) = source[s].row(t);
           rows.w[row] = state.area[s][t];
           fits.offset[j].row(s) += rows.w[row] * rows.X.row(row), w += rows.w[row];
           ++row;
