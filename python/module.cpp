@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
+#include <type_traits>
 
 #include "convert.hpp"
 #include "coseg/descriptors.hpp"
@@ -63,22 +65,40 @@ py::array_t<double> faceAreasPy(const py::object& mesh) {
 struct MethodArgs {
   py::object k;
   std::uint64_t seed;
-  int iterations, restarts, patches;
-  double smoothness;
-  int splitMerge;
-  double context;
+  std::string preset;
+  /// None: the preset's value.
+  py::object iterations, restarts, patches, smoothness, splitMerge, context;
   py::object cache, gt, out;
   bool render, report, obj;
   int threads;
   std::vector<std::string> names;
 };
 
+std::string typeName(const py::object& v) { return py::str(v.get_type().attr("__name__")).cast<std::string>(); }
+
+/// `out` = v where v is not None: an int for an integral T (not a bool), an
+/// int or a float otherwise; named by its keyword in the error.
+template <typename T>
+void setIfGiven(const py::object& v, const char* keyword, T& out) {
+  if (v.is_none()) return;
+  const bool isInt = py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v);
+  if constexpr (std::is_integral_v<T>) {
+    if (!isInt) throw InvalidInput(std::string(keyword) + ": expected an int, got " + typeName(v));
+  } else {
+    if (!isInt && !py::isinstance<py::float_>(v))
+      throw InvalidInput(std::string(keyword) + ": expected a number, got " + typeName(v));
+  }
+  out = v.cast<T>();
+}
+
 RunOptions runOptionsFrom(const MethodArgs& a, std::vector<int>& coarser) {
   RunOptions o;
+  // The preset first, then the keywords given, as `--preset` and the flags.
+  applyPreset(o, parsePreset(a.preset));
   // k: an int, or "auto" / "auto:LO-HI" (or the number as a string), as `-k`.
   if (py::isinstance<py::bool_>(a.k) || !(py::isinstance<py::int_>(a.k) || py::isinstance<py::str>(a.k)))
     throw InvalidInput("k: expected an int or 'auto' / 'auto:LO-HI', got " +
-                       py::str(a.k.get_type().attr("__name__")).cast<std::string>());
+                       typeName(a.k));
   const std::string text =
       py::isinstance<py::str>(a.k) ? a.k.cast<std::string>() : py::str(a.k).cast<std::string>();
   const ClusterArgument k = parseClusterArgument(text, "k =");
@@ -87,12 +107,12 @@ RunOptions runOptionsFrom(const MethodArgs& a, std::vector<int>& coarser) {
   o.clusterCount.minClusters = k.minClusters;
   o.clusterCount.maxClusters = k.maxClusters;
   o.seed = a.seed;
-  o.iterations = a.iterations;
-  o.restarts = a.restarts;
-  o.patches.patches = a.patches;
-  o.refine.smoothness = a.smoothness;
-  o.refine.splitMergeCandidates = a.splitMerge;
-  o.refine.contextWeight = a.context;
+  setIfGiven(a.iterations, "iterations", o.iterations);
+  setIfGiven(a.restarts, "restarts", o.restarts);
+  setIfGiven(a.patches, "patches", o.patches.patches);
+  setIfGiven(a.smoothness, "smoothness", o.refine.smoothness);
+  setIfGiven(a.splitMerge, "split_merge", o.refine.splitMergeCandidates);
+  setIfGiven(a.context, "context", o.refine.contextWeight);
   o.descriptorCache = optionalPath(a.cache).value_or("");
   return o;
 }
@@ -287,22 +307,26 @@ PYBIND11_MODULE(coseg, m) {
   const RunOptions defaults;
   m.def(
       "cosegment",
-      [](const py::sequence& meshes, const py::object& k, std::uint64_t seed, int iterations, int restarts, int patches,
-         double smoothness, int splitMerge, double context, const py::object& cache, const py::object& gt,
-         const py::object& out, bool render, bool report, bool obj, int threads, const std::vector<std::string>& names) {
-        return cosegmentPy(meshes, MethodArgs{k, seed, iterations, restarts, patches, smoothness, splitMerge, context,
-                                              cache, gt, out, render, report, obj, threads, names});
+      [](const py::sequence& meshes, const py::object& k, std::uint64_t seed, const std::string& preset,
+         const py::object& iterations, const py::object& restarts, const py::object& patches,
+         const py::object& smoothness, const py::object& splitMerge, const py::object& context,
+         const py::object& cache, const py::object& gt, const py::object& out, bool render, bool report, bool obj,
+         int threads, const std::vector<std::string>& names) {
+        return cosegmentPy(meshes, MethodArgs{k, seed, preset, iterations, restarts, patches, smoothness, splitMerge,
+                                              context, cache, gt, out, render, report, obj, threads, names});
       },
       py::arg("meshes"), py::arg("k"), py::kw_only(), py::arg("seed") = defaults.seed,
-      py::arg("iterations") = defaults.iterations, py::arg("restarts") = defaults.restarts,
-      py::arg("patches") = defaults.patches.patches, py::arg("smoothness") = defaults.refine.smoothness,
-      py::arg("split_merge") = defaults.refine.splitMergeCandidates, py::arg("context") = defaults.refine.contextWeight,
+      py::arg("preset") = "default", py::arg("iterations") = py::none(), py::arg("restarts") = py::none(),
+      py::arg("patches") = py::none(), py::arg("smoothness") = py::none(), py::arg("split_merge") = py::none(),
+      py::arg("context") = py::none(),
       py::arg("cache") = defaultDescriptorCacheDir(), py::arg("gt") = py::none(), py::arg("out") = py::none(),
       py::arg("render") = false, py::arg("report") = false, py::arg("obj") = false, py::arg("threads") = 0,
       py::arg("names") = std::vector<std::string>(),
       "Co-segments `meshes` into k parts, like `coseg run`; k is an int, or 'auto' / 'auto:LO-HI' to choose it "
       "(report['cluster_count'] then holds every candidate's score); each keyword is the flag of the same name "
-      "(split_merge is --split-merge; cache=None is --no-cache). `meshes` is a list of paths (mesh files, "
+      "(split_merge is --split-merge; cache=None is --no-cache). preset is --preset ('default' or 'paper'); "
+      "iterations, restarts, patches, smoothness, split_merge and context left at None take the preset's values. "
+      "`meshes` is a list of paths (mesh files, "
       "folders, @lists) and (V, F) pairs. Returns (labels, report): per shape an int32 array of one label per "
       "input face, in input order; report is what coseg.json holds, as a dict. With out=, the files of "
       "`coseg run -o` are written too, model.coseg included. The GIL is released while it works; Ctrl-C stops "

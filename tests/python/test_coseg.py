@@ -88,6 +88,31 @@ def test_keywords_map_onto_the_flags_with_the_same_defaults(coseg_exe, family_me
     assert options == expected
 
 
+def test_preset_sets_the_method_and_keywords_given_override_it(coseg_exe, family_meshes):
+    # preset="paper" is --preset paper: its options, not the defaults.
+    _, report = coseg.cosegment(family_meshes, 3, cache=None, preset="paper", iterations=0)
+    paper = json.loads(run_tool(coseg_exe, "run", "-k", 3, "--preset", "paper", "--iterations", 0, "--no-cache",
+                                "--print-defaults").stdout)
+    options = dict(report["options"])
+    options.pop("threads")
+    assert options == paper
+    assert options["restarts"] == 1 and options["refine"]["split_merge_candidates"] == 0
+    # A keyword given overrides the preset, as a flag after --preset does.
+    _, report = coseg.cosegment(family_meshes, 3, cache=None, preset="paper", iterations=0, restarts=2, context=0.5)
+    expected = json.loads(run_tool(coseg_exe, "run", "-k", 3, "--preset", "paper", "--iterations", 0, "--restarts", 2,
+                                   "--context", 0.5, "--no-cache", "--print-defaults").stdout)
+    options = dict(report["options"])
+    options.pop("threads")
+    assert options == expected
+    assert options["restarts"] == 2 and options["refine"]["context_weight"] == 0.5
+    with pytest.raises(ValueError, match=r"--preset: 'papers' is not a preset \(default, paper\)"):
+        coseg.cosegment(family_meshes, 3, cache=None, preset="papers")
+    with pytest.raises(ValueError, match=r"^restarts: expected an int, got float$"):
+        coseg.cosegment(family_meshes, 3, cache=None, restarts=2.0)
+    with pytest.raises(ValueError, match=r"^context: expected a number, got str$"):
+        coseg.cosegment(family_meshes, 3, cache=None, context="0.5")
+
+
 def test_out_writes_what_coseg_run_writes(family_meshes, tmp_path):
     labels, report = coseg.cosegment(family_meshes, 3, cache=None, restarts=1, out=tmp_path / "out", obj=True)
     for path, mine in zip(family_meshes, labels):
