@@ -58,16 +58,14 @@ Eigen::MatrixXd posteriorGram(const RefineState& state, const Pass& pass) {
   return G;
 }
 
-/// Shape s's input to the split of cluster c: without a context, the
-/// features; with the label context q, per face of c the area-weighted mean
-/// context (the weighted proximities to every other cluster) of its
-/// connected piece of c, so that the split divides c's pieces by what they
-/// border, not its faces (rows of other clusters are 0). `pieces`, when
-/// given, receives the number of c's pieces holding >= 2% of the shape's
-/// area.
-Eigen::MatrixXd splitInput(const RefineState& state, const Labels& labels, size_t s, int c, const Context& q,
-                           int* pieces = nullptr) {
-  if (q.empty()) return state.features[s];
+/// Shape s's input to the context split of cluster c (the label context q
+/// given): per face of c the area-weighted mean context (the weighted
+/// proximities to every other cluster) of its connected piece of c, so that
+/// the split divides c's pieces by what they border, not its faces (rows of
+/// other clusters are 0). `pieces`, when given, receives the number of c's
+/// pieces holding >= 2% of the shape's area.
+Eigen::MatrixXd pieceContext(const RefineState& state, const Labels& labels, size_t s, int c, const Context& q,
+                             int* pieces = nullptr) {
   const DualGraph& g = *state.graphs[s];
   const Eigen::VectorXi& l = labels[s];
   const Eigen::Index n = l.size();
@@ -98,11 +96,11 @@ Eigen::MatrixXd splitInput(const RefineState& state, const Labels& labels, size_
   return X;
 }
 
-/// Each active cluster's split, fitted on its faces' splitInput after each
-/// shape's own mean of the cluster is removed: the split follows what
-/// varies inside the shapes, not what tells them apart. With a context q,
-/// only a cluster in two or more pieces in at least half of the shapes is
-/// split.
+/// Each active cluster's split, fitted on its faces' features (with a
+/// context q, their pieceContext) after each shape's own mean of the
+/// cluster is removed: the split follows what varies inside the shapes, not
+/// what tells them apart. With a context q, only a cluster in two or more
+/// pieces in at least half of the shapes is split.
 SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const Context& q) {
   const int k = static_cast<int>(pass.last.active.size());
   SplitFits fits{std::vector<double>(k, -std::numeric_limits<double>::infinity()),
@@ -116,7 +114,7 @@ SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const
     for (size_t s = 0; s < state.shapeCount; ++s) {
       if (!q.empty()) {
         int pieces = 0;
-        input[s] = splitInput(state, pass.labels, s, c, q, &pieces);
+        input[s] = pieceContext(state, pass.labels, s, c, q, &pieces);
         inPieces += pieces >= 2;
       }
       for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
@@ -248,8 +246,9 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
     if (componentOf[split].empty()) {
       componentOf[split].resize(state.shapeCount);
       tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
-        const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(
-            splitInput(state, pass.labels, s, move.split, q).rowwise() - fits.offset[split].row(s));
+        const Eigen::MatrixXd context = q.empty() ? Eigen::MatrixXd() : pieceContext(state, pass.labels, s, move.split, q);
+        const Eigen::MatrixXd& input = q.empty() ? state.features[s] : context;
+        const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(input.rowwise() - fits.offset[split].row(s));
         componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
       });
     }
