@@ -66,13 +66,90 @@ double energyOf(const LabelingProblem& p, const Eigen::VectorXi& labeling) {
 
 std::atomic<bool> warnedAboutRise{false};
 
+/// How the flow graph numbers its nodes and orders its arcs.
+struct FlowLayout {
+  /// The nodes in the flow graph's order, and the edges that can become arcs
+  /// in the order they are added; both empty for the problem's own order.
+  std::vector<int> order, arcs;
+};
+
+/// The median distance between the numbers of an edge's two ends, over at
+/// most 1024 edges spread over the list (0 without edges).
+int medianIndexGap(const LabelingProblem& p) {
+  const size_t m = p.edges.size(), stride = std::max<size_t>(1, m / 1024);
+  std::vector<int> gap;
+  for (size_t e = 0; e < m; e += stride)
+    if (p.edges[e].a != p.edges[e].b) gap.push_back(std::abs(p.edges[e].a - p.edges[e].b));
+  if (gap.empty()) return 0;
+  std::nth_element(gap.begin(), gap.begin() + gap.size() / 2, gap.end());
+  return gap[gap.size() / 2];
+}
+
+/// The nodes in breadth-first order over the edges, each component from its
+/// lowest node.
+std::vector<int> breadthFirstOrder(const LabelingProblem& p) {
+  std::vector<int> start(p.nodes + 1, 0);
+  for (const WeightedEdge& e : p.edges)
+    if (e.a != e.b) ++start[e.a + 1], ++start[e.b + 1];
+  for (int v = 0; v < p.nodes; ++v) start[v + 1] += start[v];
+  std::vector<int> neighbours(start[p.nodes]), fill(start.begin(), start.end() - 1);
+  for (const WeightedEdge& e : p.edges)
+    if (e.a != e.b) neighbours[fill[e.a]++] = e.b, neighbours[fill[e.b]++] = e.a;
+  std::vector<int> order;
+  order.reserve(p.nodes);
+  std::vector<bool> seen(p.nodes, false);
+  for (int root = 0; root < p.nodes; ++root) {
+    if (seen[root]) continue;
+    seen[root] = true;
+    order.push_back(root);
+    for (size_t next = order.size() - 1; next < order.size(); ++next) {
+      const int v = order[next];
+      for (int i = start[v]; i < start[v + 1]; ++i)
+        if (!seen[neighbours[i]]) seen[neighbours[i]] = true, order.push_back(neighbours[i]);
+    }
+  }
+  return order;
+}
+
+/// The problem's own numbering where neighbours are near each other in it;
+/// otherwise breadth-first, with the arcs sorted by their ends' places.
+/// Mesh files often list their faces in no spatial order (PSB Armadillo's
+/// neighbouring faces lie a median of 10,000 numbers apart), and the flow's
+/// search trees walk the graph along its arcs: a node record is 48 bytes, so
+/// such a walk leaves the cache at nearly every step. Where the file's order
+/// is already local (most PSB meshes: a median gap of 2-400), it is kept, as
+/// measured faster than breadth-first there.
+FlowLayout flowLayout(const LabelingProblem& p) {
+  constexpr int kLocalGap = 2048;
+  FlowLayout layout;
+  if (medianIndexGap(p) <= kLocalGap) return layout;
+  for (int e = 0; e < static_cast<int>(p.edges.size()); ++e)
+    if (p.edges[e].a != p.edges[e].b && p.edges[e].weight != 0) layout.arcs.push_back(e);
+  layout.order = breadthFirstOrder(p);
+  // The arcs by the earlier place of their two ends (a counting sort).
+  std::vector<int> place(p.nodes), first(p.nodes + 1, 0);
+  for (int i = 0; i < p.nodes; ++i) place[layout.order[i]] = i;
+  auto key = [&](int e) { return std::min(place[p.edges[e].a], place[p.edges[e].b]); };
+  for (int e : layout.arcs) ++first[key(e) + 1];
+  for (int i = 0; i < p.nodes; ++i) first[i + 1] += first[i];
+  std::vector<int> sorted(layout.arcs.size());
+  for (int e : layout.arcs) sorted[first[key(e)]++] = e;
+  layout.arcs = std::move(sorted);
+  return layout;
+}
+
 /// The expansion move of label alpha: a binary problem on the nodes not
 /// labeled alpha, x_v = 1 meaning "switch to alpha" (sink side of the cut).
+/// The flow graph's numbering (flowLayout) changes neither the capacities
+/// (the same numbers, summed in the problem's edge order) nor the cut: the
+/// nodes that can reach the sink once the flow is maximal, which is the same
+/// set for every maximum flow.
 class ExpansionMove {
  public:
   explicit ExpansionMove(const LabelingProblem& p)
       : problem_(p),
         graph_(p.nodes, static_cast<int>(p.edges.size()), maxflowError),
+        layout_(flowLayout(p)),
         nodeOf_(p.nodes),
         cost0_(p.nodes),
         cost1_(p.nodes) {}
@@ -81,8 +158,10 @@ class ExpansionMove {
   /// no node could change (every node already has alpha).
   bool propose(const Eigen::VectorXi& labels, int alpha, Eigen::VectorXi& proposal) {
     const LabelingProblem& p = problem_;
+    const bool own = layout_.order.empty();
     int count = 0;
-    for (int v = 0; v < p.nodes; ++v) {
+    for (int i = 0; i < p.nodes; ++i) {
+      const int v = own ? i : layout_.order[i];
       if (labels[v] == alpha) {
         nodeOf_[v] = -1;
       } else {
@@ -113,8 +192,15 @@ class ExpansionMove {
         const double a = (labels[e.a] != labels[e.b]) ? e.weight : 0.0;
         cost1_[ia] += e.weight - a;
         cost1_[ib] -= e.weight;
-        graph_.add_edge(ia, ib, 2.0 * e.weight - a, 0.0);
+        if (own) graph_.add_edge(ia, ib, 2.0 * e.weight - a, 0.0);
       }
+    }
+    for (int index : layout_.arcs) {  // the arcs, when not in the problem's own order
+      const WeightedEdge& e = p.edges[index];
+      const int ia = nodeOf_[e.a], ib = nodeOf_[e.b];
+      if (ia < 0 || ib < 0) continue;
+      const double a = (labels[e.a] != labels[e.b]) ? e.weight : 0.0;
+      graph_.add_edge(ia, ib, 2.0 * e.weight - a, 0.0);
     }
     for (int i = 0; i < count; ++i) {
       const double m = std::min(cost0_[i], cost1_[i]);
@@ -131,8 +217,9 @@ class ExpansionMove {
  private:
   const LabelingProblem& problem_;
   FlowGraph graph_;
-  std::vector<int> nodeOf_;
-  std::vector<double> cost0_, cost1_;
+  FlowLayout layout_;
+  std::vector<int> nodeOf_;            // the flow graph's node of each problem node, -1 for alpha
+  std::vector<double> cost0_, cost1_;  // terminal costs, by flow graph node
 };
 
 }  // namespace

@@ -4,8 +4,10 @@
 // minimum, the reported energy is the energy of the labels.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "coseg/errors.hpp"
 #include "coseg/graph_cut.hpp"
@@ -28,6 +30,34 @@ LabelingProblem randomProblem(std::mt19937_64& rng, int nodes, int labels) {
     for (int b = a + 1; b < nodes; ++b)
       if (coin(rng) < 0.6) p.edges.push_back({a, b, weight(rng)});
   return p;
+}
+
+/// A side x side grid with noisy data costs that favour label l on the
+/// columns l * side / labels onwards (each other label costs `bias` more),
+/// and edge weights uniform in [0.5, maxWeight]; data costs are drawn before
+/// the edges.
+LabelingProblem gridProblem(std::mt19937_64& rng, int side, int labels, double bias, double maxWeight) {
+  std::uniform_real_distribution<double> cost(0.0, 5.0), weight(0.5, maxWeight);
+  const int nodes = side * side;
+  LabelingProblem p;
+  p.nodes = nodes;
+  p.labels = labels;
+  p.dataCost.resize(nodes, labels);
+  for (int v = 0; v < nodes; ++v)
+    for (int l = 0; l < labels; ++l) p.dataCost(v, l) = cost(rng) + ((v % side) * labels / side == l ? 0.0 : bias);
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j) {
+      if (i + 1 < side) p.edges.push_back({i * side + j, (i + 1) * side + j, weight(rng)});
+      if (j + 1 < side) p.edges.push_back({i * side + j, i * side + j + 1, weight(rng)});
+    }
+  return p;
+}
+
+/// Each of `nodes` labels drawn uniformly from [0, labels).
+Eigen::VectorXi randomLabels(std::mt19937_64& rng, int nodes, int labels) {
+  Eigen::VectorXi x(nodes);
+  for (int v = 0; v < nodes; ++v) x[v] = static_cast<int>(rng() % labels);
+  return x;
 }
 
 /// The exhaustive minimum over all labels^nodes labelings.
@@ -92,21 +122,9 @@ TEST(AlphaExpansion, ResultIsALocalMinimumOnALargerGrid) {
   // 40 x 40 grid, 5 labels, noisy data: no single node can improve by
   // changing its label (each such change is part of some expansion move).
   std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> cost(0.0, 5.0), weight(0.5, 2.0);
   const int side = 40, labels = 5, nodes = side * side;
-  LabelingProblem p;
-  p.nodes = nodes;
-  p.labels = labels;
-  p.dataCost.resize(nodes, labels);
-  for (int v = 0; v < nodes; ++v)
-    for (int l = 0; l < labels; ++l) p.dataCost(v, l) = cost(rng) + ((v % side) * labels / side == l ? 0.0 : 1.5);
-  for (int i = 0; i < side; ++i)
-    for (int j = 0; j < side; ++j) {
-      if (i + 1 < side) p.edges.push_back({i * side + j, (i + 1) * side + j, weight(rng)});
-      if (j + 1 < side) p.edges.push_back({i * side + j, i * side + j + 1, weight(rng)});
-    }
-  Eigen::VectorXi initial(nodes);
-  for (int v = 0; v < nodes; ++v) initial[v] = static_cast<int>(rng() % labels);
+  const LabelingProblem p = gridProblem(rng, side, labels, 1.5, 2.0);
+  const Eigen::VectorXi initial = randomLabels(rng, nodes, labels);
   const AlphaExpansionResult r = coseg::alphaExpansion(p, initial, {});
   expectConsistent(p, initial, r);
   EXPECT_LT(r.energy, coseg::labelingEnergy(p, initial));
@@ -123,6 +141,37 @@ TEST(AlphaExpansion, ResultIsALocalMinimumOnALargerGrid) {
   const AlphaExpansionResult again = coseg::alphaExpansion(p, initial, {});
   EXPECT_TRUE(again.labels == r.labels);
   EXPECT_EQ(again.energy, r.energy);
+}
+
+TEST(AlphaExpansion, TheNodesNumberingDoesNotChangeTheLabels) {
+  // A 120 x 120 grid, 4 labels, numbered row by row (neighbours near each
+  // other: the flow graph keeps that numbering) and then at random (a median
+  // gap of thousands: the flow graph renumbers it breadth-first). Both are
+  // the same problem, so they must reach the same labels, node for node.
+  std::mt19937_64 rng(11);
+  const int side = 120, labels = 4, nodes = side * side;
+  const LabelingProblem rows = gridProblem(rng, side, labels, 2.0, 3.0);
+  const Eigen::VectorXi initial = randomLabels(rng, nodes, labels);
+
+  std::vector<int> number(nodes);  // the shuffled number of each row-major node
+  for (int v = 0; v < nodes; ++v) number[v] = v;
+  std::shuffle(number.begin(), number.end(), rng);
+  LabelingProblem shuffled = rows;
+  Eigen::VectorXi shuffledInitial(nodes);
+  for (int v = 0; v < nodes; ++v) {
+    shuffled.dataCost.row(number[v]) = rows.dataCost.row(v);
+    shuffledInitial[number[v]] = initial[v];
+  }
+  for (WeightedEdge& e : shuffled.edges) e = {number[e.a], number[e.b], e.weight};
+
+  const AlphaExpansionResult a = coseg::alphaExpansion(rows, initial, {});
+  const AlphaExpansionResult b = coseg::alphaExpansion(shuffled, shuffledInitial, {});
+  EXPECT_LT(a.energy, coseg::labelingEnergy(rows, initial));
+  int differ = 0;
+  for (int v = 0; v < nodes; ++v) differ += a.labels[v] != b.labels[number[v]];
+  EXPECT_EQ(differ, 0);
+  EXPECT_NEAR(a.energy, b.energy, 1e-9 * std::abs(a.energy));
+  EXPECT_EQ(a.sweeps, b.sweeps);
 }
 
 TEST(AlphaExpansion, StrongSmoothnessGivesOneLabelAndZeroSmoothnessGivesTheDataArgmin) {
