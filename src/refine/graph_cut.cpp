@@ -117,7 +117,7 @@ std::vector<int> breadthFirstOrder(const LabelingProblem& p) {
 /// neighbouring faces lie a median of 10,000 numbers apart), and the flow's
 /// search trees walk the graph along its arcs: a node record is 48 bytes, so
 /// such a walk leaves the cache at nearly every step. Where the file's order
-/// is already local (most PSB meshes: a median gap of 2-400), it is kept, as
+/// is already local (most PSB meshes: a median gap of 1-400), it is kept, as
 /// measured faster than breadth-first there.
 FlowLayout flowLayout(const LabelingProblem& p) {
   constexpr int kLocalGap = 2048;
