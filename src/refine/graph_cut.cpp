@@ -112,7 +112,8 @@ std::vector<int> breadthFirstOrder(const LabelingProblem& p) {
 }
 
 /// The problem's own numbering where neighbours are near each other in it;
-/// otherwise breadth-first, with the arcs sorted by their ends' places.
+/// otherwise breadth-first, with the arcs sorted by the earlier place of
+/// their two ends.
 /// Mesh files often list their faces in no spatial order (PSB Armadillo's
 /// neighbouring faces lie a median of 10,000 numbers apart), and the flow's
 /// search trees walk the graph along its arcs: a node record is 48 bytes, so
