@@ -73,7 +73,8 @@ struct OverSegmentation {
 };
 
 /// Over-segments `mesh` into connected patches; `seed` seeds its super-face
-/// growing and k-means (the pipeline gives shape i the run's seed + i).
+/// growing and k-means (the pipeline gives shape i the run's seed + i, and
+/// each restart's run its own seed: restarts.hpp).
 /// \pre graph == buildDualGraph(mesh).
 /// \throw InvalidInput if the graph does not match the mesh or an option is out of range.
 OverSegmentation overSegment(const Mesh& mesh, const DualGraph& graph, const OverSegmentationOptions& options = {},

@@ -30,9 +30,9 @@ namespace coseg {
 /// clusters = 0 chooses k (`-k auto`) by `clusterCount` before the restarts.
 struct RunOptions : CommonOptions {
   /// Runs of the initial co-segmentation and the refinement, each with its
-  /// own seed (the first with `seed`); the one whose final labels have the
-  /// highest crease score (creaseScore, refine.hpp: boundaries on concave
-  /// creases) is kept. 1 = one run.
+  /// own seed (the first with `seed`) and its own primitive patches; the one
+  /// whose final labels have the highest crease score (creaseScore,
+  /// refine.hpp: boundaries on concave creases) is kept. 1 = one run.
   int restarts = 3;
   /// Folder for cached descriptors ("" = no cache). A cached file is reused
   /// when the mesh's contents and the descriptor options are unchanged.
@@ -130,7 +130,12 @@ struct PreparedShape {
   /// unit frame).
   DualGraph graph;
   FaceDescriptors descriptors;
+  /// The first run's patches (RunOptions::restarts), drawn with the run's
+  /// seed; what `-k auto` and coseg.json's patch counts use.
   OverSegmentation patches;
+  /// Runs 2, 3, ... of the restarts (restarts - 1 entries): each run's own
+  /// patches, drawn with that run's seed.
+  std::vector<OverSegmentation> restartPatches;
 };
 
 /// Every knob of `options`, by stage, as JSON (`coseg run --print-defaults`

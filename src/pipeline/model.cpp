@@ -3,7 +3,6 @@
 // shapes with it.
 #include "coseg/model.hpp"
 
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <atomic>
@@ -14,6 +13,7 @@
 #include "coseg/errors.hpp"
 #include "coseg/labels.hpp"
 #include "coseg/version.hpp"
+#include "pipeline/each_shape.hpp"
 
 namespace coseg {
 namespace {
@@ -292,7 +292,7 @@ std::vector<AppliedShape> applyModel(const CosegModel& model, const std::vector<
   std::vector<AppliedShape> out(n);
   std::atomic<int> done{0};
   if (progress) progress("shapes", 0, n);
-  tbb::parallel_for(0, n, [&](int i) {
+  forEachShape(n, [&](int i) {
     throwIfCancelled(cancel);
     if (meshes[i].triangleCount() < 1) throw InvalidInput(meshes[i].source + ": has no triangle");
     const DualGraph graph = buildDualGraph(meshes[i]);

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "coseg/pipeline.hpp"
 
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <atomic>
@@ -17,6 +16,7 @@
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/model.hpp"
+#include "pipeline/each_shape.hpp"
 #include "pipeline/restarts.hpp"
 
 namespace coseg {
@@ -254,7 +254,7 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
   std::atomic<int> done{0};
   if (progress) progress("shapes", 0, n);
   // Shapes run in parallel; each stage is deterministic, so order does not matter.
-  tbb::parallel_for(0, n, [&](int i) {
+  forEachShape(n, [&](int i) {
     throwIfCancelled(cancel);
     auto a = std::chrono::steady_clock::now();
     shapes[i].graph = buildDualGraph(meshes[i]);
@@ -266,7 +266,13 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
     td[i] = secondsSince(a);
     throwIfCancelled(cancel);
     a = std::chrono::steady_clock::now();
+    // Each restart draws its own patches (docs/defaults.md, "Restarts").
     shapes[i].patches = overSegment(meshes[i], shapes[i].graph, options.patches, options.seed + static_cast<uint64_t>(i));
+    for (int r = 1; r < options.restarts; ++r) {
+      throwIfCancelled(cancel);
+      shapes[i].restartPatches.push_back(overSegment(meshes[i], shapes[i].graph, options.patches,
+                                                     restartSeed(options.seed, r) + static_cast<uint64_t>(i)));
+    }
     tp[i] = secondsSince(a);
     toSetFrame(shapes[i].graph, meshes[i].unit / largestUnit);
     if (progress) progress("shapes", ++done, n);

@@ -53,6 +53,10 @@ Run runOnce(const std::vector<InitialShape>& initialShapes, const std::vector<Pr
 
 }  // namespace
 
+std::uint64_t restartSeed(std::uint64_t seed, int r) {
+  return r == 0 ? seed : random::deriveSeed(seed, random::salt::kRestart + static_cast<std::uint64_t>(r));
+}
+
 CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                            const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
                            const CancelFlag* cancel) {
@@ -70,6 +74,11 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
     throw InvalidInput("k = " + std::to_string(options.clusters) + " parts, but the shapes have only " +
                        std::to_string(totalPatches) + " primitive patches in all");
 
+  for (int i = 0; i < n; ++i)
+    if (static_cast<int>(prepared[i].restartPatches.size()) < options.restarts - 1)
+      throw InvalidInput("coSegmentPrepared: shape " + std::to_string(i) + " has " +
+                         std::to_string(prepared[i].restartPatches.size() + 1) + " patchings, " +
+                         std::to_string(options.restarts) + " restarts need one each (prepareShapes with the same restarts)");
   std::vector<InitialShape> initialShapes(n);
   std::vector<const DualGraph*> graphs(n);
   for (int i = 0; i < n; ++i) {
@@ -81,9 +90,9 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
   double bestCrease = -1;
   for (int r = 0; r < runs; ++r) {
     throwIfCancelled(cancel);
-    const std::uint64_t seed =
-        r == 0 ? options.seed : random::deriveSeed(options.seed, random::salt::kRestart + static_cast<std::uint64_t>(r));
+    const std::uint64_t seed = restartSeed(options.seed, r);
     const std::string suffix = runs > 1 ? " " + std::to_string(r + 1) + "/" + std::to_string(runs) : "";
+    for (int i = 0; i < n && r > 0; ++i) initialShapes[i].patches = &prepared[i].restartPatches[r - 1];
     Run run = runOnce(initialShapes, prepared, options, seed, scorer, progress, suffix, out.seconds, cancel);
     CoSegmentation::Restart record;
     record.seed = seed;

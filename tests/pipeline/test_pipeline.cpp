@@ -173,15 +173,44 @@ TEST(Pipeline, CancelFlagStopsTheRunBetweenSteps) {
   EXPECT_EQ(coSegment(meshes, o, {}, {}, {}, &clear).labels, coSegment(meshes, o).labels);
 }
 
-TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
+namespace {
+
+/// The meshes of a synthetic animal family.
+std::vector<Mesh> animalMeshes(int shapes, int maxFaces, std::uint64_t seed) {
   SyntheticOptions so;
   so.kind = SyntheticKind::Animal;
-  so.shapes = 3;
-  so.maxFaces = 3000;
-  so.seed = 4;
-  const auto family = syntheticFamily(so);
+  so.shapes = shapes;
+  so.maxFaces = maxFaces;
+  so.seed = seed;
   std::vector<Mesh> meshes;
-  for (const auto& m : family) meshes.push_back(m.mesh);
+  for (const auto& m : syntheticFamily(so)) meshes.push_back(m.mesh);
+  return meshes;
+}
+
+}  // namespace
+
+// A cancel while other shapes are half way through their own parallel work
+// (the patches' k-means restarts, the SDF's rays): the run ends with
+// Cancelled, and no shape goes on with work its nested loops skipped (an
+// exception thrown out of the shapes' loop used to cancel them, and one
+// such shape ended in a segmentation fault).
+TEST(Pipeline, ACancelAmidTheShapesEndsCleanly) {
+  const std::vector<Mesh> meshes = animalMeshes(6, 6000, 5);
+  RunOptions o;
+  o.clusters = 4;
+  o.restarts = 8;  // long patch stages, so that the cancel lands inside them
+  o.descriptorCache.clear();
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    CancelFlag cancel{false};
+    ProgressCallback progress = [&](const std::string& stage, int done, int) {
+      if (stage == "shapes" && done == 1 + attempt % 2) cancel = true;
+    };
+    EXPECT_THROW(prepareShapes(meshes, o, progress, {}, nullptr, &cancel), Cancelled) << attempt;
+  }
+}
+
+TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
+  const std::vector<Mesh> meshes = animalMeshes(3, 3000, 4);
   RunOptions o;
   o.clusters = 4;
   o.seed = 7;
@@ -202,12 +231,17 @@ TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
   ASSERT_GE(chosen, 0);
   ASSERT_LT(chosen, 3);
   for (const auto& r : multi.restarts) EXPECT_LE(r.crease, multi.restarts[chosen].crease);
-  // The labels kept are the chosen run's: one run with its seed gives them.
+  // Each run is the one run its seed gives alone, patches included (each
+  // restart draws its own), and the labels kept are the chosen run's.
   RunOptions again = o;
   again.restarts = 1;
-  again.seed = multi.restarts[chosen].seed;
-  const CoSegmentation replay = coSegment(meshes, again);
-  for (size_t i = 0; i < meshes.size(); ++i) EXPECT_EQ(replay.labels[i], multi.labels[i]) << "shape " << i;
+  for (int r = 0; r < 3; ++r) {
+    again.seed = multi.restarts[r].seed;
+    const CoSegmentation replay = coSegment(meshes, again);
+    EXPECT_NEAR(replay.restarts[0].crease, multi.restarts[r].crease, 1e-12) << "run " << r;
+    if (r == chosen)
+      for (size_t i = 0; i < meshes.size(); ++i) EXPECT_EQ(replay.labels[i], multi.labels[i]) << "shape " << i;
+  }
   std::vector<const DualGraph*> graphs;
   std::vector<DualGraph> owned;
   for (const auto& m : meshes) owned.push_back(buildDualGraph(m));
@@ -216,6 +250,28 @@ TEST(Pipeline, RestartsKeepTheRunWithTheBestCreaseScore) {
 
   o.restarts = 0;
   EXPECT_THROW(coSegment(meshes, o), InvalidInput);
+}
+
+TEST(Pipeline, EachRestartHasPatchesOfItsOwn) {
+  const std::vector<Mesh> meshes = animalMeshes(3, 3000, 4);
+  RunOptions o;
+  o.clusters = 4;
+  o.restarts = 3;
+  const std::vector<PreparedShape> prepared = prepareShapes(meshes, o);
+  for (size_t i = 0; i < prepared.size(); ++i) {
+    ASSERT_EQ(prepared[i].restartPatches.size(), 2u) << i;
+    for (const OverSegmentation& own : prepared[i].restartPatches) {
+      ASSERT_EQ(own.patchOfTriangle.size(), prepared[i].patches.patchOfTriangle.size());
+      EXPECT_NE(own.patchOfTriangle, prepared[i].patches.patchOfTriangle) << i;
+    }
+    EXPECT_NE(prepared[i].restartPatches[0].patchOfTriangle, prepared[i].restartPatches[1].patchOfTriangle) << i;
+  }
+  // Shapes prepared for fewer restarts are refused, not run on shared patches.
+  RunOptions one = o;
+  one.restarts = 1;
+  const std::vector<PreparedShape> single = prepareShapes(meshes, one);
+  EXPECT_TRUE(single[0].restartPatches.empty());
+  EXPECT_THROW(coSegmentPrepared(meshes, single, o), InvalidInput);
 }
 
 TEST(Pipeline, NaturalOrder) {
