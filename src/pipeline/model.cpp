@@ -3,7 +3,6 @@
 // shapes with it.
 #include "coseg/model.hpp"
 
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>

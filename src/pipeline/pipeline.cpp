@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "coseg/pipeline.hpp"
 
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
