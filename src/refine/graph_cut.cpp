@@ -193,15 +193,14 @@ class ExpansionMove {
         const double a = (labels[e.a] != labels[e.b]) ? e.weight : 0.0;
         cost1_[ia] += e.weight - a;
         cost1_[ib] -= e.weight;
-        if (own) graph_.add_edge(ia, ib, 2.0 * e.weight - a, 0.0);
+        if (own) graph_.add_edge(ia, ib, arcCapacity(e, labels), 0.0);
       }
     }
     for (int index : layout_.arcs) {  // the arcs, when not in the problem's own order
       const WeightedEdge& e = p.edges[index];
       const int ia = nodeOf_[e.a], ib = nodeOf_[e.b];
       if (ia < 0 || ib < 0) continue;
-      const double a = (labels[e.a] != labels[e.b]) ? e.weight : 0.0;
-      graph_.add_edge(ia, ib, 2.0 * e.weight - a, 0.0);
+      graph_.add_edge(ia, ib, arcCapacity(e, labels), 0.0);
     }
     for (int i = 0; i < count; ++i) {
       const double m = std::min(cost0_[i], cost1_[i]);
@@ -216,6 +215,12 @@ class ExpansionMove {
   }
 
  private:
+  /// The arc of an edge whose two ends keep their labels: B + C - A - D of
+  /// the decomposition above, 2w less w where the two labels differ.
+  static double arcCapacity(const WeightedEdge& e, const Eigen::VectorXi& labels) {
+    return 2.0 * e.weight - ((labels[e.a] != labels[e.b]) ? e.weight : 0.0);
+  }
+
   const LabelingProblem& problem_;
   FlowGraph graph_;
   FlowLayout layout_;
