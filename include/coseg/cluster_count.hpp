@@ -6,8 +6,9 @@
 /// co-segmentation (initial.hpp), and one is chosen, by default the finest
 /// stable k (ClusterCountCriterion::FinestStable), and returned with every
 /// candidate's scores. docs/cluster-count.md has the measurements behind the
-/// criterion: on the PSB it is within 1 of the truth's count on about 6 of
-/// 10 development categories, little better than a constant k = 5.
+/// criterion: on the 15 PSB categories it is within 1 of the truth's count
+/// on 6.6 on average over twelve seeds (11 at seed 1), no better than a
+/// constant k = 4 or 5 (7 of 15).
 ///
 /// Candidates are scored by:
 /// - eigengap: lambda_k - lambda_{k-1}, the gap after the k smallest
