@@ -92,6 +92,7 @@ coseg_stage(descriptors coseg_mesh embree Spectra::Spectra TBB::tbb)
 coseg_stage(patches coseg_mesh coseg_descriptors Spectra::Spectra PkgConfig::MAXFLOW TBB::tbb)
 coseg_stage(initial coseg_mesh coseg_descriptors coseg_patches TBB::tbb)
 coseg_stage(refine coseg_mesh PkgConfig::MAXFLOW TBB::tbb)
+coseg_stage(guided coseg_mesh coseg_refine TBB::tbb)
 coseg_stage(eval coseg_mesh)
 coseg_stage(synthetic coseg_mesh)
 coseg_stage(render coseg_mesh nlohmann_json::nlohmann_json)
@@ -116,7 +117,7 @@ else()
   message(WARNING "npm not found: reports will be written without the 3D viewer")
 endif()
 target_compile_definitions(coseg_render PRIVATE COSEG_THREE_JS="${COSEG_THREE_JS}")
-coseg_stage(pipeline coseg_mesh coseg_descriptors coseg_patches coseg_initial coseg_refine coseg_eval
+coseg_stage(pipeline coseg_mesh coseg_descriptors coseg_patches coseg_initial coseg_refine coseg_guided coseg_eval
             coseg_synthetic coseg_render nlohmann_json::nlohmann_json fmt::fmt TBB::tbb)
 
 # version() and gitCommit() (version.hpp): the commit is read at every build

@@ -187,6 +187,14 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
                   "with -k auto: fraction of the shapes each subset for the stability keeps")
       ->capture_default_str()
       ->check(finiteIn(0.01, 1.0, "FLOAT in [0.01 - 1]"));
+  cmd->add_option("--labeled-weight", o.guided.labeledWeight,
+                  "with --labeled: how many times a labeled face counts in the parts' models")
+      ->capture_default_str()
+      ->check(finiteIn(1e-3, 1e6, "FLOAT in [0.001 - 1e6]"));
+  cmd->add_option("--extra-clusters", o.guided.extraClusters,
+                  "with --labeled: clusters beyond k in the unsupervised start (-1: no such start)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 64));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }
@@ -213,12 +221,15 @@ void setClusters(RunOptions& o, const std::string& text, const std::string& flag
 }
 
 /// `coseg run -k`: a number of parts, or auto / auto:LO-HI.
-void addClustersOption(CLI::App* run, RunOptions& o, std::vector<int>& coarser) {
+void addClustersOption(CLI::App* run, RunOptions& o, std::vector<int>& coarser, std::string& given) {
   run->add_option_function<std::string>(
-         "-k,--clusters", [&o, &coarser](const std::string& text) { setClusters(o, text, "-k/--clusters", &coarser); },
+         "-k,--clusters",
+         [&o, &coarser, &given](const std::string& text) {
+           given = text;
+           setClusters(o, text, "-k/--clusters", &coarser);
+         },
          "number of parts (2-64); several (3,6) for nested levels; or auto / auto:LO-HI to choose it (default "
-         "range " + defaultKRange() + ")")
-      ->required();
+         "range " + defaultKRange() + "); with --labeled, optional: the labels name the parts");
 }
 
 /// `coseg bench --auto-k [auto:LO-HI]`.
@@ -319,6 +330,49 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
   return 0;
 }
 
+/// `coseg bench --labeled`: a row per category as it ends, the mean, and
+/// the JSON Lines rewritten whole after each category.
+int runGuidedBenchCommand(const std::string& dataDir, const BenchOptions& options, const std::string& protocol,
+                          const std::string& jsonPath, bool quiet) {
+  std::string jsonLines;
+  if (!jsonPath.empty()) writeFileAtomically(jsonPath, "");
+  Progress progress(quiet);
+  std::vector<GuidedBenchResult> results;
+  bool headerPrinted = false;
+  try {
+    results = runGuidedBench(
+        dataDir, parseGuidedProtocol(protocol), options,
+        [&](const GuidedBenchResult& r) {
+          if (!headerPrinted)
+            std::cout << fmt::format("{:<10} {:>8} {:>8} {:>8}  {:<34} {:>7} {:>7}  {}", "category", "accuracy", "min",
+                                     "max", "per choice", "cold s", "warm s", "parts the labels lack")
+                      << std::endl;
+          headerPrinted = true;
+          std::string each;
+          for (const GuidedBenchChoice& c : r.choices) each += fmt::format("{:6.1f}", 100 * c.accuracy);
+          std::cout << fmt::format("{:<10} {:>8.1f} {:>8.1f} {:>8.1f}  {:<34} {:>7.1f} {:>7.1f}  {}", r.category,
+                                   100 * r.accuracy, 100 * r.accuracyMin, 100 * r.accuracyMax, each, r.secondsCold,
+                                   r.secondsWarm, fmt::join(r.partsMissingFromLabels, " "))
+                    << std::endl;
+          if (!jsonPath.empty()) {
+            jsonLines += guidedBenchJsonLine(r) + "\n";
+            writeFileAtomically(jsonPath, jsonLines);
+          }
+        },
+        std::ref(progress));
+  } catch (...) {
+    std::error_code ec;
+    if (!jsonPath.empty() && jsonLines.empty()) fs::remove(jsonPath, ec);
+    throw;
+  }
+  double mean = 0;
+  for (const GuidedBenchResult& r : results) mean += r.accuracy / static_cast<double>(results.size());
+  std::cout << fmt::format("{:<10} {:>8.1f}  (--labeled {}, {} categories)", "mean", 100 * mean, protocol,
+                           results.size())
+            << std::endl;
+  return 0;
+}
+
 /// --verbose: per restart its seed and crease score, per iteration its
 /// energy, and the seconds per stage.
 void printRunDetails(const CoSegmentation& result) {
@@ -370,7 +424,47 @@ void checkCacheFolder(std::string& cache) {
 struct RunExtras {
   std::vector<std::string> partNames;
   std::vector<int> coarser;
+  /// -k as given ("" when not), and `--labeled PATH...` with its format.
+  std::string clustersText;
+  std::vector<std::string> labeled;
+  std::string labeledFormat;
 };
+
+/// The checks of -k, --names and --labeled together, before any work.
+void checkPartsFlags(const RunOptions& o, const RunExtras& extras) {
+  if (extras.labeled.empty()) {
+    if (extras.clustersText.empty()) throw CLI::RequiredError("-k/--clusters (or --labeled)");
+    return;
+  }
+  if (!extras.clustersText.empty() && (o.clusters == 0 || !extras.coarser.empty()))
+    throw CLI::ValidationError("-k " + extras.clustersText,
+                               "with --labeled, -k is one number or absent: the labels name the parts");
+  if (!extras.partNames.empty())
+    throw CLI::ValidationError("--names", "with --labeled, the parts' names come from the label files");
+}
+
+std::optional<LabelFormat> labeledFormatOf(const std::string& name) {
+  if (name.empty()) return std::nullopt;
+  if (name == "labeled") return LabelFormat::Labeled;
+  if (name == "psb") return LabelFormat::Psb;
+  return LabelFormat::Coseg;
+}
+
+/// coseg.json's "guided" record: the labeled shapes, and each shape's fit.
+nlohmann::json guidedReportJson(const Guide& guide, const RunInputs& shapes, const CoSegmentation& result) {
+  nlohmann::json j;
+  j["parts"] = guide.partNames;
+  j["shapes"] = nlohmann::json::array();
+  for (size_t i = 0; i < shapes.names.size(); ++i) {
+    const bool warned = std::find(result.warned.begin(), result.warned.end(), static_cast<int>(i)) != result.warned.end();
+    j["shapes"].push_back({{"name", shapes.names[i]},
+                           {"labels", guide.files[i].empty() ? nlohmann::json(nullptr) : nlohmann::json(guide.files[i])},
+                           {"fit", result.fit[i]},
+                           {"unlabeled_share", result.unlabeledShare[i]},
+                           {"warned", warned}});
+  }
+  return j;
+}
 
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
            int threads, double maxMemoryGiB, const OutputOptions& outputs, const RunExtras& extras,
@@ -396,12 +490,20 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   }
   const SetScorer scorer = gt.empty() ? SetScorer() : groundTruthScorer(gt, shapes);
   const std::vector<Mesh>& meshes = shapes.meshes;
+  const bool guided = !extras.labeled.empty();
+  const Guide guide = guided ? readGuide(extras.labeled, shapes.names, meshes, labeledFormatOf(extras.labeledFormat)) : Guide{};
   Progress progress(chatter.quiet);
   catchInterrupts();
   CosegModel model;
-  const CoSegmentation result = coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel, &model);
-  model.names = partNames;
+  const CoSegmentation result =
+      guided ? coSegmentGuided(meshes, guide, o, scorer, std::ref(progress), shapes.files, &gCancel, &model)
+             : coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel, &model);
+  if (!guided) model.names = partNames;
   OutputOptions written = outputs;
+  if (guided) {
+    written.confidence = result.confidence;
+    written.extra["guided"] = guidedReportJson(guide, shapes, result);
+  }
   written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
   written.model = &model;
   ClusterHierarchy hierarchy;
@@ -412,8 +514,10 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   writeRunOutputs(out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
   if (chatter.verbose) printRunDetails(result);
   if (!chatter.quiet) {
-    std::cout << fmt::format("coseg run: {} shapes, k = {}{}, {} iterations, {:.1f} s", meshes.size(), result.clusters,
-                             o.clusters == 0 ? " (chosen by " + clusterCountCriterionName(result.clusterCount.criterion) + ")" : "",
+    const std::string kHow =
+        guided ? fmt::format(" (the parts of {} labeled shapes)", guide.labeledShapes())
+               : o.clusters == 0 ? " (chosen by " + clusterCountCriterionName(result.clusterCount.criterion) + ")" : "";
+    std::cout << fmt::format("coseg run: {} shapes, k = {}{}, {} iterations, {:.1f} s", meshes.size(), result.clusters, kHow,
                              result.iterations.size(), result.seconds.total);
     if (!gt.empty() && !result.iterations.empty() && std::isfinite(result.iterations.back().accuracy))
       std::cout << fmt::format(", accuracy {:.1f}% (initial {:.1f}%)", 100 * result.iterations.back().accuracy,
@@ -427,6 +531,10 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
               << (extras.coarser.empty() ? "" : fmt::format(", levels k = {} as <stem>.k<K>.seg", fmt::join(extras.coarser, ", ")))
               << ")\n";
   }
+  for (int i : result.warned)
+    std::cerr << fmt::format("coseg run: warning: {}: {:.1f}% of its area is like no labeled part (a part the labeled "
+                             "shapes lack?); those faces have confidence 0 in {}.conf\n",
+                             meshes[i].source, 100 * result.unlabeledShare[i], shapes.names[i]);
   const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, result.clusters));
   if (!vanished.empty())
     std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold at least {}% of the area; {} {} "
@@ -492,7 +600,7 @@ int runApply(ApplyArgs a, int threads, const Chatter& chatter) {
 
 struct BenchArgs {
   BenchOptions options;
-  std::string dir, json;
+  std::string dir, json, labeled;
 };
 
 CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
@@ -514,6 +622,10 @@ CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
   bench->add_option("--held-out", a.options.heldOut,
                     "also label the last N shapes of each category with the model of the others (coseg apply)")
       ->check(CLI::Range(0, 1000000));
+  bench->add_option("--labeled", a.labeled,
+                    "the guided protocol instead: 1 (each of the first 5 shapes labeled in turn), 3 (shapes 1-3, "
+                    "..., 13-15) or strokes (5% of each part of the shapes of 1); docs/guided.md")
+      ->check(CLI::IsMember({"1", "3", "strokes"}));
   addAutoKOption(bench, a.options);
   addMethodOptions(bench, a.options.run);
   bench->footer("Example:\n  coseg bench build/psb --categories Cup,Teddy --shapes 6 --json bench.jsonl");
@@ -578,7 +690,12 @@ int main(int argc, char** argv) {
                   "a text file naming one mesh file or folder per line")
       ->required();
   RunExtras extras;
-  addClustersOption(run, runOptions, extras.coarser);
+  addClustersOption(run, runOptions, extras.coarser, extras.clustersText);
+  run->add_option("--labeled", extras.labeled,
+                  "label files or folders of them (<id>_labels.txt, <id>.seg, gt/<id>.seg; faces may be left free): "
+                  "co-segment so that the set follows these parts (docs/guided.md)");
+  run->add_option("--labeled-format", extras.labeledFormat, "labeled, psb or coseg (default: told from each file)")
+      ->check(CLI::IsMember({"labeled", "psb", "coseg"}));
   run->add_option("-o,--out", runOut, "output folder")->capture_default_str();
   run->add_option("--gt", runGt, "folder with ground truth (<id>_labels.txt, <id>.seg or gt/<id>.seg): score every iteration");
   run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");
@@ -602,6 +719,7 @@ int main(int argc, char** argv) {
       },
       "print every option of the run (the defaults, with the flags given applied) as JSON, and exit");
   run->footer("Examples:\n  coseg run family/ -k 3 -o out/ --gt family/ --report\n"
+              "  coseg run chairs/ --labeled chair-labels/ -o out/\n"
               "  coseg run @chairs.txt -k 4 --obj -o chairs-out/");
 
   ApplyArgs applyArgs;
@@ -651,6 +769,14 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : static_cast<int>(ExitCode::Usage);
   }
+  if (*run) {
+    try {
+      checkPartsFlags(runOptions, extras);
+    } catch (const CLI::ParseError& e) {
+      std::cerr << "coseg: " << e.what() << " (coseg run --help)\n";
+      return static_cast<int>(ExitCode::Usage);
+    }
+  }
   try {
     tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                     threads > 0 ? threads : tbb::info::default_concurrency());
@@ -687,6 +813,8 @@ int main(int argc, char** argv) {
         std::cout << "coseg render: wrote " << renderOut << "\n";
       return 0;
     }
+    if (*bench && !benchArgs.labeled.empty())
+      return runGuidedBenchCommand(benchArgs.dir, benchArgs.options, benchArgs.labeled, benchArgs.json, chatter.quiet);
     if (*bench) return runBenchCommand(benchArgs.dir, benchArgs.options, benchArgs.json, chatter.quiet);
   } catch (...) {
     return reportFailure(std::current_exception());

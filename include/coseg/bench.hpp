@@ -6,6 +6,7 @@
 /// numbers. k for a category is the number of ground-truth labels present in it
 /// (after merging parts, with a labeling scheme).
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -126,6 +127,92 @@ struct BenchResult {
 /// all its shapes. \throw InvalidInput if fewer than 2 shapes would be left.
 HeldOutScore scoreHeldOut(const LabeledSet& set, const RunOptions& run, const SetScore& together, int heldOut,
                           const ProgressCallback& progress = {});
+
+/// `coseg bench --labeled`'s protocols (docs/guided.md). Shapes are taken
+/// in the order `coseg run` reads a folder (natural name order).
+enum class GuidedProtocol {
+  /// Each of the first 5 shapes in turn is the labeled one, with its truth.
+  One,
+  /// The groups of shapes 1-3, 4-6, ..., 13-15.
+  Three,
+  /// The shapes of One, but for each part only the kStrokeShare of its
+  /// faces nearest its innermost face (strokeLabels).
+  Strokes,
+};
+std::string guidedProtocolName(GuidedProtocol p);
+/// "1", "3" or "strokes". \throw InvalidInput.
+GuidedProtocol parseGuidedProtocol(const std::string& text);
+
+/// The share of a part's faces that the strokes protocol labels.
+inline constexpr double kStrokeShare = 0.05;
+
+/// The strokes of a labeled shape: for each part of `truth` (per input
+/// face, -1 unlabeled), the `share` of its faces (at least one) nearest its
+/// innermost face (the farthest from the part's boundary, along the
+/// surface) keep their label, walking through the part; the rest are -1.
+Eigen::VectorXi strokeLabels(const Mesh& mesh, const Eigen::VectorXi& truth, double share);
+
+/// The protocol's choices of labeled shapes (indices) for a category of
+/// `shapes` shapes. \throw InvalidInput when too few shapes are left.
+std::vector<std::vector<int>> guidedChoices(GuidedProtocol protocol, int shapes);
+
+/// One guided run of the protocol on `set`: the shapes `labeled` get their
+/// truth (or its strokes) as `<id>_labels.txt` files in `folder` (made
+/// anew, and removed after), which the run reads with readGuide as `coseg
+/// run --labeled` does; nothing else of the truth reaches it. Returns per
+/// shape, per input face, the run's labels numbered as the truth numbers
+/// its parts (-1: a part the truth lacks); `result` and `partNames`, when
+/// given, receive the run and the guide's part names.
+std::vector<Eigen::VectorXi> guidedBenchRun(const LabeledSet& set, const std::vector<int>& labeled,
+                                            GuidedProtocol protocol, const RunOptions& run, const std::string& folder,
+                                            const ProgressCallback& progress = {}, CoSegmentation* result = nullptr,
+                                            std::vector<std::string>* partNames = nullptr);
+
+/// One choice of the guided protocol: the labeled shapes' ids, the mean
+/// accuracy (Eq. 8, by part name, no mapping) over the other shapes, the
+/// truth parts of the other shapes that the labels lack (counted wrong),
+/// and the run's wall seconds.
+struct GuidedBenchChoice {
+  std::vector<std::string> labeled;
+  double accuracy = 0, seconds = 0;
+  std::set<std::string> missingParts;
+};
+
+/// One category under a guided protocol; the JSON Lines keys are given in
+/// `guidedBenchJsonLine`.
+struct GuidedBenchResult {
+  std::string category;
+  GuidedProtocol protocol = GuidedProtocol::One;
+  int shapes = 0;
+  std::vector<GuidedBenchChoice> choices;
+  /// The mean, lowest and highest accuracy over the choices.
+  double accuracy = 0, accuracyMin = 0, accuracyMax = 0;
+  std::set<std::string> partsMissingFromLabels;
+  /// The first choice's seconds with a cold descriptor cache, and the mean
+  /// of the others' with it warm; the peak memory.
+  double secondsCold = 0, secondsWarm = 0, peakRssMib = 0;
+};
+
+/// The guided protocol on one loaded category.
+GuidedBenchResult runGuidedCategory(const LabeledSet& set, const std::string& category, GuidedProtocol protocol,
+                                    const BenchOptions& options, const ProgressCallback& progress = {});
+
+/// The categories of `dataDir` to run: `given`, or every sub-folder in
+/// name order. \throw IoError for a missing folder or category.
+std::vector<std::string> benchCategories(const std::string& dataDir, const std::vector<std::string>& given);
+
+/// `coseg bench --labeled`: the protocol on every category (options.categories,
+/// maxShapes and run as runBench takes them). `onResult` is called after each.
+std::vector<GuidedBenchResult> runGuidedBench(const std::string& dataDir, GuidedProtocol protocol,
+                                              const BenchOptions& options,
+                                              const std::function<void(const GuidedBenchResult&)>& onResult = {},
+                                              const ProgressCallback& progress = {});
+
+/// One JSON object with exactly the keys category, protocol, shapes,
+/// accuracy, accuracy_min, accuracy_max, parts_missing_from_labels,
+/// seconds_cold, seconds_warm, peak_rss_mib and choices (each {labeled,
+/// accuracy, seconds, parts_missing_from_labels}); accuracies as fractions.
+std::string guidedBenchJsonLine(const GuidedBenchResult& r);
 
 /// The paper's accuracies by category, as fractions. \throw IoError.
 std::map<std::string, double> readPaperTable(const std::string& csvPath);

@@ -41,6 +41,13 @@ struct FaceLabels {
 ///        range, a face listed twice, or a count that does not match faceCount.
 FaceLabels readLabels(const std::string& path, LabelFormat format, int faceCount);
 
+/// Reads labels that may leave faces free (-1): absent from a Labeled file,
+/// -1 in a Psb `.seg`, 0 in a Coseg `.seg` (`coseg run --labeled`). A
+/// Labeled file's names extend `vocabulary` when given (as
+/// readLabeledWithVocabulary). \throw IoError as readLabels.
+FaceLabels readPartialLabels(const std::string& path, LabelFormat format, int faceCount,
+                             std::vector<std::string>* vocabulary = nullptr);
+
 /// Part names are taken from the Labeled file; the mapping name -> label is
 /// fixed by the order of `vocabulary`, extended in place with names not seen
 /// before, so that the same part name gets the same label on every shape.

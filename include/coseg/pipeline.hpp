@@ -17,6 +17,7 @@
 #include "coseg/common_options.hpp"
 #include "coseg/descriptors.hpp"
 #include "coseg/dual_graph.hpp"
+#include "coseg/guided.hpp"
 #include "coseg/initial.hpp"
 #include "coseg/mesh.hpp"
 #include "coseg/patches.hpp"
@@ -50,6 +51,8 @@ struct RunOptions : CommonOptions {
     r.tightnessPrior = 7;
     return r;
   }();
+  /// A guided run's knobs (`--labeled`, coSegmentGuided).
+  GuidedOptions guided;
 };
 
 /// Named sets of defaults (`--preset`).
@@ -107,6 +110,16 @@ struct CoSegmentation {
   std::vector<Restart> restarts;
   /// Index in `restarts` of the run kept (the first of highest crease score).
   int chosenRestart = 0;
+  /// A guided run's (coSegmentGuided), empty otherwise: the shapes with
+  /// labeled faces; per shape, per triangle, the confidence (GuidedResult);
+  /// per shape its mean, and the share of its area in clusters of the
+  /// unsupervised start that hold no labeled face (a part the labeled
+  /// shapes lack); the shapes where that share reaches
+  /// GuidedOptions::warnShare.
+  std::vector<int> labeledShapes;
+  std::vector<Eigen::VectorXd> confidence;
+  std::vector<double> fit, unlabeledShare;
+  std::vector<int> warned;
 };
 
 /// Reports progress: a stage name, items done, items in all.
@@ -159,13 +172,15 @@ DescriptorOptions neededDescriptors(const RunOptions& options);
 /// restarts in range. \throw InvalidInput naming the flag.
 void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& options);
 
-/// Runs the per-shape stages on every mesh (in parallel, deterministically).
+/// Runs the per-shape stages on every mesh (in parallel, deterministically);
+/// without `withPatches`, no patches (a guided run needs none).
 /// `seconds`, when given, receives the wall time of the graph, descriptor
 /// and patch stages. \throw Cancelled when `cancel` is set (CancelFlag).
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress = {},
                                          const std::vector<std::string>& meshFiles = {},
-                                         StageSeconds* seconds = nullptr, const CancelFlag* cancel = nullptr);
+                                         StageSeconds* seconds = nullptr, const CancelFlag* cancel = nullptr,
+                                         bool withPatches = true);
 
 /// The iterative refinement alone (paper, section 5) of prepared shapes from
 /// the per-triangle labels `start` (-1 = unlabeled), with options.refine and
@@ -199,6 +214,18 @@ CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& opti
                          const SetScorer& scorer = {}, const ProgressCallback& progress = {},
                          const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr,
                          CosegModel* model = nullptr);
+
+/// The guided co-segmentation of `meshes` (`coseg run --labeled`;
+/// guided.hpp): k = guide.parts() (options.clusters must be 0 or agree),
+/// the labeled faces keep their labels. No patches and no restarts: the
+/// labels fix the parts. `model`, when given, receives the model of the
+/// result with the guide's part names. Arguments as coSegment.
+/// \throw InvalidInput for a guide of another size, a labeling of another
+///        face count, or a k that disagrees; as guidedCoSegment.
+CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& guide, const RunOptions& options,
+                               const SetScorer& scorer = {}, const ProgressCallback& progress = {},
+                               const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr,
+                               CosegModel* model = nullptr);
 
 /// The mesh files named by `inputs`: each a mesh file, a folder whose mesh
 /// files (.off .obj .ply .stl .gltf .glb) are taken in natural name order

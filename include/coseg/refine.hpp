@@ -54,6 +54,11 @@ struct RefineShape {
   /// #T x d per-face features (the same d columns, in the same order, for
   /// every shape; e.g. FaceDescriptors::values).
   const Eigen::MatrixXd* features = nullptr;
+  /// Optional: per face, a label the face must keep (a guided run's labeled
+  /// faces, guided.hpp), or -1 where it is free; null = every face free. A
+  /// fixed face keeps its label in every graph cut, and its cluster, which
+  /// it keeps non-empty, counts it RefineOptions::fixedWeight times.
+  const Eigen::VectorXi* fixed = nullptr;
 };
 
 struct RefineOptions {
@@ -166,6 +171,9 @@ struct RefineOptions {
   /// contextWeight^2): a cluster that never borders c' does not make the
   /// faces near c' impossible.
   double contextFloor = 0.1;
+  /// How many times a fixed face (RefineShape::fixed) counts in the cluster
+  /// models' fits, relative to a free face of the same area. > 0.
+  double fixedWeight = 1.0;
   AlphaExpansionOptions expansion;
 };
 
@@ -254,10 +262,19 @@ struct SetModel {
 
 /// Fits the SetModel of a solved set: `labels` are the final labels of
 /// `shapes` (what refine returned), `common` and `options` those of the
-/// run. Deterministic for the seed at any thread count.
+/// run; a face labeled -1 enters no model (a guided run's models of its
+/// labeled faces alone, guided.hpp). Deterministic for the seed at any
+/// thread count.
 /// \throw InvalidInput as refine; SolverError if no cluster has a face.
 SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
                      const CommonOptions& common, const RefineOptions& options);
+
+/// Per shape, per face: the confidence of `labels` (in [-1, clusters); -1
+/// scores 0) under `model`, as LabelsWithConfidence::confidence gives it,
+/// with the shapes' features standardized in the model's scaling.
+/// \throw InvalidInput as fitSetModel.
+std::vector<Eigen::VectorXd> setConfidence(const SetModel& model, const std::vector<RefineShape>& shapes,
+                                           const std::vector<Eigen::VectorXi>& labels, const RefineOptions& options);
 
 /// A new shape's labels under a SetModel, and how well they fit it.
 struct LabelsWithConfidence {

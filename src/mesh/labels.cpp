@@ -94,7 +94,7 @@ FaceLabels readLabeledImpl(const std::string& path, int faceCount, std::vector<s
   return out;
 }
 
-FaceLabels readSegImpl(const std::string& path, int faceCount, int base) {
+FaceLabels readSegImpl(const std::string& path, int faceCount, int base, bool allowFree = false) {
   const std::vector<std::string> lines = splitLines(readText(path));
   FaceLabels out;
   std::vector<int> values;
@@ -106,6 +106,10 @@ FaceLabels readSegImpl(const std::string& path, int faceCount, int base) {
     auto r = std::from_chars(t.data(), t.data() + t.size(), v);
     if (r.ec != std::errc() || r.ptr != t.data() + t.size())
       throw IoError(path + ": line " + std::to_string(i + 1) + ": '" + t + "' is not a label");
+    if (allowFree && v == base - 1) {  // a free face: -1 in a 0-based file, 0 in a 1-based one
+      values.push_back(-1);
+      continue;
+    }
     if (v < base)
       throw IoError(path + ": line " + std::to_string(i + 1) + ": label " + std::to_string(v) + " below " +
                     std::to_string(base) + " (" + (base ? "COSEG labels are 1-based" : "labels are 0-based") + ")");
@@ -124,6 +128,16 @@ FaceLabels readLabels(const std::string& path, LabelFormat format, int faceCount
     case LabelFormat::Labeled: return readLabeledImpl(path, faceCount, nullptr);
     case LabelFormat::Psb: return readSegImpl(path, faceCount, 0);
     case LabelFormat::Coseg: return readSegImpl(path, faceCount, 1);
+  }
+  throw InvalidInput(path + ": unknown label format");
+}
+
+FaceLabels readPartialLabels(const std::string& path, LabelFormat format, int faceCount,
+                             std::vector<std::string>* vocabulary) {
+  switch (format) {
+    case LabelFormat::Labeled: return readLabeledImpl(path, faceCount, vocabulary);
+    case LabelFormat::Psb: return readSegImpl(path, faceCount, 0, true);
+    case LabelFormat::Coseg: return readSegImpl(path, faceCount, 1, true);
   }
   throw InvalidInput(path + ": unknown label format");
 }

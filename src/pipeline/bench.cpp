@@ -111,12 +111,10 @@ void countParts(const LabeledSet& set, const CoSegmentation& result, BenchResult
 
 }  // namespace
 
-std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions& options,
-                                  const std::function<void(const BenchResult&)>& onResult,
-                                  const ProgressCallback& progress) {
+std::vector<std::string> benchCategories(const std::string& dataDir, const std::vector<std::string>& given) {
   std::error_code ec;
   if (!fs::is_directory(dataDir, ec)) throw IoError(dataDir + ": not a folder of categories");
-  std::vector<std::string> categories = options.categories;
+  std::vector<std::string> categories = given;
   if (categories.empty()) {
     for (const auto& e : fs::directory_iterator(dataDir))
       if (e.is_directory() && e.path().filename().string()[0] != '.') categories.push_back(e.path().filename().string());
@@ -125,6 +123,14 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
   if (categories.empty()) throw IoError(dataDir + ": holds no category folder");
   for (const auto& c : categories)
     if (!fs::is_directory(fs::path(dataDir) / c)) throw IoError((fs::path(dataDir) / c).string() + ": no such category folder");
+  return categories;
+}
+
+std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions& options,
+                                  const std::function<void(const BenchResult&)>& onResult,
+                                  const ProgressCallback& progress) {
+  std::error_code ec;
+  const std::vector<std::string> categories = benchCategories(dataDir, options.categories);
   std::map<std::string, double> paper;
   if (!options.paperCsv.empty()) paper = readPaperTable(options.paperCsv);
   std::map<std::string, PartMerge> scheme, levels;

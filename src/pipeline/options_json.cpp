@@ -145,7 +145,11 @@ nlohmann::json runOptionsJson(const RunOptions& o) {
             {"resamples", o.clusterCount.resamples},
             {"keep_shapes", o.clusterCount.keepShapes},
             {"presence_share", o.clusterCount.presenceShare}}},
-          {"refine", refineJson(o.refine)}};
+          {"refine", refineJson(o.refine)},
+          {"guided",
+           {{"extra_clusters", o.guided.extraClusters},
+            {"labeled_weight", o.guided.labeledWeight},
+            {"warn_share", o.guided.warnShare}}}};
 }
 
 namespace {
@@ -352,6 +356,12 @@ RunOptions readRunOptions(const nlohmann::json& j) {
   count.get("keep_shapes", o.clusterCount.keepShapes);
   count.get("presence_share", o.clusterCount.presenceShare);
   o.refine = readRefine(r.child("refine"));
+  if (j.contains("guided")) {  // absent: written before guided runs
+    const Reader guided = r.child("guided");
+    guided.get("extra_clusters", o.guided.extraClusters);
+    guided.get("labeled_weight", o.guided.labeledWeight);
+    guided.get("warn_share", o.guided.warnShare);
+  }
   return o;
 }
 

@@ -240,7 +240,7 @@ void toSetFrame(DualGraph& g, double scale) {
 
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
-                                         StageSeconds* seconds, const CancelFlag* cancel) {
+                                         StageSeconds* seconds, const CancelFlag* cancel, bool withPatches) {
   const int n = static_cast<int>(meshes.size());
   if (!meshFiles.empty() && static_cast<int>(meshFiles.size()) != n)
     throw InvalidInput("prepareShapes: " + std::to_string(meshFiles.size()) + " file names for " + std::to_string(n) + " meshes");
@@ -266,8 +266,8 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
     throwIfCancelled(cancel);
     a = std::chrono::steady_clock::now();
     // Each restart draws its own patches (docs/defaults.md, "Restarts").
-    shapes[i].patches = overSegment(meshes[i], shapes[i].graph, options.patches, options.seed + static_cast<uint64_t>(i));
-    for (int r = 1; r < options.restarts; ++r) {
+    if (withPatches) shapes[i].patches = overSegment(meshes[i], shapes[i].graph, options.patches, options.seed + static_cast<uint64_t>(i));
+    for (int r = 1; withPatches && r < options.restarts; ++r) {
       throwIfCancelled(cancel);
       shapes[i].restartPatches.push_back(overSegment(meshes[i], shapes[i].graph, options.patches,
                                                      restartSeed(options.seed, r) + static_cast<uint64_t>(i)));

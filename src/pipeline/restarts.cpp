@@ -59,7 +59,7 @@ std::uint64_t restartSeed(std::uint64_t seed, int r) {
 
 CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                            const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
-                           const CancelFlag* cancel) {
+                           const CancelFlag* cancel, const SetScorer& referee) {
   const int n = static_cast<int>(meshes.size());
   if (static_cast<int>(prepared.size()) != n)
     throw InvalidInput("coSegmentPrepared: " + std::to_string(prepared.size()) + " prepared shapes for " +
@@ -87,7 +87,7 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
   }
   // The referee: the run whose boundaries follow the creases best is kept.
   const int runs = options.restarts;
-  double bestCrease = -1;
+  double best = -std::numeric_limits<double>::infinity();
   for (int r = 0; r < runs; ++r) {
     throwIfCancelled(cancel);
     const std::uint64_t seed = restartSeed(options.seed, r);
@@ -99,8 +99,9 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
     record.crease = creaseScore(graphs, run.labels);
     record.energy = run.iterations.empty() ? std::numeric_limits<double>::quiet_NaN() : run.iterations.back().energy;
     out.restarts.push_back(record);
-    if (record.crease > bestCrease) {
-      bestCrease = record.crease;
+    const double score = referee ? referee(run.labels) : record.crease;
+    if (score > best) {
+      best = score;
       out.chosenRestart = r;
       out.initialLabels = std::move(run.initialLabels);
       out.labels = std::move(run.labels);

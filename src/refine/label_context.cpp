@@ -89,13 +89,14 @@ ClusterRows gatherCluster(const RefineState& state, const Labels& labels, int c,
     for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
       const double a = state.area[s][t];
       if (labels[s][t] == c && a > 0) {
+        const bool fixed = state.fixed[s] && (*state.fixed[s])[t] >= 0;
         rows.X.row(row).head(d) = state.features[s].row(t);
         if (!q.empty()) {
           Eigen::Index col = d;
           for (int c2 = 0; c2 < state.clusters; ++c2)
             if (c2 != c) rows.X(row, col++) = state.options.contextWeight * q[s](t, c2);
         }
-        rows.w[row] = a;
+        rows.w[row] = fixed ? a * state.options.fixedWeight : a;
         ++row;
       }
     }

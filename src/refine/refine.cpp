@@ -27,6 +27,10 @@ using refine_parts::Pass;
 using refine_parts::RefineState;
 
 constexpr double kPi = 3.14159265358979323846;
+/// The data cost of a fixed face (RefineShape::fixed) in any label but its
+/// own: above what cutting all of a face's edges can cost at any omega the
+/// options allow in practice, and small enough to keep the sums exact.
+constexpr double kFixedCost = 1e9;
 
 std::string shapeName(size_t s) { return "refine: shape " + std::to_string(s); }
 
@@ -48,6 +52,8 @@ void validateOptions(const RefineOptions& o) {
   if (!(o.splitMergeMinGain >= 0 && o.splitMergeMinGain < 1))
     throw InvalidInput("RefineOptions.splitMergeMinGain must be in [0, 1)");
   if (!(o.refillShare >= 0 && o.refillShare < 1)) throw InvalidInput("RefineOptions.refillShare must be in [0, 1)");
+  if (!(o.fixedWeight > 0) || !std::isfinite(o.fixedWeight))
+    throw InvalidInput("RefineOptions.fixedWeight must be finite and > 0");
   if (o.tightnessPrior < 0 || (o.tightnessPrior > 0 && !(o.gmm.regularization > 0)))
     throw InvalidInput("RefineOptions.tightnessPrior is " + std::to_string(o.tightnessPrior) +
                        ", must be >= 0 (and > 0 needs gmm.regularization > 0)");
@@ -63,6 +69,9 @@ void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions&
     if (f.rows() != shape.graph->nodeCount())
       throw InvalidInput(shapeName(s) + " has " + std::to_string(f.rows()) + " feature rows, its dual graph has " +
                          std::to_string(shape.graph->nodeCount()) + " faces");
+    if (shape.fixed && shape.fixed->size() != f.rows())
+      throw InvalidInput(shapeName(s) + " has " + std::to_string(shape.fixed->size()) + " fixed labels, its dual graph has " +
+                         std::to_string(f.rows()) + " faces");
     if (columns < 0) columns = f.cols();
     if (f.cols() != columns)
       throw InvalidInput(shapeName(s) + " has " + std::to_string(f.cols()) + " feature columns, shape 0 has " +
@@ -91,11 +100,16 @@ void validateLabels(const std::vector<RefineShape>& shapes, const Labels& initia
                          " initial labels, its dual graph has " + std::to_string(shapes[s].graph->nodeCount()) +
                          " faces");
   for (size_t s = 0; s < shapes.size(); ++s)
-    for (Eigen::Index t = 0; t < initialLabels[s].size(); ++t)
+    for (Eigen::Index t = 0; t < initialLabels[s].size(); ++t) {
       if (initialLabels[s][t] >= clusters)
         throw InvalidInput(shapeName(s) + ", face " + std::to_string(t) + ": initial label " +
                            std::to_string(initialLabels[s][t]) + " is not below the " + std::to_string(clusters) +
                            " clusters");
+      if (shapes[s].fixed && (*shapes[s].fixed)[t] >= clusters)
+        throw InvalidInput(shapeName(s) + ", face " + std::to_string(t) + ": fixed label " +
+                           std::to_string((*shapes[s].fixed)[t]) + " is not below the " + std::to_string(clusters) +
+                           " clusters");
+    }
 }
 
 /// Per shape, per face: the area (negative areas count 0).
@@ -263,7 +277,16 @@ ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::Vector
   problem.labels = k;
   problem.dataCost.resize(n, k);
   Eigen::VectorXi from(n);
+  const Eigen::VectorXi* fixed = state.fixed[s];
   for (Eigen::Index t = 0; t < n; ++t) {
+    // A fixed face costs nothing in its label and more than any cut
+    // elsewhere (kFixedCost), so that the expansion never moves it.
+    if (fixed && (*fixed)[t] >= 0 && indexOf[(*fixed)[t]] >= 0) {
+      problem.dataCost.row(t).setConstant(kFixedCost);
+      from[t] = indexOf[(*fixed)[t]];
+      problem.dataCost(t, from[t]) = 0;
+      continue;
+    }
     const double mx = logPosterior.row(t).maxCoeff();
     const double lse = mx + std::log((logPosterior.row(t).array() - mx).exp().sum());
     for (int j = 0; j < k; ++j)
@@ -297,7 +320,7 @@ void validateInputs(const std::vector<RefineShape>& shapes, const RefineOptions&
 RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common,
                          const RefineOptions& options, const Scorer& scorer, const FeatureScaling* fixed)
     : options(options), scorer(scorer), clusters(common.clusters), seed(common.seed), shapeCount(shapes.size()) {
-  for (const RefineShape& s : shapes) graphs.push_back(s.graph);
+  for (const RefineShape& s : shapes) graphs.push_back(s.graph), this->fixed.push_back(s.fixed);
   features = standardizedFeatures(shapes, options, fixed, &scaling);
   d = features[0].cols();
   area = faceAreas(shapes);

@@ -54,6 +54,8 @@ struct RefineState {
   std::uint64_t seed;
   size_t shapeCount;
   std::vector<const DualGraph*> graphs;
+  /// Per shape, RefineShape::fixed (null: every face free).
+  std::vector<const Eigen::VectorXi*> fixed;
   /// refineFeatures: per shape, #T x d.
   std::vector<Eigen::MatrixXd> features;
   /// How `features` were made from the shapes' columns.

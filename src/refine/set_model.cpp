@@ -93,8 +93,8 @@ void checkLabels(const std::vector<RefineShape>& shapes, const Labels& labels, i
     if (labels[s].size() != shapes[s].graph->nodeCount())
       throw InvalidInput("fitSetModel: shape " + std::to_string(s) + " has " + std::to_string(labels[s].size()) +
                          " labels for " + std::to_string(shapes[s].graph->nodeCount()) + " faces");
-    if (labels[s].size() > 0 && (labels[s].minCoeff() < 0 || labels[s].maxCoeff() >= clusters))
-      throw InvalidInput("fitSetModel: shape " + std::to_string(s) + " has a label outside [0, " +
+    if (labels[s].size() > 0 && (labels[s].minCoeff() < -1 || labels[s].maxCoeff() >= clusters))
+      throw InvalidInput("fitSetModel: shape " + std::to_string(s) + " has a label outside [-1, " +
                          std::to_string(clusters) + ")");
   }
 }
@@ -135,9 +135,22 @@ SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<E
     cm.fitQuantiles = weightedQuantiles(scored);
   });
   for (size_t s = 0; s < state.shapeCount; ++s)
-    model.shapeFits.push_back(areaMean(faceConfidence(state, s, model, labels[s]), state.area[s]));
+    if (labels[s].size() > 0 && labels[s].maxCoeff() >= 0)
+      model.shapeFits.push_back(areaMean(faceConfidence(state, s, model, labels[s]), state.area[s]));
   std::sort(model.shapeFits.begin(), model.shapeFits.end());
   return model;
+}
+
+std::vector<Eigen::VectorXd> setConfidence(const SetModel& model, const std::vector<RefineShape>& shapes,
+                                           const std::vector<Eigen::VectorXi>& labels, const RefineOptions& options) {
+  refine_parts::validateInputs(shapes, options);
+  checkLabels(shapes, labels, model.clusters);
+  CommonOptions c;
+  c.clusters = model.clusters;
+  RefineState state(shapes, c, options, {}, &model.scaling);
+  std::vector<Eigen::VectorXd> out(shapes.size());
+  tbb::parallel_for(size_t(0), shapes.size(), [&](size_t s) { out[s] = faceConfidence(state, s, model, labels[s]); });
+  return out;
 }
 
 LabelsWithConfidence labelWithModel(const SetModel& model, const RefineShape& shape, const CommonOptions& common,

@@ -1,0 +1,138 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+/// \file guided.hpp
+/// Guided co-segmentation (`coseg run --labeled`): the user's parts, given
+/// as labels on some faces of some shapes (a whole labeled shape, or a few
+/// strokes), carried to every other shape of the set (docs/guided.md).
+///
+/// The method is the refinement's (refine.hpp) with the labeled faces fixed:
+///   1. one Gaussian per part on the labeled faces' features;
+///   2. every shape relabeled by alpha-expansion (Eq. 5), the labeled faces
+///      keeping their labels;
+///   3. the models refit on the labels of the whole set (the labeled faces
+///      weighing `labeledWeight` times their area), and relabeled, until
+///      little area changes: the set co-segments as a whole (transduction);
+///   4. the refinement's label-context pass, in which each part also learns
+///      which parts it borders.
+/// No split-and-merge move runs: a part is the one the user named.
+///
+/// Then each face's confidence: how typical its features are of its part
+/// over the set (as `coseg apply` gives it). The unsupervised start also
+/// tells where the labels fall short: a cluster of it that holds no labeled
+/// face is a part the labeled shapes lack; its faces get confidence 0 and
+/// the shapes where it holds area a warning (coSegmentGuided, pipeline.hpp).
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coseg/common_options.hpp"
+#include "coseg/errors.hpp"
+#include "coseg/labels.hpp"
+#include "coseg/mesh.hpp"
+#include "coseg/refine.hpp"
+
+namespace coseg {
+
+/// The user's labels for a set of shapes.
+struct Guide {
+  /// Per shape of the run, one label per input face in [0, parts()), -1
+  /// where the face is free; an empty vector for a shape without labels.
+  std::vector<Eigen::VectorXi> labels;
+  /// The parts' names, by label (`part<N>` where a `.seg` gives numbers only).
+  std::vector<std::string> partNames;
+  /// Per shape, the label file it was read from ("" for none).
+  std::vector<std::string> files;
+
+  int parts() const { return static_cast<int>(partNames.size()); }
+  /// Shapes with at least one labeled face.
+  int labeledShapes() const;
+};
+
+/// Reads the label files of `--labeled PATH...` for the shapes named
+/// `names` (output stems, as RunInputs gives them) with `meshes`.
+///
+/// Each PATH is a label file or a folder of them. A file's id, which names
+/// its shape, is its stem without `_labels`: `<id>_labels.txt` (Labeled
+/// format, faces absent are free), `<id>.seg` (Psb, 0-based, -1 free), or
+/// `gt/<id>.seg` (Coseg, 1-based, 0 free); a folder is searched for these
+/// and its `gt/` subfolder too. `format`, when given (`--labeled-format`),
+/// reads every file in it instead. Without it, a `<id>.seg` outside `gt/`
+/// whose values hold no 0 and no -1 cannot be told 0-based from 1-based
+/// and is refused.
+///
+/// Part ids follow the labels' vocabulary: Labeled files' part names in the
+/// order first met, files in the shapes' order; `.seg` ids as numbered,
+/// named `part<N>`.
+/// \throw IoError naming the file: a PATH that does not exist, a folder
+///        with no label file, a file that matches no shape, two files for
+///        one shape, files of different formats, an ambiguous `.seg`, an
+///        empty file or one with no labeled face, a face count that does not
+///        match the mesh, a label out of range.
+Guide readGuide(const std::vector<std::string>& paths, const std::vector<std::string>& names,
+                const std::vector<Mesh>& meshes, std::optional<LabelFormat> format = std::nullopt);
+
+/// The guided stage's own knobs; the refinement's are RefineOptions.
+struct GuidedOptions {
+  /// The start: an unsupervised co-segmentation of the set (its restarts
+  /// refereed by their agreement with the labeled faces) into k +
+  /// extraClusters clusters, each named by clusterParts; < 0: no such start,
+  /// the models of the labeled faces alone label the other shapes first.
+  int extraClusters = 0;
+  /// How many times a labeled face counts in the parts' models, relative
+  /// to a face the run labeled (RefineOptions::fixedWeight): the labeled
+  /// shapes keep the models near the user's parts while the other shapes
+  /// join them (docs/guided.md).
+  double labeledWeight = 4.0;
+  /// A shape gets a warning when at least this share of its area lies in
+  /// clusters of the unsupervised start that hold no labeled face.
+  double warnShare = 0.02;
+};
+
+/// The guided stage's result.
+struct GuidedResult {
+  /// Per shape, per triangle: the parts, in [0, parts).
+  std::vector<Eigen::VectorXi> labels;
+  /// Per shape, per triangle, in [0, 1]: how typical the face's features
+  /// are of its part over the set (the area share of the set's faces of
+  /// that part that fit its model worse; 0.5 on average).
+  std::vector<Eigen::VectorXd> confidence;
+  /// Per shape: the area-weighted mean confidence.
+  std::vector<double> fit;
+  /// One record per refinement iteration.
+  std::vector<IterationRecord> iterations;
+};
+
+/// How an unsupervised co-segmentation's clusters name the user's parts:
+/// `clusters` (per shape, per triangle, in [0, clusterCount)) against the
+/// labeled faces `fixed` (-1 free), weighed by `area`.
+struct ClusterParts {
+  /// Per cluster, the part that most of its labeled area carries (-1: the
+  /// cluster covers no labeled face).
+  std::vector<int> part;
+  /// The share of the labeled area whose cluster names its own part: how
+  /// well the clusters follow the labels (1: every labeled part is a union
+  /// of clusters).
+  double agreement = 0;
+};
+ClusterParts clusterParts(const std::vector<Eigen::VectorXi>& clusters, int clusterCount,
+                          const std::vector<Eigen::VectorXi>& fixed, const std::vector<Eigen::VectorXd>& area,
+                          int parts);
+
+/// The guided co-segmentation of `shapes` (features as the refinement takes
+/// them) with the labels `fixed` (per shape, per triangle, -1 free; at least
+/// one face labeled somewhere): k = `common.clusters` parts, each with a
+/// labeled face. `start`, when not empty, gives every shape's labels to
+/// start from (-1 free; the labeled faces' own override it): an
+/// unsupervised run's clusters named by clusterParts. Deterministic for the
+/// seed at any thread count.
+/// \throw InvalidInput as refine, or for a part with no labeled face;
+///        Cancelled when `cancel` is set.
+GuidedResult guidedCoSegment(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& fixed,
+                             const std::vector<Eigen::VectorXi>& start,
+                             const CommonOptions& common, const RefineOptions& refineOptions,
+                             const GuidedOptions& options = {},
+                             const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer = {},
+                             const CancelFlag* cancel = nullptr);
+
+}  // namespace coseg

@@ -1,0 +1,148 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// coSegmentGuided: `coseg run --labeled`, the per-shape stages without
+// patches, then the guided stage (guided.hpp) on the user's labels.
+#include <chrono>
+#include <string>
+
+#include "coseg/errors.hpp"
+#include "coseg/model.hpp"
+#include "coseg/pipeline.hpp"
+#include "pipeline/restarts.hpp"
+
+namespace coseg {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// The guide's labels per triangle (-1 free, and on shapes without labels).
+std::vector<Eigen::VectorXi> fixedTriangles(const std::vector<Mesh>& meshes, const Guide& guide) {
+  if (guide.labels.size() != meshes.size())
+    throw InvalidInput("guided run: labels for " + std::to_string(guide.labels.size()) + " shapes, " +
+                       std::to_string(meshes.size()) + " meshes");
+  std::vector<Eigen::VectorXi> fixed(meshes.size());
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const Eigen::VectorXi& l = guide.labels[i];
+    if (l.size() == 0) {
+      fixed[i] = Eigen::VectorXi::Constant(meshes[i].triangleCount(), -1);
+      continue;
+    }
+    if (l.size() != meshes[i].inputFaceCount)
+      throw InvalidInput(meshes[i].source + ": " + std::to_string(l.size()) + " labels for " +
+                         std::to_string(meshes[i].inputFaceCount) + " faces");
+    if (l.maxCoeff() >= guide.parts() || l.minCoeff() < -1)
+      throw InvalidInput(meshes[i].source + ": a label outside -1.." + std::to_string(guide.parts() - 1));
+    fixed[i] = toTriangles(meshes[i], l);
+  }
+  return fixed;
+}
+
+/// The unsupervised start (GuidedOptions::extraClusters): the restarts
+/// refereed by their agreement with the labeled faces, each cluster named
+/// by the part most of its labeled area carries. `unlabeled` receives, per
+/// shape, per triangle, whether the face's cluster holds no labeled face.
+std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
+                                               const std::vector<PreparedShape>& prepared, const RunOptions& o,
+                                               const std::vector<Eigen::VectorXi>& fixed,
+                                               const ProgressCallback& progress, const CancelFlag* cancel,
+                                               CoSegmentation& out, std::vector<std::vector<bool>>& unlabeled) {
+  std::vector<Eigen::VectorXd> area;
+  for (const PreparedShape& p : prepared) area.push_back(p.graph.area);
+  RunOptions u = o;
+  u.clusters = o.clusters + o.guided.extraClusters;
+  const int k = u.clusters;
+  validateRunOptions(meshes, u);
+  const SetScorer agreement = [&](const std::vector<Eigen::VectorXi>& labels) {
+    return clusterParts(labels, k, fixed, area, o.clusters).agreement;
+  };
+  CoSegmentation run = runRestarts(meshes, prepared, u, {}, progress, cancel, agreement);
+  out.restarts = run.restarts;
+  out.chosenRestart = run.chosenRestart;
+  out.patchCounts = run.patchCounts;
+  out.seconds.initial = run.seconds.initial;
+  out.seconds.refine = run.seconds.refine;
+  const ClusterParts named = clusterParts(run.labels, k, fixed, area, o.clusters);
+  std::vector<Eigen::VectorXi> start = std::move(run.labels);
+  unlabeled.assign(start.size(), {});
+  for (size_t s = 0; s < start.size(); ++s) {
+    unlabeled[s].resize(static_cast<size_t>(start[s].size()));
+    for (Eigen::Index t = 0; t < start[s].size(); ++t) {
+      start[s][t] = named.part[static_cast<size_t>(start[s][t])];
+      unlabeled[s][static_cast<size_t>(t)] = start[s][t] < 0;
+    }
+  }
+  return start;
+}
+
+/// The faces of clusters that hold no labeled face: confidence 0, and
+/// per shape their share of the area; the shapes where it reaches the
+/// warning share are warned of.
+void markUnlabeledParts(const std::vector<PreparedShape>& prepared, const std::vector<std::vector<bool>>& unlabeled,
+                        double warnShare, CoSegmentation& out) {
+  out.unlabeledShare.assign(prepared.size(), 0.0);
+  for (size_t s = 0; s < unlabeled.size(); ++s) {
+    const Eigen::VectorXd& area = prepared[s].graph.area;
+    double in = 0, total = 0;
+    for (Eigen::Index t = 0; t < area.size(); ++t) {
+      total += std::max(0.0, area[t]);
+      if (!unlabeled[s][static_cast<size_t>(t)]) continue;
+      in += std::max(0.0, area[t]);
+      out.confidence[s][t] = 0;
+    }
+    out.unlabeledShare[s] = total > 0 ? in / total : 0.0;
+    if (out.unlabeledShare[s] >= warnShare) out.warned.push_back(static_cast<int>(s));
+    out.fit[s] = total > 0 ? area.cwiseMax(0.0).dot(out.confidence[s]) / total : 0.0;
+  }
+}
+
+}  // namespace
+
+CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& guide, const RunOptions& options,
+                               const SetScorer& scorer, const ProgressCallback& progress,
+                               const std::vector<std::string>& meshFiles, const CancelFlag* cancel, CosegModel* model) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (options.clusters != 0 && options.clusters != guide.parts())
+    throw InvalidInput("-k " + std::to_string(options.clusters) + " disagrees with the " + std::to_string(guide.parts()) +
+                       " parts the labels name");
+  RunOptions o = options;
+  o.clusters = guide.parts();
+  validateCommonOptions(o, 1, "guided run");
+  if (meshes.size() < 2) throw InvalidInput("co-segmentation needs at least 2 shapes, got " + std::to_string(meshes.size()));
+  const std::vector<Eigen::VectorXi> fixed = fixedTriangles(meshes, guide);
+  CoSegmentation out;
+  const bool withStart = o.guided.extraClusters >= 0;
+  const std::vector<PreparedShape> prepared = prepareShapes(meshes, o, progress, meshFiles, &out.seconds, cancel, withStart);
+  std::vector<RefineShape> shapes(prepared.size());
+  for (size_t i = 0; i < prepared.size(); ++i) shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
+  std::vector<std::vector<bool>> unlabeled;
+  const std::vector<Eigen::VectorXi> start =
+      withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, out, unlabeled)
+                : std::vector<Eigen::VectorXi>{};
+  RefineOptions ro = o.refine;
+  ro.columnKinds = prepared[0].descriptors.kinds;
+  const auto t1 = std::chrono::steady_clock::now();
+  if (progress) progress("guided", 0, 1);
+  GuidedResult g = guidedCoSegment(shapes, fixed, start, o, ro, o.guided, scorer, cancel);
+  if (progress) progress("guided", 1, 1);
+  out.seconds.refine += secondsSince(t1);
+  out.clusters = o.clusters;
+  out.initialLabels = fixed;
+  out.initialAccuracy = std::numeric_limits<double>::quiet_NaN();
+  out.labels = std::move(g.labels);
+  out.iterations = std::move(g.iterations);
+  for (size_t i = 0; i < meshes.size(); ++i)
+    if (guide.labels[i].size() > 0) out.labeledShapes.push_back(static_cast<int>(i));
+  out.confidence = std::move(g.confidence);
+  out.fit = std::move(g.fit);
+  if (withStart) markUnlabeledParts(prepared, unlabeled, o.guided.warnShare, out);
+  else out.unlabeledShare.assign(meshes.size(), 0.0);
+  if (model) {
+    throwIfCancelled(cancel);
+    *model = buildModel(prepared, out.labels, o, guide.partNames);
+  }
+  out.seconds.total = secondsSince(t0);
+  return out;
+}
+
+}  // namespace coseg
