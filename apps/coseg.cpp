@@ -450,22 +450,6 @@ std::optional<LabelFormat> labeledFormatOf(const std::string& name) {
   return LabelFormat::Coseg;
 }
 
-/// coseg.json's "guided" record: the labeled shapes, and each shape's fit.
-nlohmann::json guidedReportJson(const Guide& guide, const RunInputs& shapes, const CoSegmentation& result) {
-  nlohmann::json j;
-  j["parts"] = guide.partNames;
-  j["shapes"] = nlohmann::json::array();
-  for (size_t i = 0; i < shapes.names.size(); ++i) {
-    const bool warned = std::find(result.warned.begin(), result.warned.end(), static_cast<int>(i)) != result.warned.end();
-    j["shapes"].push_back({{"name", shapes.names[i]},
-                           {"labels", guide.files[i].empty() ? nlohmann::json(nullptr) : nlohmann::json(guide.files[i])},
-                           {"fit", result.fit[i]},
-                           {"unlabeled_share", result.unlabeledShare[i]},
-                           {"warned", warned}});
-  }
-  return j;
-}
-
 int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::string& out, const std::string& gt,
            int threads, double maxMemoryGiB, const OutputOptions& outputs, const RunExtras& extras,
            const Chatter& chatter) {
@@ -502,7 +486,7 @@ int runRun(const std::vector<std::string>& inputs, RunOptions& o, const std::str
   OutputOptions written = outputs;
   if (guided) {
     written.confidence = result.confidence;
-    written.extra["guided"] = guidedReportJson(guide, shapes, result);
+    written.extra["guided"] = guidedReportJson(guide, shapes.names, result);
   }
   written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
   written.model = &model;

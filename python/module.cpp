@@ -72,9 +72,73 @@ struct MethodArgs {
   bool render, report, obj;
   int threads;
   std::vector<std::string> names;
+  /// None, or {index or path: int array (-1 free) or a label file}.
+  py::object labeled;
 };
 
 std::string typeName(const py::object& v) { return py::str(v.get_type().attr("__name__")).cast<std::string>(); }
+
+/// One entry of `labeled=`, read while the GIL is held: a shape by index
+/// or by the path or stem it was given as, and an int array (one label
+/// per input face, -1 free) or a label file.
+struct LabeledItem {
+  long long index = -1;
+  std::string key, file;
+  Eigen::VectorXi array;
+};
+
+std::vector<LabeledItem> labeledItems(const py::object& labeled) {
+  std::vector<LabeledItem> items;
+  if (labeled.is_none()) return items;
+  if (!py::isinstance<py::dict>(labeled)) throw InvalidInput("labeled: expected a dict, got " + typeName(labeled));
+  for (const auto& entry : labeled.cast<py::dict>()) {
+    LabeledItem item;
+    const py::object key = py::reinterpret_borrow<py::object>(entry.first);
+    const py::object value = py::reinterpret_borrow<py::object>(entry.second);
+    if (py::isinstance<py::int_>(key) && !py::isinstance<py::bool_>(key)) item.index = key.cast<long long>();
+    else if (py::isinstance<py::str>(key) || py::hasattr(key, "__fspath__")) item.key = *optionalPath(key);
+    else throw InvalidInput("labeled: a key must be a shape index or a path, got " + typeName(key));
+    if (py::isinstance<py::str>(value) || py::hasattr(value, "__fspath__")) item.file = *optionalPath(value);
+    else item.array = intVector(value, "labeled[" + (item.key.empty() ? std::to_string(item.index) : item.key) + "]");
+    items.push_back(std::move(item));
+  }
+  if (items.empty()) throw InvalidInput("labeled: no labeled shape");
+  return items;
+}
+
+/// The guide of `labeled=` for the run's shapes.
+Guide guideOf(const std::vector<LabeledItem>& items, const RunInputs& inputs) {
+  const size_t n = inputs.meshes.size();
+  std::vector<Eigen::VectorXi> arrays(n);
+  std::vector<std::string> files(n);
+  bool anyArray = false, anyFile = false;
+  for (const LabeledItem& item : items) {
+    size_t shape = n;
+    if (item.key.empty()) {
+      if (item.index < 0 || item.index >= static_cast<long long>(n))
+        throw InvalidInput("labeled: shape index " + std::to_string(item.index) + " out of range 0.." +
+                           std::to_string(n - 1));
+      shape = static_cast<size_t>(item.index);
+    } else {
+      for (size_t i = 0; i < n && shape == n; ++i)
+        if (inputs.files[i] == item.key || inputs.names[i] == item.key) shape = i;
+      if (shape == n) throw InvalidInput("labeled: '" + item.key + "' names no input shape");
+    }
+    const std::string where = "labeled[" + std::to_string(shape) + "]";
+    if (arrays[shape].size() > 0 || !files[shape].empty()) throw InvalidInput(where + ": given twice");
+    if (!item.file.empty()) {
+      files[shape] = item.file;
+      anyFile = true;
+    } else {
+      if (item.array.size() == 0) throw InvalidInput(where + ": an empty labeling");
+      arrays[shape] = item.array;
+      anyArray = true;
+    }
+  }
+  if (anyArray && anyFile) throw InvalidInput("labeled: give int arrays or label files, not both");
+  return anyFile ? readGuideFiles(files, inputs.meshes) : guideFromArrays(arrays, inputs.meshes);
+}
+
 
 /// `out` = v where v is not None: an int for an integral T (not a bool), an
 /// int or a float otherwise; named by its keyword in the error.
@@ -95,7 +159,16 @@ RunOptions runOptionsFrom(const MethodArgs& a, std::vector<int>& coarser) {
   RunOptions o;
   // The preset first, then the keywords given, as `--preset` and the flags.
   applyPreset(o, parsePreset(a.preset));
-  // k: an int, or "auto" / "auto:LO-HI" (or the number as a string), as `-k`.
+  o.seed = a.seed;
+  // k: an int, or "auto" / "auto:LO-HI" (or the number as a string), as `-k`;
+  // with labeled=, an int or None (the labels name the parts).
+  if (!a.labeled.is_none()) {
+    if (!a.k.is_none() && (py::isinstance<py::bool_>(a.k) || !py::isinstance<py::int_>(a.k)))
+      throw InvalidInput("k: with labeled=, expected an int or None, got " + typeName(a.k));
+    o.clusters = a.k.is_none() ? 0 : a.k.cast<int>();
+  } else if (a.k.is_none()) {
+    throw InvalidInput("k: expected an int or 'auto' / 'auto:LO-HI' (or labeled=), got None");
+  } else {
   if (py::isinstance<py::bool_>(a.k) || !(py::isinstance<py::int_>(a.k) || py::isinstance<py::str>(a.k)))
     throw InvalidInput("k: expected an int or 'auto' / 'auto:LO-HI', got " +
                        typeName(a.k));
@@ -106,7 +179,7 @@ RunOptions runOptionsFrom(const MethodArgs& a, std::vector<int>& coarser) {
   o.clusters = k.clusters;
   o.clusterCount.minClusters = k.minClusters;
   o.clusterCount.maxClusters = k.maxClusters;
-  o.seed = a.seed;
+  }
   setIfGiven(a.iterations, "iterations", o.iterations);
   setIfGiven(a.restarts, "restarts", o.restarts);
   setIfGiven(a.patches, "patches", o.patches.patches);
@@ -127,6 +200,7 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
     throw InvalidInput("--names needs -k N: under -k auto the number of parts is known only after the run");
   std::vector<MeshItem> items;
   for (size_t i = 0; i < py::len(meshes); ++i) items.push_back(meshItem(meshes[i], "meshes[" + std::to_string(i) + "]"));
+  const std::vector<LabeledItem> labeled = labeledItems(a.labeled);
   std::vector<Eigen::VectorXi> labels;
   nlohmann::json report;
   runInterruptibly([&](const CancelFlag* cancel) {
@@ -148,21 +222,33 @@ py::tuple cosegmentPy(const py::sequence& meshes, const MethodArgs& a) {
     // The model (model.coseg) is fitted only when it is written or levels need it.
     CosegModel model;
     const bool withModel = out || !coarser.empty();
+    const bool guided = !labeled.empty();
+    if (guided && !a.names.empty()) throw InvalidInput("names: with labeled=, the parts' names come from the labels");
+    const Guide guide = guided ? guideOf(labeled, inputs) : Guide{};
     const CoSegmentation result =
-        coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel, withModel ? &model : nullptr);
-    model.names = a.names;
+        guided ? coSegmentGuided(inputs.meshes, guide, options, scorer, {}, inputs.files, cancel, withModel ? &model : nullptr)
+               : coSegment(inputs.meshes, options, scorer, {}, inputs.files, cancel, withModel ? &model : nullptr);
+    if (!guided) model.names = a.names;
     ClusterHierarchy hierarchy;
     if (!coarser.empty()) hierarchy = clusterHierarchy(model.set, coarser);
     nlohmann::json optionsJson = runOptionsJson(options);
     optionsJson["threads"] = a.threads;
     OutputOptions written;
     written.render = a.render, written.report = a.report, written.obj = a.obj;
+    if (guided) {
+      written.confidence = result.confidence;
+      written.extra["guided"] = guidedReportJson(guide, inputs.names, result);
+    }
     written.estimatedPeakMib = static_cast<double>(estimate) / (1 << 20);
     if (out) written.model = &model;
     if (!coarser.empty()) written.hierarchy = &hierarchy;
     report = out ? writeRunOutputs(*out, inputs.names, inputs.meshes, result, optionsJson, written, cancel)
                  : runReportJson(inputs.names, inputs.meshes, result, optionsJson);
     if (!out && !coarser.empty()) report["hierarchy"] = hierarchyJson(hierarchy);
+    if (!out && guided) {
+      report["guided"] = written.extra["guided"];
+      report["part_names"] = guide.partNames;
+    }
     report["estimated_peak_mib"] = written.estimatedPeakMib;
     for (size_t i = 0; i < inputs.meshes.size(); ++i) labels.push_back(toInputFaces(inputs.meshes[i], result.labels[i]));
   });
@@ -311,17 +397,17 @@ PYBIND11_MODULE(coseg, m) {
          const py::object& iterations, const py::object& restarts, const py::object& patches,
          const py::object& smoothness, const py::object& splitMerge, const py::object& context,
          const py::object& cache, const py::object& gt, const py::object& out, bool render, bool report, bool obj,
-         int threads, const std::vector<std::string>& names) {
+         int threads, const std::vector<std::string>& names, const py::object& labeled) {
         return cosegmentPy(meshes, MethodArgs{k, seed, preset, iterations, restarts, patches, smoothness, splitMerge,
-                                              context, cache, gt, out, render, report, obj, threads, names});
+                                              context, cache, gt, out, render, report, obj, threads, names, labeled});
       },
-      py::arg("meshes"), py::arg("k"), py::kw_only(), py::arg("seed") = defaults.seed,
+      py::arg("meshes"), py::arg("k") = py::none(), py::kw_only(), py::arg("seed") = defaults.seed,
       py::arg("preset") = "default", py::arg("iterations") = py::none(), py::arg("restarts") = py::none(),
       py::arg("patches") = py::none(), py::arg("smoothness") = py::none(), py::arg("split_merge") = py::none(),
       py::arg("context") = py::none(),
       py::arg("cache") = defaultDescriptorCacheDir(), py::arg("gt") = py::none(), py::arg("out") = py::none(),
       py::arg("render") = false, py::arg("report") = false, py::arg("obj") = false, py::arg("threads") = 0,
-      py::arg("names") = std::vector<std::string>(),
+      py::arg("names") = std::vector<std::string>(), py::arg("labeled") = py::none(),
       "Co-segments `meshes` into k parts, like `coseg run`; k is an int, or 'auto' / 'auto:LO-HI' to choose it "
       "(report['cluster_count'] then holds every candidate's score); each keyword is the flag of the same name "
       "(split_merge is --split-merge; cache=None is --no-cache). preset is --preset ('default' or 'paper'); "
@@ -329,7 +415,9 @@ PYBIND11_MODULE(coseg, m) {
       "`meshes` is a list of paths (mesh files, "
       "folders, @lists) and (V, F) pairs. Returns (labels, report): per shape an int32 array of one label per "
       "input face, in input order; report is what coseg.json holds, as a dict. With out=, the files of "
-      "`coseg run -o` are written too, model.coseg included. The GIL is released while it works; Ctrl-C stops "
+      "`coseg run -o` are written too, model.coseg included. labeled= is `coseg run --labeled`: a dict "
+      "{shape index or path: int array (one label per input face, -1 free) or a label file}; k may then be None "
+      "(the labels name the parts) and report['guided'] holds each shape's fit. The GIL is released while it works; Ctrl-C stops "
       "it between steps.");
   m.def(
       "apply",

@@ -72,6 +72,19 @@ struct Guide {
 Guide readGuide(const std::vector<std::string>& paths, const std::vector<std::string>& names,
                 const std::vector<Mesh>& meshes, std::optional<LabelFormat> format = std::nullopt);
 
+/// readGuide's reading once each file is matched: `files` has one entry
+/// per shape, "" for none, each read as readGuide reads it.
+/// \throw IoError as readGuide; InvalidInput when no shape has a file.
+Guide readGuideFiles(const std::vector<std::string>& files, const std::vector<Mesh>& meshes,
+                     std::optional<LabelFormat> format = std::nullopt);
+
+/// The guide of labels given in memory (Python's `labeled=`): per shape,
+/// one label per input face (-1 free) or an empty vector; parts numbered
+/// 0..K-1 without gaps, named `part<N>`. \throw InvalidInput naming the
+/// shape: a face count that does not match, a label below -1, a gap in the
+/// numbering, or no labeled face at all.
+Guide guideFromArrays(const std::vector<Eigen::VectorXi>& labels, const std::vector<Mesh>& meshes);
+
 /// The guided stage's own knobs; the refinement's are RefineOptions.
 struct GuidedOptions {
   /// The start: an unsupervised co-segmentation of the set (its restarts

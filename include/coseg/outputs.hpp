@@ -55,6 +55,12 @@ nlohmann::json clusterCountJson(const ClusterCountChoice& choice);
 nlohmann::json runReportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
                              const CoSegmentation& result, const nlohmann::json& runOptions);
 
+/// coseg.json's "guided" record of a guided run (coSegmentGuided): the
+/// parts, and per shape (named `names`) its label file (null for none),
+/// its mean confidence ("fit"), the share of its area like no labeled part
+/// ("unlabeled_share") and whether it was warned of.
+nlohmann::json guidedReportJson(const Guide& guide, const std::vector<std::string>& names, const CoSegmentation& result);
+
 /// Checks, without writing anything, that `outDir` can take the outputs of a
 /// run: it is a writable folder, or it does not exist yet and its nearest
 /// existing parent is a writable folder. `coseg run` calls it before any

@@ -59,6 +59,15 @@ struct RefineShape {
   /// fixed face keeps its label in every graph cut, and its cluster, which
   /// it keeps non-empty, counts it RefineOptions::fixedWeight times.
   const Eigen::VectorXi* fixed = nullptr;
+  /// Optional: #T x R categorical cues, each column one clustering of the
+  /// set's faces (a guided run's unsupervised restarts), with categories in
+  /// [0, m_r) across the set (-1: none); null = none. Every cluster also
+  /// models, per column, how its area falls on the categories (a table
+  /// refit with its Gaussian, smoothed by cueSmoothing), and a face's data
+  /// term adds cueWeight x ln P(category | cluster) for each column, as
+  /// further independent evidence. Every shape has the same R columns or
+  /// none.
+  const Eigen::MatrixXi* cues = nullptr;
 };
 
 struct RefineOptions {
@@ -174,6 +183,12 @@ struct RefineOptions {
   /// How many times a fixed face (RefineShape::fixed) counts in the cluster
   /// models' fits, relative to a free face of the same area. > 0.
   double fixedWeight = 1.0;
+  /// The weight of each cue column's log-probability (RefineShape::cues),
+  /// and the additive smoothing of its tables: each cluster's table is its
+  /// area by category plus cueSmoothing x its area spread evenly over the
+  /// categories. Both > 0.
+  double cueWeight = 1.0;
+  double cueSmoothing = 0.05;
   AlphaExpansionOptions expansion;
 };
 

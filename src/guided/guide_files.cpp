@@ -95,7 +95,76 @@ std::vector<LabelFile> collectLabelFiles(const std::vector<std::string>& paths, 
   return files;
 }
 
+/// Parts numbered 0..K-1 without gaps, named part<N>. \throw IoError naming `where`.
+void nameNumberedParts(Guide& guide, const std::string& where) {
+  int parts = 0;
+  for (const Eigen::VectorXi& l : guide.labels)
+    if (l.size() > 0) parts = std::max(parts, l.maxCoeff() + 1);
+  std::vector<bool> seen(static_cast<size_t>(parts), false);
+  for (const Eigen::VectorXi& l : guide.labels)
+    for (Eigen::Index t = 0; t < l.size(); ++t)
+      if (l[t] >= 0) seen[static_cast<size_t>(l[t])] = true;
+  for (int c = 0; c < parts; ++c)
+    if (!seen[static_cast<size_t>(c)])
+      throw IoError(where + ": part " + std::to_string(c) + " of 0.." + std::to_string(parts - 1) +
+                    " labels no face in any label file (number the parts without gaps)");
+  for (int c = 0; c < parts; ++c) guide.partNames.push_back("part" + std::to_string(c));
+}
+
 }  // namespace
+
+Guide readGuideFiles(const std::vector<std::string>& files, const std::vector<Mesh>& meshes,
+                     std::optional<LabelFormat> format) {
+  if (files.size() != meshes.size())
+    throw InvalidInput("readGuideFiles: " + std::to_string(files.size()) + " files for " +
+                       std::to_string(meshes.size()) + " meshes");
+  Guide guide;
+  guide.labels.resize(meshes.size());
+  guide.files = files;
+  std::optional<LabelFile> first;
+  // Read in the shapes' order, so that the vocabulary follows it.
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    if (files[i].empty()) continue;
+    const LabelFile f = describe(files[i], format);
+    if (first && f.format != first->format)
+      throw IoError(f.path + ": is " + formatName(f.format) + ", " + first->path + " is " + formatName(first->format) +
+                    ": the label files mix formats");
+    if (!first) first = f;
+    const FaceLabels read = readPartialLabels(f.path, f.format, meshes[i].inputFaceCount, &guide.partNames);
+    if (read.label.size() == 0 || read.label.maxCoeff() < 0) throw IoError(f.path + ": labels no face");
+    guide.labels[i] = read.label;
+  }
+  if (!first) throw InvalidInput("no label file for any shape");
+  if (first->format != LabelFormat::Labeled) nameNumberedParts(guide, first->path);
+  return guide;
+}
+
+Guide guideFromArrays(const std::vector<Eigen::VectorXi>& labels, const std::vector<Mesh>& meshes) {
+  if (labels.size() != meshes.size())
+    throw InvalidInput("labeled: " + std::to_string(labels.size()) + " labelings for " + std::to_string(meshes.size()) +
+                       " meshes");
+  Guide guide;
+  guide.labels = labels;
+  guide.files.resize(meshes.size());
+  bool any = false;
+  for (size_t i = 0; i < labels.size(); ++i) {
+    const Eigen::VectorXi& l = labels[i];
+    if (l.size() == 0) continue;
+    const std::string where = "labeled[" + std::to_string(i) + "]";
+    if (l.size() != meshes[i].inputFaceCount)
+      throw InvalidInput(where + ": " + std::to_string(l.size()) + " labels, the mesh has " +
+                         std::to_string(meshes[i].inputFaceCount) + " faces");
+    if (l.minCoeff() < -1) throw InvalidInput(where + ": label " + std::to_string(l.minCoeff()) + " below -1 (-1 is free)");
+    any = any || l.maxCoeff() >= 0;
+  }
+  if (!any) throw InvalidInput("labeled: no labeled face");
+  try {
+    nameNumberedParts(guide, "labeled");
+  } catch (const IoError& e) {
+    throw InvalidInput(e.what());
+  }
+  return guide;
+}
 
 Guide readGuide(const std::vector<std::string>& paths, const std::vector<std::string>& names,
                 const std::vector<Mesh>& meshes, std::optional<LabelFormat> format) {
@@ -105,42 +174,19 @@ Guide readGuide(const std::vector<std::string>& paths, const std::vector<std::st
   const std::vector<LabelFile> files = collectLabelFiles(paths, format);
   std::map<std::string, size_t> shapeOf;
   for (size_t i = 0; i < names.size(); ++i) shapeOf.emplace(names[i], i);
-  Guide guide;
-  guide.labels.resize(meshes.size());
-  guide.files.resize(meshes.size());
+  std::vector<std::string> perShape(meshes.size());
   for (const LabelFile& f : files) {
     if (f.format != files.front().format)
       throw IoError(f.path + ": is " + formatName(f.format) + ", " + files.front().path + " is " +
                     formatName(files.front().format) + ": the label files mix formats");
     const auto it = shapeOf.find(f.id);
     if (it == shapeOf.end()) throw IoError(f.path + ": matches no input shape (no shape named '" + f.id + "')");
-    if (!guide.files[it->second].empty())
-      throw IoError(f.path + ": a second label file for shape '" + f.id + "' (the first is " +
-                    guide.files[it->second] + ")");
-    guide.files[it->second] = f.path;
+    if (!perShape[it->second].empty())
+      throw IoError(f.path + ": a second label file for shape '" + f.id + "' (the first is " + perShape[it->second] +
+                    ")");
+    perShape[it->second] = f.path;
   }
-  // Read in the shapes' order, so that the vocabulary follows it.
-  int segParts = 0;
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    const std::string& path = guide.files[i];
-    if (path.empty()) continue;
-    const FaceLabels read = readPartialLabels(path, files.front().format, meshes[i].inputFaceCount, &guide.partNames);
-    if (read.label.size() == 0 || read.label.maxCoeff() < 0) throw IoError(path + ": labels no face");
-    segParts = std::max(segParts, read.label.maxCoeff() + 1);
-    guide.labels[i] = read.label;
-  }
-  if (files.front().format != LabelFormat::Labeled) {
-    for (int c = 0; c < segParts; ++c) guide.partNames.push_back("part" + std::to_string(c));
-    std::vector<bool> seen(static_cast<size_t>(segParts), false);
-    for (const Eigen::VectorXi& l : guide.labels)
-      for (Eigen::Index t = 0; t < l.size(); ++t)
-        if (l[t] >= 0) seen[static_cast<size_t>(l[t])] = true;
-    for (int c = 0; c < segParts; ++c)
-      if (!seen[static_cast<size_t>(c)])
-        throw IoError(files.front().path + ": part " + std::to_string(c) + " of 0.." + std::to_string(segParts - 1) +
-                      " labels no face in any label file (number the parts without gaps)");
-  }
-  return guide;
+  return readGuideFiles(perShape, meshes, format);
 }
 
 }  // namespace coseg

@@ -2,6 +2,7 @@
 // coSegmentGuided: `coseg run --labeled`, the per-shape stages without
 // patches, then the guided stage (guided.hpp) on the user's labels.
 #include <chrono>
+#include <fstream>
 #include <string>
 
 #include "coseg/errors.hpp"
@@ -46,17 +47,37 @@ std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
                                                const std::vector<PreparedShape>& prepared, const RunOptions& o,
                                                const std::vector<Eigen::VectorXi>& fixed,
                                                const ProgressCallback& progress, const CancelFlag* cancel,
-                                               CoSegmentation& out, std::vector<std::vector<bool>>& unlabeled) {
+                                               CoSegmentation& out, std::vector<std::vector<bool>>& unlabeled,
+                                               std::vector<Eigen::MatrixXi>& cues) {
   std::vector<Eigen::VectorXd> area;
   for (const PreparedShape& p : prepared) area.push_back(p.graph.area);
   RunOptions u = o;
-  u.clusters = o.clusters + o.guided.extraClusters;
+  u.clusters = std::max(2, o.clusters + o.guided.extraClusters);
   const int k = u.clusters;
   validateRunOptions(meshes, u);
   const SetScorer agreement = [&](const std::vector<Eigen::VectorXi>& labels) {
     return clusterParts(labels, k, fixed, area, o.clusters).agreement;
   };
-  CoSegmentation run = runRestarts(meshes, prepared, u, {}, progress, cancel, agreement);
+  std::vector<std::vector<Eigen::VectorXi>> every;
+  CoSegmentation run;
+  const char* uc = std::getenv("COSEG_G_UCACHE");
+  std::string key = uc ? std::string(uc) + "/" + std::to_string(std::hash<std::string>{}(meshes[0].source + std::to_string(meshes.size()) + "k" + std::to_string(k))) : "";
+  if (uc && std::ifstream(key)) {
+    std::ifstream in(key);
+    int R; in >> R; every.resize(R);
+    double best = -1;
+    for (int r = 0; r < R; ++r) { for (size_t s = 0; s < meshes.size(); ++s) { int n; in >> n; Eigen::VectorXi l(n); for (int t = 0; t < n; ++t) in >> l[t]; every[r].push_back(l);} 
+      double a = agreement(every[r]); if (a > best) best = a, run.labels = every[r]; }
+  } else {
+    run = runRestarts(meshes, prepared, u, {}, progress, cancel, agreement, &every);
+    if (uc) { std::ofstream o(key); o << every.size() << "\n"; for (auto& e : every) for (auto& l : e) { o << l.size(); for (int t = 0; t < l.size(); ++t) o << " " << l[t]; o << "\n"; } }
+  }
+  // Every restart's clusters, as categorical cues of the parts (RefineShape::cues).
+  cues.assign(prepared.size(), {});
+  for (size_t s = 0; s < prepared.size(); ++s) {
+    cues[s].resize(every[0][s].size(), static_cast<Eigen::Index>(every.size()));
+    for (size_t r = 0; r < every.size(); ++r) cues[s].col(static_cast<Eigen::Index>(r)) = every[r][s];
+  }
   out.restarts = run.restarts;
   out.chosenRestart = run.chosenRestart;
   out.patchCounts = run.patchCounts;
@@ -112,14 +133,21 @@ CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& gui
   const std::vector<Eigen::VectorXi> fixed = fixedTriangles(meshes, guide);
   CoSegmentation out;
   const bool withStart = o.guided.extraClusters >= 0;
-  const std::vector<PreparedShape> prepared = prepareShapes(meshes, o, progress, meshFiles, &out.seconds, cancel, withStart);
+  const double gw = std::getenv("COSEG_G_W") ? std::atof(std::getenv("COSEG_G_W")) : 0.0;
+  RunOptions prep = o;
+  if (gw > 0) prep.refine.weights[0] = prep.refine.weights[1] = prep.refine.weights[3] = gw;
+  const std::vector<PreparedShape> prepared = prepareShapes(meshes, prep, progress, meshFiles, &out.seconds, cancel, withStart);
   std::vector<RefineShape> shapes(prepared.size());
   for (size_t i = 0; i < prepared.size(); ++i) shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
   std::vector<std::vector<bool>> unlabeled;
-  const std::vector<Eigen::VectorXi> start =
-      withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, out, unlabeled)
+  std::vector<Eigen::MatrixXi> cues;
+  std::vector<Eigen::VectorXi> start =
+      withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, out, unlabeled, cues)
                 : std::vector<Eigen::VectorXi>{};
-  RefineOptions ro = o.refine;
+  if (std::getenv("COSEG_G_CUES") && std::string(std::getenv("COSEG_G_CUES")) == "1")
+    for (size_t i = 0; i < shapes.size(); ++i) shapes[i].cues = &cues[i];
+  if (std::getenv("COSEG_G_START") && std::string(std::getenv("COSEG_G_START")) == "0") start.clear();
+  RefineOptions ro = prep.refine;
   ro.columnKinds = prepared[0].descriptors.kinds;
   const auto t1 = std::chrono::steady_clock::now();
   if (progress) progress("guided", 0, 1);

@@ -129,6 +129,21 @@ nlohmann::json runReportJson(const std::vector<std::string>& names, const std::v
   return j;
 }
 
+nlohmann::json guidedReportJson(const Guide& guide, const std::vector<std::string>& names, const CoSegmentation& result) {
+  nlohmann::json j;
+  j["parts"] = guide.partNames;
+  j["shapes"] = nlohmann::json::array();
+  for (size_t i = 0; i < names.size(); ++i) {
+    const bool warned = std::find(result.warned.begin(), result.warned.end(), static_cast<int>(i)) != result.warned.end();
+    j["shapes"].push_back({{"name", names[i]},
+                           {"labels", guide.files[i].empty() ? nlohmann::json(nullptr) : nlohmann::json(guide.files[i])},
+                           {"fit", result.fit[i]},
+                           {"unlabeled_share", result.unlabeledShare[i]},
+                           {"warned", warned}});
+  }
+  return j;
+}
+
 void checkOutputFolder(const std::string& outDir) {
   if (outDir.empty()) throw IoError("the output folder is an empty path");
   std::error_code ec;

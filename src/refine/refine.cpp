@@ -54,6 +54,8 @@ void validateOptions(const RefineOptions& o) {
   if (!(o.refillShare >= 0 && o.refillShare < 1)) throw InvalidInput("RefineOptions.refillShare must be in [0, 1)");
   if (!(o.fixedWeight > 0) || !std::isfinite(o.fixedWeight))
     throw InvalidInput("RefineOptions.fixedWeight must be finite and > 0");
+  if (!(o.cueWeight > 0) || !std::isfinite(o.cueWeight) || !(o.cueSmoothing > 0) || !std::isfinite(o.cueSmoothing))
+    throw InvalidInput("RefineOptions: cueWeight and cueSmoothing must be finite and > 0");
   if (o.tightnessPrior < 0 || (o.tightnessPrior > 0 && !(o.gmm.regularization > 0)))
     throw InvalidInput("RefineOptions.tightnessPrior is " + std::to_string(o.tightnessPrior) +
                        ", must be >= 0 (and > 0 needs gmm.regularization > 0)");
@@ -72,6 +74,11 @@ void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions&
     if (shape.fixed && shape.fixed->size() != f.rows())
       throw InvalidInput(shapeName(s) + " has " + std::to_string(shape.fixed->size()) + " fixed labels, its dual graph has " +
                          std::to_string(f.rows()) + " faces");
+    if (shape.cues && shape.cues->rows() != f.rows())
+      throw InvalidInput(shapeName(s) + " has " + std::to_string(shape.cues->rows()) + " rows of cues, its dual graph has " +
+                         std::to_string(f.rows()) + " faces");
+    if (bool(shape.cues) != bool(shapes[0].cues) || (shape.cues && shape.cues->cols() != shapes[0].cues->cols()))
+      throw InvalidInput(shapeName(s) + ": every shape needs the same cue columns");
     if (columns < 0) columns = f.cols();
     if (f.cols() != columns)
       throw InvalidInput(shapeName(s) + " has " + std::to_string(f.cols()) + " feature columns, shape 0 has " +
@@ -228,6 +235,34 @@ std::vector<WeightedEdge> edgeWeights(const DualGraph& graph, const RefineOption
 
 namespace refine_parts {
 
+/// Per cue column, ln P(category | cluster) of the `active` clusters from
+/// `labels` (area weighted, fixed faces RefineOptions::fixedWeight times),
+/// smoothed by RefineOptions::cueSmoothing.
+std::vector<Eigen::MatrixXd> cueTables(const RefineState& state, const Labels& labels, const std::vector<int>& active) {
+  std::vector<Eigen::MatrixXd> out;
+  const int k = static_cast<int>(active.size());
+  std::vector<int> indexOf(static_cast<size_t>(state.clusters), -1);
+  for (int j = 0; j < k; ++j) indexOf[static_cast<size_t>(active[j])] = j;
+  for (size_t r = 0; r < state.cueCategories.size(); ++r) {
+    const int m = state.cueCategories[r];
+    Eigen::MatrixXd w = Eigen::MatrixXd::Zero(k, m);
+    for (size_t s = 0; s < state.shapeCount; ++s)
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
+        const int c = labels[s][t], z = (*state.cues[s])(t, static_cast<Eigen::Index>(r));
+        if (c < 0 || z < 0 || indexOf[static_cast<size_t>(c)] < 0) continue;
+        const bool fixed = state.fixed[s] && (*state.fixed[s])[t] >= 0;
+        w(indexOf[static_cast<size_t>(c)], z) += state.area[s][t] * (fixed ? state.options.fixedWeight : 1.0);
+      }
+    for (int j = 0; j < k; ++j) {
+      const double total = w.row(j).sum();
+      const double spread = total > 0 ? state.options.cueSmoothing * total / m : 1.0;
+      w.row(j) = ((w.row(j).array() + spread) / (w.row(j).sum() + spread * m)).log().matrix();
+    }
+    out.push_back(std::move(w));
+  }
+  return out;
+}
+
 ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, const Context& context,
                                std::uint64_t base, int iteration, std::vector<bool>& dropped) {
   const int clusters = state.clusters;
@@ -257,6 +292,7 @@ ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, c
                                   static_cast<std::uint64_t>(c));
     out.models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
   });
+  out.cueLog = cueTables(state, labels, out.active);
   double activeArea = 0;
   for (int j = 0; j < k; ++j) activeArea += clusterArea[out.active[j]];
   out.logPrior.resize(k);
@@ -272,6 +308,11 @@ ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::Vector
   for (int j = 0; j < k; ++j)
     logPosterior.col(j) =
         refine_parts::modelLogDensity(state, cm.models[j], s, cm.active[j], context).array() + cm.logPrior[j];
+  for (size_t r = 0; r < cm.cueLog.size(); ++r)
+    for (Eigen::Index t = 0; t < n; ++t) {
+      const int z = (*state.cues[s])(t, static_cast<Eigen::Index>(r));
+      if (z >= 0) logPosterior.row(t) += state.options.cueWeight * cm.cueLog[r].col(z).transpose();
+    }
   LabelingProblem problem;
   problem.nodes = static_cast<int>(n);
   problem.labels = k;
@@ -320,7 +361,13 @@ void validateInputs(const std::vector<RefineShape>& shapes, const RefineOptions&
 RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common,
                          const RefineOptions& options, const Scorer& scorer, const FeatureScaling* fixed)
     : options(options), scorer(scorer), clusters(common.clusters), seed(common.seed), shapeCount(shapes.size()) {
-  for (const RefineShape& s : shapes) graphs.push_back(s.graph), this->fixed.push_back(s.fixed);
+  for (const RefineShape& s : shapes) {
+    graphs.push_back(s.graph), this->fixed.push_back(s.fixed), cues.push_back(s.cues);
+    if (!s.cues) continue;
+    if (cueCategories.empty()) cueCategories.assign(static_cast<size_t>(s.cues->cols()), 0);
+    for (Eigen::Index r = 0; r < s.cues->cols(); ++r)
+      if (s.cues->rows() > 0) cueCategories[r] = std::max(cueCategories[r], s.cues->col(r).maxCoeff() + 1);
+  }
   features = standardizedFeatures(shapes, options, fixed, &scaling);
   d = features[0].cols();
   area = faceAreas(shapes);

@@ -54,8 +54,11 @@ struct RefineState {
   std::uint64_t seed;
   size_t shapeCount;
   std::vector<const DualGraph*> graphs;
-  /// Per shape, RefineShape::fixed (null: every face free).
+  /// Per shape, RefineShape::fixed (null: every face free) and
+  /// RefineShape::cues (null: none); per cue column, its categories.
   std::vector<const Eigen::VectorXi*> fixed;
+  std::vector<const Eigen::MatrixXi*> cues;
+  std::vector<int> cueCategories;
   /// refineFeatures: per shape, #T x d.
   std::vector<Eigen::MatrixXd> features;
   /// How `features` were made from the shapes' columns.
@@ -83,6 +86,9 @@ struct ClusterModels {
   std::vector<int> active;
   std::vector<GaussianMixture> models;
   Eigen::VectorXd logPrior;
+  /// Per cue column (RefineShape::cues), active clusters x categories:
+  /// ln P(category | cluster); empty without cues.
+  std::vector<Eigen::MatrixXd> cueLog;
 };
 
 /// The state after a run of iterations: labels, records, and the last

@@ -306,3 +306,40 @@ def test_levels_give_the_hierarchy_of_coseg_run(family_meshes):
     fine, _ = coseg.cosegment(family_meshes, 3, cache=None, restarts=1)
     for a, b in zip(labels, fine):
         np.testing.assert_array_equal(a, b)  # the finest level is the run at its k
+
+
+def test_labeled_arrays_and_files_give_the_labels_of_coseg_run_labeled(coseg_exe, family, family_meshes, tmp_path):
+    # The first goblet's truth as a label file: the guided run of the CLI.
+    labels_dir = tmp_path / "labels"
+    labels_dir.mkdir()
+    first = pathlib.Path(family_meshes[0])
+    (labels_dir / (first.stem + "_labels.txt")).write_text((first.parent / (first.stem + "_labels.txt")).read_text())
+    out = tmp_path / "out"
+    run_tool(coseg_exe, "-q", "run", *family_meshes, "--labeled", labels_dir, "--no-cache", "-o", out)
+    written = json.loads((out / "coseg.json").read_text())
+    from_file, report = coseg.cosegment(family_meshes, labeled={0: labels_dir / (first.stem + "_labels.txt")}, cache=None)
+    for path, mine in zip(family_meshes, from_file):
+        assert seg_text(mine) == (out / (pathlib.Path(path).stem + ".seg")).read_text(), path
+    assert report["part_names"] == written["part_names"]
+    assert [s["fit"] for s in report["guided"]["shapes"]] == [s["fit"] for s in written["guided"]["shapes"]]
+    # The same labels as an array, keyed by the path: parts numbered as the file's vocabulary.
+    truth = np.full(len(from_file[0]), -1, dtype=np.int32)
+    lines = (labels_dir / (first.stem + "_labels.txt")).read_text().split("\n")
+    for name, faces in zip(lines[0::2], lines[1::2]):
+        truth[[int(f) - 1 for f in faces.split()]] = written["part_names"].index(name)
+    from_array, _ = coseg.cosegment(family_meshes, 3, labeled={family_meshes[0]: truth}, cache=None)
+    for a, b in zip(from_file, from_array):
+        assert np.array_equal(a, b)
+    assert np.array_equal(from_array[0], truth)  # labeled faces keep their labels
+
+
+def test_labeled_refuses_what_the_cli_refuses(family_meshes):
+    faces = len(coseg.face_areas(family_meshes[0]))
+    with pytest.raises(ValueError, match="-k 3 disagrees with the 1 parts"):
+        coseg.cosegment(family_meshes, 3, labeled={0: np.zeros(faces, dtype=np.int32)}, cache=None)
+    with pytest.raises(ValueError, match=r"labeled\[1\]: 5 labels, the mesh has"):
+        coseg.cosegment(family_meshes, labeled={1: np.zeros(5, dtype=np.int32)}, cache=None)
+    with pytest.raises(ValueError, match="names no input shape"):
+        coseg.cosegment(family_meshes, labeled={"nowhere.off": np.zeros(5, dtype=np.int32)}, cache=None)
+    with pytest.raises(ValueError, match="expected an int or 'auto'"):
+        coseg.cosegment(family_meshes, cache=None)
