@@ -332,7 +332,7 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
 
 /// `coseg bench --labeled`: a row per category as it ends, the mean, and
 /// the JSON Lines rewritten whole after each category.
-int runGuidedBenchCommand(const std::string& dataDir, const BenchOptions& options, const std::string& protocol,
+int runGuidedBenchCommand(const std::string& dataDir, const BenchOptions& options, const std::vector<std::string>& protocol,
                           const std::string& jsonPath, bool quiet) {
   std::string jsonLines;
   if (!jsonPath.empty()) writeFileAtomically(jsonPath, "");
@@ -340,18 +340,20 @@ int runGuidedBenchCommand(const std::string& dataDir, const BenchOptions& option
   std::vector<GuidedBenchResult> results;
   bool headerPrinted = false;
   try {
+    std::vector<GuidedProtocol> protocols;
+    for (const std::string& p : protocol) protocols.push_back(parseGuidedProtocol(p));
     results = runGuidedBench(
-        dataDir, parseGuidedProtocol(protocol), options,
+        dataDir, protocols, options,
         [&](const GuidedBenchResult& r) {
           if (!headerPrinted)
-            std::cout << fmt::format("{:<10} {:>8} {:>8} {:>8}  {:<34} {:>7} {:>7}  {}", "category", "accuracy", "min",
-                                     "max", "per choice", "cold s", "warm s", "parts the labels lack")
+            std::cout << fmt::format("{:<10} {:<8} {:>8} {:>6} {:>6}  {:<30} {:>7} {:>7}  {}", "category", "labeled",
+                                     "accuracy", "min", "max", "per choice", "cold s", "warm s", "parts the labels lack")
                       << std::endl;
           headerPrinted = true;
           std::string each;
           for (const GuidedBenchChoice& c : r.choices) each += fmt::format("{:6.1f}", 100 * c.accuracy);
-          std::cout << fmt::format("{:<10} {:>8.1f} {:>8.1f} {:>8.1f}  {:<34} {:>7.1f} {:>7.1f}  {}", r.category,
-                                   100 * r.accuracy, 100 * r.accuracyMin, 100 * r.accuracyMax, each, r.secondsCold,
+          std::cout << fmt::format("{:<10} {:<8} {:>8.1f} {:>6.1f} {:>6.1f}  {:<30} {:>7.1f} {:>7.1f}  {}", r.category,
+                                   guidedProtocolName(r.protocol), 100 * r.accuracy, 100 * r.accuracyMin, 100 * r.accuracyMax, each, r.secondsCold,
                                    r.secondsWarm, fmt::join(r.partsMissingFromLabels, " "))
                     << std::endl;
           if (!jsonPath.empty()) {
@@ -365,11 +367,14 @@ int runGuidedBenchCommand(const std::string& dataDir, const BenchOptions& option
     if (!jsonPath.empty() && jsonLines.empty()) fs::remove(jsonPath, ec);
     throw;
   }
-  double mean = 0;
-  for (const GuidedBenchResult& r : results) mean += r.accuracy / static_cast<double>(results.size());
-  std::cout << fmt::format("{:<10} {:>8.1f}  (--labeled {}, {} categories)", "mean", 100 * mean, protocol,
-                           results.size())
-            << std::endl;
+  for (const std::string& p : protocol) {
+    double mean = 0;
+    int n = 0;
+    for (const GuidedBenchResult& r : results)
+      if (guidedProtocolName(r.protocol) == p) mean += r.accuracy, ++n;
+    std::cout << fmt::format("{:<10} {:<8} {:>8.1f}  ({} categories)", "mean", p, 100 * mean / std::max(n, 1), n)
+              << std::endl;
+  }
   return 0;
 }
 
@@ -584,7 +589,8 @@ int runApply(ApplyArgs a, int threads, const Chatter& chatter) {
 
 struct BenchArgs {
   BenchOptions options;
-  std::string dir, json, labeled;
+  std::string dir, json;
+  std::vector<std::string> labeled;
 };
 
 CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
@@ -607,8 +613,9 @@ CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
                     "also label the last N shapes of each category with the model of the others (coseg apply)")
       ->check(CLI::Range(0, 1000000));
   bench->add_option("--labeled", a.labeled,
-                    "the guided protocol instead: 1 (each of the first 5 shapes labeled in turn), 3 (shapes 1-3, "
-                    "..., 13-15) or strokes (5% of each part of the shapes of 1); docs/guided.md")
+                    "guided protocols instead, comma-separated: 1 (each of the first 5 shapes labeled in turn), 3 "
+                    "(shapes 1-3, ..., 13-15), strokes (5% of each part of the shapes of 1); docs/guided.md")
+      ->delimiter(',')
       ->check(CLI::IsMember({"1", "3", "strokes"}));
   addAutoKOption(bench, a.options);
   addMethodOptions(bench, a.options.run);

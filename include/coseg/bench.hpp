@@ -162,11 +162,13 @@ std::vector<std::vector<int>> guidedChoices(GuidedProtocol protocol, int shapes)
 /// run --labeled` does; nothing else of the truth reaches it. Returns per
 /// shape, per input face, the run's labels numbered as the truth numbers
 /// its parts (-1: a part the truth lacks); `result` and `partNames`, when
-/// given, receive the run and the guide's part names.
+/// given, receive the run and the guide's part names; `reuse` is
+/// coSegmentGuided's.
 std::vector<Eigen::VectorXi> guidedBenchRun(const LabeledSet& set, const std::vector<int>& labeled,
                                             GuidedProtocol protocol, const RunOptions& run, const std::string& folder,
                                             const ProgressCallback& progress = {}, CoSegmentation* result = nullptr,
-                                            std::vector<std::string>* partNames = nullptr);
+                                            std::vector<std::string>* partNames = nullptr,
+                                            GuidedStartCache* reuse = nullptr);
 
 /// One choice of the guided protocol: the labeled shapes' ids, the mean
 /// accuracy (Eq. 8, by part name, no mapping) over the other shapes, the
@@ -175,6 +177,9 @@ std::vector<Eigen::VectorXi> guidedBenchRun(const LabeledSet& set, const std::ve
 struct GuidedBenchChoice {
   std::vector<std::string> labeled;
   double accuracy = 0, seconds = 0;
+  /// The mean Rand index error against the human segmentations on the
+  /// other shapes (BenchOptions::humanDir; NaN without).
+  double humanRandIndexError = std::numeric_limits<double>::quiet_NaN();
   std::set<std::string> missingParts;
 };
 
@@ -187,31 +192,38 @@ struct GuidedBenchResult {
   std::vector<GuidedBenchChoice> choices;
   /// The mean, lowest and highest accuracy over the choices.
   double accuracy = 0, accuracyMin = 0, accuracyMax = 0;
+  /// The choices' mean humanRandIndexError (NaN without human segmentations).
+  double humanRandIndexError = std::numeric_limits<double>::quiet_NaN();
   std::set<std::string> partsMissingFromLabels;
-  /// The first choice's seconds with a cold descriptor cache, and the mean
-  /// of the others' with it warm; the peak memory.
+  /// The seconds of a whole guided run of the category with a cold
+  /// descriptor cache (the first choice of the first protocol) and with a
+  /// warm one (its second choice); the other choices reuse the set's
+  /// unsupervised restarts. The peak memory.
   double secondsCold = 0, secondsWarm = 0, peakRssMib = 0;
 };
 
-/// The guided protocol on one loaded category.
-GuidedBenchResult runGuidedCategory(const LabeledSet& set, const std::string& category, GuidedProtocol protocol,
-                                    const BenchOptions& options, const ProgressCallback& progress = {});
+/// The guided protocols on one loaded category, one result each.
+std::vector<GuidedBenchResult> runGuidedCategory(const LabeledSet& set, const std::string& category,
+                                                 const std::vector<GuidedProtocol>& protocols,
+                                                 const BenchOptions& options, const ProgressCallback& progress = {});
 
 /// The categories of `dataDir` to run: `given`, or every sub-folder in
 /// name order. \throw IoError for a missing folder or category.
 std::vector<std::string> benchCategories(const std::string& dataDir, const std::vector<std::string>& given);
 
-/// `coseg bench --labeled`: the protocol on every category (options.categories,
+/// `coseg bench --labeled`: the protocols on every category (options.categories,
 /// maxShapes and run as runBench takes them). `onResult` is called after each.
-std::vector<GuidedBenchResult> runGuidedBench(const std::string& dataDir, GuidedProtocol protocol,
+std::vector<GuidedBenchResult> runGuidedBench(const std::string& dataDir, const std::vector<GuidedProtocol>& protocols,
                                               const BenchOptions& options,
                                               const std::function<void(const GuidedBenchResult&)>& onResult = {},
                                               const ProgressCallback& progress = {});
 
 /// One JSON object with exactly the keys category, protocol, shapes,
 /// accuracy, accuracy_min, accuracy_max, parts_missing_from_labels,
-/// seconds_cold, seconds_warm, peak_rss_mib and choices (each {labeled,
-/// accuracy, seconds, parts_missing_from_labels}); accuracies as fractions.
+/// human_rand_index_error (null without human segmentations), seconds_cold,
+/// seconds_warm, peak_rss_mib and choices (each {labeled, accuracy,
+/// human_rand_index_error, seconds, parts_missing_from_labels}); accuracies
+/// and errors as fractions.
 std::string guidedBenchJsonLine(const GuidedBenchResult& r);
 
 /// The paper's accuracies by category, as fractions. \throw IoError.

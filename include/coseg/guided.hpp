@@ -22,6 +22,7 @@
 /// face is a part the labeled shapes lack; its faces get confidence 0 and
 /// the shapes where it holds area a warning (coSegmentGuided, pipeline.hpp).
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -91,12 +92,17 @@ struct GuidedOptions {
   /// refereed by their agreement with the labeled faces) into k +
   /// extraClusters clusters, each named by clusterParts; < 0: no such start,
   /// the models of the labeled faces alone label the other shapes first.
-  int extraClusters = 0;
+  int extraClusters = 2;
   /// How many times a labeled face counts in the parts' models, relative
   /// to a face the run labeled (RefineOptions::fixedWeight): the labeled
   /// shapes keep the models near the user's parts while the other shapes
   /// join them (docs/guided.md).
   double labeledWeight = 4.0;
+  /// The descriptor weights of the guided refinement, by DescriptorKind
+  /// (RefineOptions::weights): every family, where the unsupervised run
+  /// weighs the SDF and the HKS only; the labeled faces tell the models
+  /// which columns matter (docs/guided.md).
+  std::array<double, kDescriptorKinds> weights = {0.35, 0.35, 0.7, 0.35, 0.7, 0.7};
   /// A shape gets a warning when at least this share of its area lies in
   /// clusters of the unsupervised start that hold no labeled face.
   double warnShare = 0.02;

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -215,17 +216,27 @@ CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& opti
                          const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr,
                          CosegModel* model = nullptr);
 
+/// The unsupervised restarts of a set, by their k, for guided runs of the
+/// same shapes with the same options: they do not depend on the labels,
+/// only the choice among them does (`coseg bench --labeled` runs five
+/// choices of labeled shapes on each category).
+struct GuidedStartCache {
+  std::map<int, std::vector<std::vector<Eigen::VectorXi>>> runs;
+};
+
 /// The guided co-segmentation of `meshes` (`coseg run --labeled`;
 /// guided.hpp): k = guide.parts() (options.clusters must be 0 or agree),
-/// the labeled faces keep their labels. No patches and no restarts: the
-/// labels fix the parts. `model`, when given, receives the model of the
-/// result with the guide's part names. Arguments as coSegment.
+/// the labeled faces keep their labels (docs/guided.md). The descriptors
+/// are computed at options.guided.weights as well. `model`, when given,
+/// receives the model of the result with the guide's part names; `reuse`
+/// keeps the unsupervised restarts for another call on the same shapes and
+/// options. Arguments as coSegment.
 /// \throw InvalidInput for a guide of another size, a labeling of another
 ///        face count, or a k that disagrees; as guidedCoSegment.
 CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& guide, const RunOptions& options,
                                const SetScorer& scorer = {}, const ProgressCallback& progress = {},
                                const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr,
-                               CosegModel* model = nullptr);
+                               CosegModel* model = nullptr, GuidedStartCache* reuse = nullptr);
 
 /// The mesh files named by `inputs`: each a mesh file, a folder whose mesh
 /// files (.off .obj .ply .stl .gltf .glb) are taken in natural name order

@@ -3,6 +3,7 @@
 // category from a fixed choice of labeled shapes, scored by part name on
 // the other shapes.
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -17,6 +18,8 @@
 
 #include "coseg/bench.hpp"
 #include "coseg/errors.hpp"
+#include "coseg/eval.hpp"
+#include "coseg/labels.hpp"
 #include "coseg/memory.hpp"
 #include "coseg/outputs.hpp"
 
@@ -102,7 +105,7 @@ std::vector<std::vector<int>> guidedChoices(GuidedProtocol protocol, int shapes)
 std::vector<Eigen::VectorXi> guidedBenchRun(const LabeledSet& set, const std::vector<int>& labeled,
                                             GuidedProtocol protocol, const RunOptions& run, const std::string& folder,
                                             const ProgressCallback& progress, CoSegmentation* result,
-                                            std::vector<std::string>* partNames) {
+                                            std::vector<std::string>* partNames, GuidedStartCache* reuse) {
   // The labeled shapes' files, alone in their folder: the run sees nothing else of the truth.
   std::error_code ec;
   fs::remove_all(folder, ec);
@@ -123,7 +126,7 @@ std::vector<Eigen::VectorXi> guidedBenchRun(const LabeledSet& set, const std::ve
   const Guide guide = readGuide({folder}, set.names, set.meshes);
   RunOptions o = run;
   o.clusters = 0;
-  CoSegmentation r = coSegmentGuided(set.meshes, guide, o, {}, progress, set.meshFiles);
+  CoSegmentation r = coSegmentGuided(set.meshes, guide, o, {}, progress, set.meshFiles, nullptr, nullptr, reuse);
   fs::remove_all(folder, ec);
   // Per input face, each part as the truth numbers it (-1: a part the truth lacks).
   std::vector<int> truthOf(guide.partNames.size(), -1);
@@ -141,66 +144,115 @@ std::vector<Eigen::VectorXi> guidedBenchRun(const LabeledSet& set, const std::ve
   return labels;
 }
 
-GuidedBenchResult runGuidedCategory(const LabeledSet& set, const std::string& category, GuidedProtocol protocol,
-                                    const BenchOptions& options, const ProgressCallback& progress) {
-  GuidedBenchResult out;
-  out.category = category;
-  out.protocol = protocol;
-  out.shapes = static_cast<int>(set.meshes.size());
-  const fs::path scratch = fs::temp_directory_path() / fmt::format("coseg-bench-labeled-{}", ::getpid());
-  RunOptions run = options.run;
-  // Cold: a cache of its own, empty at the first choice; warm: the others.
-  run.descriptorCache = (scratch / "cache").string();
-  std::error_code ec;
-  fs::remove_all(run.descriptorCache, ec);
-  for (const std::vector<int>& labeled : guidedChoices(protocol, out.shapes)) {
-    GuidedBenchChoice c;
-    for (int i : labeled) c.labeled.push_back(set.names[static_cast<size_t>(i)]);
-    const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::string> names;
-    const std::vector<Eigen::VectorXi> labels =
-        guidedBenchRun(set, labeled, protocol, run, (scratch / "labels").string(), progress, nullptr, &names);
-    c.seconds = secondsSince(t0);
-    // Accuracy by part name on the other shapes, with no mapping.
-    double sum = 0;
-    int others = 0;
-    std::vector<bool> inLabels(set.partNames.size(), false);
-    for (const std::string& n : names)
-      for (size_t q = 0; q < set.partNames.size(); ++q) inLabels[q] = inLabels[q] || set.partNames[q] == n;
-    for (size_t i = 0; i < set.meshes.size(); ++i) {
-      if (std::find(labeled.begin(), labeled.end(), static_cast<int>(i)) != labeled.end()) continue;
-      const Eigen::VectorXd area = inputFaceAreas(set.meshes[i]);
-      double right = 0, total = 0;
-      for (Eigen::Index f = 0; f < area.size(); ++f) {
-        if (set.truth[i][f] < 0) continue;
-        total += area[f];
-        if (labels[i][f] == set.truth[i][f]) right += area[f];
-        if (!inLabels[static_cast<size_t>(set.truth[i][f])]) c.missingParts.insert(set.partNames[set.truth[i][f]]);
-      }
-      sum += total > 0 ? right / total : 0.0;
-      ++others;
-    }
-    c.accuracy = others > 0 ? sum / others : 0.0;
-    out.choices.push_back(std::move(c));
-  }
-  fs::remove_all(scratch, ec);
+namespace {
+
+/// One choice's accuracy by part name on the shapes not `labeled`, with no
+/// mapping, and the truth parts there that the labels lack.
+void scoreChoice(const LabeledSet& set, const std::vector<int>& labeled, const std::vector<Eigen::VectorXi>& labels,
+                 const std::vector<std::string>& names, GuidedBenchChoice& c) {
   double sum = 0;
+  int others = 0;
+  std::vector<bool> inLabels(set.partNames.size(), false);
+  for (const std::string& n : names)
+    for (size_t q = 0; q < set.partNames.size(); ++q) inLabels[q] = inLabels[q] || set.partNames[q] == n;
+  for (size_t i = 0; i < set.meshes.size(); ++i) {
+    if (std::find(labeled.begin(), labeled.end(), static_cast<int>(i)) != labeled.end()) continue;
+    const Eigen::VectorXd area = inputFaceAreas(set.meshes[i]);
+    double right = 0, total = 0;
+    for (Eigen::Index f = 0; f < area.size(); ++f) {
+      const int truth = set.truth[i][f];
+      if (truth < 0) continue;
+      total += area[f];
+      if (labels[i][f] == truth) right += area[f];
+      if (!inLabels[static_cast<size_t>(truth)]) c.missingParts.insert(set.partNames[static_cast<size_t>(truth)]);
+    }
+    sum += total > 0 ? right / total : 0.0;
+    ++others;
+  }
+  c.accuracy = others > 0 ? sum / others : 0.0;
+}
+
+/// The mean Rand index error against the human segmentations on the
+/// shapes not `labeled` (labels split into connected pieces, as coseg eval).
+double humanError(const LabeledSet& set, const std::vector<int>& labeled, const std::vector<Eigen::VectorXi>& labels,
+                  const std::vector<std::vector<Eigen::VectorXi>>& human) {
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < set.meshes.size(); ++i) {
+    if (std::find(labeled.begin(), labeled.end(), static_cast<int>(i)) != labeled.end()) continue;
+    sum += scoreAgainstHumans(set.meshes[i], labels[i], human[i]).randIndexError;
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+/// The mean, range, missing parts and seconds over a protocol's choices.
+void summarize(GuidedBenchResult& out) {
+  double sum = 0, human = 0;
   out.accuracyMin = 1, out.accuracyMax = 0;
   for (const GuidedBenchChoice& c : out.choices) {
     sum += c.accuracy;
+    human += c.humanRandIndexError / static_cast<double>(out.choices.size());
     out.accuracyMin = std::min(out.accuracyMin, c.accuracy);
     out.accuracyMax = std::max(out.accuracyMax, c.accuracy);
     out.partsMissingFromLabels.insert(c.missingParts.begin(), c.missingParts.end());
   }
   out.accuracy = sum / static_cast<double>(out.choices.size());
-  out.secondsCold = out.choices.front().seconds;
-  out.secondsWarm = 0;
-  for (size_t i = 1; i < out.choices.size(); ++i) out.secondsWarm += out.choices[i].seconds / (out.choices.size() - 1);
-  out.peakRssMib = peakRssMib();
-  return out;
+  out.humanRandIndexError = human;
 }
 
-std::vector<GuidedBenchResult> runGuidedBench(const std::string& dataDir, GuidedProtocol protocol,
+}  // namespace
+
+std::vector<GuidedBenchResult> runGuidedCategory(const LabeledSet& set, const std::string& category,
+                                                 const std::vector<GuidedProtocol>& protocols,
+                                                 const BenchOptions& options, const ProgressCallback& progress) {
+  const fs::path scratch = fs::temp_directory_path() / fmt::format("coseg-bench-labeled-{}", ::getpid());
+  RunOptions run = options.run;
+  // A descriptor cache of the bench's own: empty at the first run (cold),
+  // filled for the second (warm). Those two are whole runs; the other
+  // choices reuse the unsupervised restarts, which do not depend on the labels.
+  run.descriptorCache = (scratch / "cache").string();
+  std::error_code ec;
+  fs::remove_all(run.descriptorCache, ec);
+  GuidedStartCache reuse;
+  int whole = 0;
+  // The benchmark's human segmentations of every shape (BenchOptions::humanDir).
+  std::vector<std::vector<Eigen::VectorXi>> human;
+  if (!options.humanDir.empty())
+    for (size_t i = 0; i < set.meshes.size(); ++i)
+      human.push_back(readHumanSegmentations(options.humanDir, set.names[i], set.meshes[i].inputFaceCount));
+  std::vector<GuidedBenchResult> results;
+  for (GuidedProtocol protocol : protocols) {
+    GuidedBenchResult out;
+    out.category = category;
+    out.protocol = protocol;
+    out.shapes = static_cast<int>(set.meshes.size());
+    for (const std::vector<int>& labeled : guidedChoices(protocol, out.shapes)) {
+      GuidedBenchChoice c;
+      for (int i : labeled) c.labeled.push_back(set.names[static_cast<size_t>(i)]);
+      const bool timed = whole < 2;
+      const auto t0 = std::chrono::steady_clock::now();
+      std::vector<std::string> names;
+      const std::vector<Eigen::VectorXi> labels = guidedBenchRun(
+          set, labeled, protocol, run, (scratch / "labels").string(), progress, nullptr, &names, timed ? nullptr : &reuse);
+      c.seconds = secondsSince(t0);
+      if (timed) (whole++ == 0 ? out.secondsCold : out.secondsWarm) = c.seconds;
+      scoreChoice(set, labeled, labels, names, c);
+      if (!human.empty()) c.humanRandIndexError = humanError(set, labeled, labels, human);
+      out.choices.push_back(std::move(c));
+    }
+    summarize(out);
+    out.peakRssMib = peakRssMib();
+    results.push_back(std::move(out));
+  }
+  fs::remove_all(scratch, ec);
+  // The timings belong to the first protocol, whose first two choices ran whole.
+  for (GuidedBenchResult& r : results)
+    if (r.secondsCold == 0) r.secondsCold = results.front().secondsCold, r.secondsWarm = results.front().secondsWarm;
+  return results;
+}
+
+std::vector<GuidedBenchResult> runGuidedBench(const std::string& dataDir, const std::vector<GuidedProtocol>& protocols,
                                               const BenchOptions& options,
                                               const std::function<void(const GuidedBenchResult&)>& onResult,
                                               const ProgressCallback& progress) {
@@ -208,8 +260,10 @@ std::vector<GuidedBenchResult> runGuidedBench(const std::string& dataDir, Guided
   for (const std::string& category : benchCategories(dataDir, options.categories)) {
     resetPeakRss();
     const LabeledSet set = loadLabeledSet((fs::path(dataDir) / category).string(), options.maxShapes);
-    results.push_back(runGuidedCategory(set, category, protocol, options, progress));
-    if (onResult) onResult(results.back());
+    for (GuidedBenchResult& r : runGuidedCategory(set, category, protocols, options, progress)) {
+      if (onResult) onResult(r);
+      results.push_back(std::move(r));
+    }
   }
   return results;
 }
@@ -223,12 +277,19 @@ std::string guidedBenchJsonLine(const GuidedBenchResult& r) {
   j["accuracy_min"] = r.accuracyMin;
   j["accuracy_max"] = r.accuracyMax;
   j["parts_missing_from_labels"] = r.partsMissingFromLabels;
+  j["human_rand_index_error"] =
+      std::isfinite(r.humanRandIndexError) ? nlohmann::json(r.humanRandIndexError) : nlohmann::json(nullptr);
   j["seconds_cold"] = r.secondsCold;
   j["seconds_warm"] = r.secondsWarm;
   j["peak_rss_mib"] = r.peakRssMib;
   j["choices"] = nlohmann::json::array();
   for (const GuidedBenchChoice& c : r.choices)
-    j["choices"].push_back({{"labeled", c.labeled}, {"accuracy", c.accuracy}, {"seconds", c.seconds},
+    j["choices"].push_back({{"labeled", c.labeled},
+                            {"accuracy", c.accuracy},
+                            {"human_rand_index_error", std::isfinite(c.humanRandIndexError)
+                                                           ? nlohmann::json(c.humanRandIndexError)
+                                                           : nlohmann::json(nullptr)},
+                            {"seconds", c.seconds},
                             {"parts_missing_from_labels", c.missingParts}});
   return j.dump();
 }

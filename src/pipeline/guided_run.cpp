@@ -2,7 +2,6 @@
 // coSegmentGuided: `coseg run --labeled`, the per-shape stages without
 // patches, then the guided stage (guided.hpp) on the user's labels.
 #include <chrono>
-#include <fstream>
 #include <string>
 
 #include "coseg/errors.hpp"
@@ -39,15 +38,19 @@ std::vector<Eigen::VectorXi> fixedTriangles(const std::vector<Mesh>& meshes, con
   return fixed;
 }
 
-/// The unsupervised start (GuidedOptions::extraClusters): the restarts
-/// refereed by their agreement with the labeled faces, each cluster named
-/// by the part most of its labeled area carries. `unlabeled` receives, per
-/// shape, per triangle, whether the face's cluster holds no labeled face.
+/// The unsupervised start (GuidedOptions::extraClusters) and its cues:
+/// the restarts' final labels, each restart a cue column of every face
+/// (RefineShape::cues); the restart that agrees best with the labeled faces
+/// is the start, each of its clusters named by the part most of its
+/// labeled area carries. `unlabeled` receives, per shape, per triangle,
+/// whether the face's cluster there holds no labeled face. `reuse`, when
+/// given, keeps the restarts by k for the next call on the same shapes.
 std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
                                                const std::vector<PreparedShape>& prepared, const RunOptions& o,
                                                const std::vector<Eigen::VectorXi>& fixed,
                                                const ProgressCallback& progress, const CancelFlag* cancel,
-                                               CoSegmentation& out, std::vector<std::vector<bool>>& unlabeled,
+                                               GuidedStartCache* reuse, CoSegmentation& out,
+                                               std::vector<std::vector<bool>>& unlabeled,
                                                std::vector<Eigen::MatrixXi>& cues) {
   std::vector<Eigen::VectorXd> area;
   for (const PreparedShape& p : prepared) area.push_back(p.graph.area);
@@ -55,36 +58,37 @@ std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
   u.clusters = std::max(2, o.clusters + o.guided.extraClusters);
   const int k = u.clusters;
   validateRunOptions(meshes, u);
-  const SetScorer agreement = [&](const std::vector<Eigen::VectorXi>& labels) {
-    return clusterParts(labels, k, fixed, area, o.clusters).agreement;
-  };
-  std::vector<std::vector<Eigen::VectorXi>> every;
-  CoSegmentation run;
-  const char* uc = std::getenv("COSEG_G_UCACHE");
-  std::string key = uc ? std::string(uc) + "/" + std::to_string(std::hash<std::string>{}(meshes[0].source + std::to_string(meshes.size()) + "k" + std::to_string(k))) : "";
-  if (uc && std::ifstream(key)) {
-    std::ifstream in(key);
-    int R; in >> R; every.resize(R);
-    double best = -1;
-    for (int r = 0; r < R; ++r) { for (size_t s = 0; s < meshes.size(); ++s) { int n; in >> n; Eigen::VectorXi l(n); for (int t = 0; t < n; ++t) in >> l[t]; every[r].push_back(l);} 
-      double a = agreement(every[r]); if (a > best) best = a, run.labels = every[r]; }
+  std::vector<std::vector<Eigen::VectorXi>> computed;
+  const std::vector<std::vector<Eigen::VectorXi>>* every = nullptr;
+  if (reuse && reuse->runs.count(k)) {
+    every = &reuse->runs.at(k);
   } else {
-    run = runRestarts(meshes, prepared, u, {}, progress, cancel, agreement, &every);
-    if (uc) { std::ofstream o(key); o << every.size() << "\n"; for (auto& e : every) for (auto& l : e) { o << l.size(); for (int t = 0; t < l.size(); ++t) o << " " << l[t]; o << "\n"; } }
+    const CoSegmentation run = runRestarts(meshes, prepared, u, {}, progress, cancel, {}, &computed);
+    out.seconds.initial = run.seconds.initial;
+    out.seconds.refine = run.seconds.refine;
+    out.patchCounts = run.patchCounts;
+    every = reuse ? &(reuse->runs[k] = std::move(computed)) : &computed;
   }
-  // Every restart's clusters, as categorical cues of the parts (RefineShape::cues).
+  // The referee: the restart whose clusters agree best with the labeled faces.
+  size_t best = 0;
+  double bestAgreement = -1;
+  for (size_t r = 0; r < every->size(); ++r) {
+    const double a = clusterParts((*every)[r], k, fixed, area, o.clusters).agreement;
+    CoSegmentation::Restart record;
+    record.seed = restartSeed(o.seed, static_cast<int>(r));
+    record.crease = a;  // the referee's score of a guided run
+    record.energy = std::numeric_limits<double>::quiet_NaN();
+    out.restarts.push_back(record);
+    if (a > bestAgreement) bestAgreement = a, best = r;
+  }
+  out.chosenRestart = static_cast<int>(best);
   cues.assign(prepared.size(), {});
   for (size_t s = 0; s < prepared.size(); ++s) {
-    cues[s].resize(every[0][s].size(), static_cast<Eigen::Index>(every.size()));
-    for (size_t r = 0; r < every.size(); ++r) cues[s].col(static_cast<Eigen::Index>(r)) = every[r][s];
+    cues[s].resize((*every)[0][s].size(), static_cast<Eigen::Index>(every->size()));
+    for (size_t r = 0; r < every->size(); ++r) cues[s].col(static_cast<Eigen::Index>(r)) = (*every)[r][s];
   }
-  out.restarts = run.restarts;
-  out.chosenRestart = run.chosenRestart;
-  out.patchCounts = run.patchCounts;
-  out.seconds.initial = run.seconds.initial;
-  out.seconds.refine = run.seconds.refine;
-  const ClusterParts named = clusterParts(run.labels, k, fixed, area, o.clusters);
-  std::vector<Eigen::VectorXi> start = std::move(run.labels);
+  const ClusterParts named = clusterParts((*every)[best], k, fixed, area, o.clusters);
+  std::vector<Eigen::VectorXi> start = (*every)[best];
   unlabeled.assign(start.size(), {});
   for (size_t s = 0; s < start.size(); ++s) {
     unlabeled[s].resize(static_cast<size_t>(start[s].size()));
@@ -121,7 +125,8 @@ void markUnlabeledParts(const std::vector<PreparedShape>& prepared, const std::v
 
 CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& guide, const RunOptions& options,
                                const SetScorer& scorer, const ProgressCallback& progress,
-                               const std::vector<std::string>& meshFiles, const CancelFlag* cancel, CosegModel* model) {
+                               const std::vector<std::string>& meshFiles, const CancelFlag* cancel, CosegModel* model,
+                               GuidedStartCache* reuse) {
   const auto t0 = std::chrono::steady_clock::now();
   if (options.clusters != 0 && options.clusters != guide.parts())
     throw InvalidInput("-k " + std::to_string(options.clusters) + " disagrees with the " + std::to_string(guide.parts()) +
@@ -131,43 +136,42 @@ CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& gui
   validateCommonOptions(o, 1, "guided run");
   if (meshes.size() < 2) throw InvalidInput("co-segmentation needs at least 2 shapes, got " + std::to_string(meshes.size()));
   const std::vector<Eigen::VectorXi> fixed = fixedTriangles(meshes, guide);
+  // The guided refinement sees the descriptors at the guided weights; the
+  // unsupervised start, the run's own.
+  RunOptions g = o;
+  g.refine.weights = o.guided.weights;
   CoSegmentation out;
   const bool withStart = o.guided.extraClusters >= 0;
-  const double gw = std::getenv("COSEG_G_W") ? std::atof(std::getenv("COSEG_G_W")) : 0.0;
-  RunOptions prep = o;
-  if (gw > 0) prep.refine.weights[0] = prep.refine.weights[1] = prep.refine.weights[3] = gw;
-  const std::vector<PreparedShape> prepared = prepareShapes(meshes, prep, progress, meshFiles, &out.seconds, cancel, withStart);
+  const std::vector<PreparedShape> prepared = prepareShapes(meshes, g, progress, meshFiles, &out.seconds, cancel, withStart);
   std::vector<RefineShape> shapes(prepared.size());
   for (size_t i = 0; i < prepared.size(); ++i) shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
   std::vector<std::vector<bool>> unlabeled;
   std::vector<Eigen::MatrixXi> cues;
-  std::vector<Eigen::VectorXi> start =
-      withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, out, unlabeled, cues)
+  const std::vector<Eigen::VectorXi> start =
+      withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, reuse, out, unlabeled, cues)
                 : std::vector<Eigen::VectorXi>{};
-  if (std::getenv("COSEG_G_CUES") && std::string(std::getenv("COSEG_G_CUES")) == "1")
-    for (size_t i = 0; i < shapes.size(); ++i) shapes[i].cues = &cues[i];
-  if (std::getenv("COSEG_G_START") && std::string(std::getenv("COSEG_G_START")) == "0") start.clear();
-  RefineOptions ro = prep.refine;
+  for (size_t i = 0; i < cues.size(); ++i) shapes[i].cues = &cues[i];
+  RefineOptions ro = g.refine;
   ro.columnKinds = prepared[0].descriptors.kinds;
   const auto t1 = std::chrono::steady_clock::now();
   if (progress) progress("guided", 0, 1);
-  GuidedResult g = guidedCoSegment(shapes, fixed, start, o, ro, o.guided, scorer, cancel);
+  GuidedResult result = guidedCoSegment(shapes, fixed, start, o, ro, o.guided, scorer, cancel);
   if (progress) progress("guided", 1, 1);
   out.seconds.refine += secondsSince(t1);
   out.clusters = o.clusters;
   out.initialLabels = fixed;
   out.initialAccuracy = std::numeric_limits<double>::quiet_NaN();
-  out.labels = std::move(g.labels);
-  out.iterations = std::move(g.iterations);
+  out.labels = std::move(result.labels);
+  out.iterations = std::move(result.iterations);
   for (size_t i = 0; i < meshes.size(); ++i)
     if (guide.labels[i].size() > 0) out.labeledShapes.push_back(static_cast<int>(i));
-  out.confidence = std::move(g.confidence);
-  out.fit = std::move(g.fit);
+  out.confidence = std::move(result.confidence);
+  out.fit = std::move(result.fit);
+  out.unlabeledShare.assign(meshes.size(), 0.0);
   if (withStart) markUnlabeledParts(prepared, unlabeled, o.guided.warnShare, out);
-  else out.unlabeledShare.assign(meshes.size(), 0.0);
   if (model) {
     throwIfCancelled(cancel);
-    *model = buildModel(prepared, out.labels, o, guide.partNames);
+    *model = buildModel(prepared, out.labels, g, guide.partNames);
   }
   out.seconds.total = secondsSince(t0);
   return out;
