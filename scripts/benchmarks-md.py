@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
-usage: benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
+usage: benchmarks-md.py --guided GUIDED.jsonl COMMAND --into BENCHMARKS.md
+       benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
                         [--held-out-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
-                        [--preset-paper PAPER_PRESET.jsonl COMMAND]
+                        [--preset-paper PAPER_PRESET.jsonl COMMAND] [--guided GUIDED.jsonl COMMAND]
                         BENCH.jsonl PAPER.csv COMMAND [MERGED.jsonl MERGED_COMMAND] > BENCHMARKS.md
 
 --commit names the commit BENCH.jsonl was measured at, where that is not
@@ -28,6 +29,14 @@ min), and the parts each seed left missing.
 
 --preset-paper takes a run of `coseg bench --preset paper`: the published
 method as written, per category beside the defaults of BENCH.jsonl.
+
+--guided takes a run of `coseg bench --labeled 1,3,strokes --human H`:
+per category and protocol the guided accuracy by part name (mean and range
+over the 5 choices of labeled shapes), beside the unsupervised accuracy of
+BENCH.jsonl and Kalogerakis et al.'s 93.8%. With --into FILE instead of
+BENCH.jsonl and the rest, only that section of FILE (an earlier output of
+this script, whose first table gives the unsupervised accuracies) is
+written anew, in place.
 
 MERGED.jsonl, optional, is a run of `coseg bench --label-scheme` on the
 categories whose labels the scheme merges; its table shows those categories
@@ -267,6 +276,87 @@ def seeds_table(paths, command):
     return out
 
 
+GUIDED_SECTION = "## Guided co-segmentation (`coseg run --labeled`)"
+PROTOCOLS = {"1": "one labeled shape", "3": "three labeled shapes", "strokes": "strokes on one shape"}
+DEVELOPMENT = {"Airplane", "Ant", "Armadillo", "Bust", "Chair", "Cup", "Hand", "Octopus", "Plier", "Teddy"}
+
+
+def guided_table(path, command, unsupervised):
+    """The guided section: `unsupervised` maps a category to its accuracy (fraction) or is empty."""
+    runs = [json.loads(line) for line in open(path) if line.strip()]
+    protocols = [p for p in PROTOCOLS if any(r["protocol"] == p for r in runs)]
+    by = {(r["category"], r["protocol"]): r for r in runs}
+    categories = list(dict.fromkeys(r["category"] for r in runs))
+    out = ["", GUIDED_SECTION, "",
+           "The user's parts from labeled shapes (docs/guided.md). Per category, the mean accuracy (Eq. 8 by part",
+           "name, no mapping) on the other shapes over the protocol's 5 choices of labeled shapes, and its range",
+           "(lowest to highest); a true part the labeled shapes lack counts as wrong. Seconds: a whole guided run",
+           "with a cold and with a warm descriptor cache. The unsupervised column is the first table's (one",
+           "mapping for the set); Kalogerakis et al. 2010, supervised on 19 labeled shapes, report 93.8% on the PSB.",
+           "Categories marked * were held out of the design.", "",
+           f"- command: `{command}`", "",
+           "| category | " + " | ".join(f"{PROTOCOLS[p]} % | range" for p in protocols) +
+           " | unsupervised % | Rand index error % (humans, one shape) | cold s | warm s | parts the labels lack |",
+           "|---|" + "---:|---:|" * len(protocols) + "---:|---:|---:|---:|---|"]
+    sums = {p: [] for p in protocols}
+    held = {p: [] for p in protocols}
+    for c in categories:
+        cells = []
+        for p in protocols:
+            r = by.get((c, p))
+            if r is None:
+                cells += ["-", "-"]
+                continue
+            sums[p].append(r["accuracy"])
+            if c not in DEVELOPMENT:
+                held[p].append(r["accuracy"])
+            cells += [pct(r["accuracy"]), f"{pct(r['accuracy_min'])}-{pct(r['accuracy_max'])}"]
+        first = by.get((c, protocols[0])) if protocols else None
+        missing = sorted({m for p in protocols if (c, p) in by for m in by[(c, p)]["parts_missing_from_labels"]})
+        u = unsupervised.get(c)
+        out.append(f"| {c}{'' if c in DEVELOPMENT else '*'} | " + " | ".join(cells) +
+                   f" | {'-' if u is None else pct(u)} | {pct(first.get('human_rand_index_error')) if first else '-'} | "
+                   f"{first['seconds_cold']:.1f} | {first['seconds_warm']:.1f} | {' '.join(missing)} |")
+    if categories:
+        us = [unsupervised[c] for c in categories if c in unsupervised]
+        out.append("| **mean** | " + " | ".join(f"**{pct(sum(v) / len(v))}** | " for v in sums.values()) +
+                   f" {pct(sum(us) / len(us)) if us else '-'} | | | | |")
+        dev = {p: [by[(c, p)]["accuracy"] for c in categories if c in DEVELOPMENT and (c, p) in by] for p in protocols}
+        out += ["", "Development categories / held out: " + "; ".join(
+            f"{PROTOCOLS[p]} {pct(sum(dev[p]) / len(dev[p])) if dev[p] else '-'}% / "
+            f"{pct(sum(held[p]) / len(held[p])) if held[p] else '-'}%" for p in protocols) + "."]
+    return out
+
+
+def unsupervised_from(markdown):
+    """The accuracies of the first table of an earlier BENCHMARKS.md, by category."""
+    acc, header = {}, None
+    for line in markdown.split("\n"):
+        if line.startswith("| category |") and header is None:
+            header = [h.strip() for h in line.strip("|").split("|")]
+            continue
+        if header is not None:
+            if not line.startswith("|"):
+                break
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if cells[0].startswith("---") or cells[0].startswith("**"):
+                continue
+            acc[cells[0]] = float(cells[header.index("accuracy %")]) / 100
+    return acc
+
+
+def splice_guided(path, guided, command):
+    text = open(path).read()
+    section = "\n".join(guided_table(guided, command, unsupervised_from(text))[1:]) + "\n"
+    start = text.find(GUIDED_SECTION)
+    if start < 0:
+        text = text.rstrip("\n") + "\n\n" + section
+    else:
+        end = text.find("\n## ", start + 1)
+        text = text[:start] + section + (text[end + 1:] if end >= 0 else "")
+    open(path, "w").write(text)
+
+
 def preset_paper_table(path, command, rows):
     paper_rows = [json.loads(line) for line in open(path) if line.strip()]
     base = {r["category"]: r for r in rows}
@@ -317,8 +407,9 @@ def main():
     held_out = levels = None
     commit = None
     seeds = preset_paper = held_out_commit = None
+    guided = None
     while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
-                                                "--preset-paper", "--held-out-commit"):
+                                                "--preset-paper", "--held-out-commit", "--guided"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
@@ -334,6 +425,11 @@ def main():
         elif sys.argv[1] == "--preset-paper":
             preset_paper = (sys.argv[2], sys.argv[3])
             del sys.argv[1:4]
+        elif sys.argv[1] == "--guided":
+            guided = (sys.argv[2], sys.argv[3])
+            del sys.argv[1:4]
+            if len(sys.argv) == 3 and sys.argv[1] == "--into":
+                return splice_guided(sys.argv[2], guided[0], guided[1])
         elif sys.argv[1] == "--held-out":
             held_out = (sys.argv[2].split(","), sys.argv[3])
             del sys.argv[1:4]
@@ -414,6 +510,8 @@ def main():
         out += levels_table(levels[0], levels[1], sys.argv[4] if len(sys.argv) == 6 else None)
     if held_out:
         out += held_out_table(held_out[0], held_out[1], held_out_commit)
+    if guided:
+        out += guided_table(guided[0], guided[1], {r["category"]: r["accuracy"] for r in rows})
     print("\n".join(out))
 
 

@@ -5,14 +5,18 @@
 /// as labels on some faces of some shapes (a whole labeled shape, or a few
 /// strokes), carried to every other shape of the set (docs/guided.md).
 ///
-/// The method is the refinement's (refine.hpp) with the labeled faces fixed:
-///   1. one Gaussian per part on the labeled faces' features;
-///   2. every shape relabeled by alpha-expansion (Eq. 5), the labeled faces
-///      keeping their labels;
-///   3. the models refit on the labels of the whole set (the labeled faces
-///      weighing `labeledWeight` times their area), and relabeled, until
-///      little area changes: the set co-segments as a whole (transduction);
-///   4. the refinement's label-context pass, in which each part also learns
+/// The method (coSegmentGuided, pipeline.hpp, runs it on a set):
+///   1. an unsupervised co-segmentation of the set into k + extraClusters
+///      clusters, its restarts refereed by their agreement with the
+///      labeled faces (clusterParts); the chosen restart's clusters, named
+///      by the parts they hold, are the start, and every restart's clusters
+///      are categorical cues of every face (RefineShape::cues);
+///   2. the refinement (refine.hpp) from that start with the labeled faces
+///      fixed: one Gaussian per part on the labels of the whole set (the
+///      labeled faces weighing `labeledWeight` times their area) with each
+///      part's table of the cues, alpha-expansion per shape (Eq. 5) in which
+///      a labeled face keeps its label, repeated until little area changes;
+///   3. the refinement's label-context pass, in which each part also learns
 ///      which parts it borders.
 /// No split-and-merge move runs: a part is the one the user named.
 ///
@@ -106,6 +110,10 @@ struct GuidedOptions {
   /// A shape gets a warning when at least this share of its area lies in
   /// clusters of the unsupervised start that hold no labeled face.
   double warnShare = 0.02;
+  /// A face counts as like no labeled part where its cluster in the start
+  /// holds no labeled face and its confidence in the part it got is below
+  /// this: faces of another kind, not a part cut in two by the start.
+  double lowConfidence = 0.1;
 };
 
 /// The guided stage's result.

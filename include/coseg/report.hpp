@@ -51,6 +51,9 @@ struct ReportData {
   std::string title;
   /// Number of clusters (labels 0..clusters-1); >= 1.
   int clusters = 0;
+  /// A name per cluster, shown in the legend beside its number (`--names`,
+  /// a guided run's parts); empty or "" where unnamed.
+  std::vector<std::string> partNames;
   std::vector<ReportShape> shapes;
   std::vector<ReportIteration> iterations;
   /// The contact sheet PNG, relative to the report's folder ("" = none).

@@ -56,6 +56,12 @@ std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
   for (const PreparedShape& p : prepared) area.push_back(p.graph.area);
   RunOptions u = o;
   u.clusters = std::max(2, o.clusters + o.guided.extraClusters);
+  // No split-and-merge moves: they refill clusters to give the k parts an
+  // unsupervised run is asked for, where the start only needs clusters
+  // that the labels then name (and with clusters beyond the parts, most of
+  // its time would go to refilling them).
+  u.refine.splitMergeCandidates = 0;
+  u.refine.contextWeight = 0;
   const int k = u.clusters;
   validateRunOptions(meshes, u);
   std::vector<std::vector<Eigen::VectorXi>> computed;
@@ -104,14 +110,15 @@ std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
 /// per shape their share of the area; the shapes where it reaches the
 /// warning share are warned of.
 void markUnlabeledParts(const std::vector<PreparedShape>& prepared, const std::vector<std::vector<bool>>& unlabeled,
-                        double warnShare, CoSegmentation& out) {
+                        double warnShare, double lowConfidence, CoSegmentation& out) {
   out.unlabeledShare.assign(prepared.size(), 0.0);
   for (size_t s = 0; s < unlabeled.size(); ++s) {
     const Eigen::VectorXd& area = prepared[s].graph.area;
     double in = 0, total = 0;
     for (Eigen::Index t = 0; t < area.size(); ++t) {
       total += std::max(0.0, area[t]);
-      if (!unlabeled[s][static_cast<size_t>(t)]) continue;
+      // In a cluster of no labeled face, and atypical of the part it got.
+      if (!unlabeled[s][static_cast<size_t>(t)] || out.confidence[s][t] >= lowConfidence) continue;
       in += std::max(0.0, area[t]);
       out.confidence[s][t] = 0;
     }
@@ -168,7 +175,7 @@ CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& gui
   out.confidence = std::move(result.confidence);
   out.fit = std::move(result.fit);
   out.unlabeledShare.assign(meshes.size(), 0.0);
-  if (withStart) markUnlabeledParts(prepared, unlabeled, o.guided.warnShare, out);
+  if (withStart) markUnlabeledParts(prepared, unlabeled, o.guided.warnShare, o.guided.lowConfidence, out);
   if (model) {
     throwIfCancelled(cancel);
     *model = buildModel(prepared, out.labels, g, guide.partNames);

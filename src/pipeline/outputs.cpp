@@ -228,6 +228,7 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
     ReportData data;
     data.title = "coseg: " + std::to_string(n) + " shapes, k = " + std::to_string(k);
     data.clusters = k;
+    if (options.model) data.partNames = options.model->names;
     for (int i = 0; i < n; ++i) data.shapes.push_back(ReportShape{names[i], &meshes[i], result.labels[i], names[i] + ".png"});
     for (const auto& it : result.iterations) data.iterations.push_back(ReportIteration{it.energy, it.changedArea, it.accuracy});
     data.contactSheetFile = "contact-sheet.png";

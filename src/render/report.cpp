@@ -410,7 +410,10 @@ void writeReport(const ReportData& data, const std::string& outDir, const Report
   for (int l = 0; l <= K; ++l) {
     if (l == K && !anyUnlabeled) break;
     const double f = share(setArea[size_t(l)], totalArea);
-    h << "<tr><td>" << (l < K ? std::to_string(l) : std::string("unlabeled")) << "</td><td><span class=\"sw\" style=\"background:"
+    const std::string name = l < static_cast<int>(data.partNames.size()) && !data.partNames[size_t(l)].empty()
+                                 ? std::to_string(l) + " " + htmlEscape(data.partNames[size_t(l)])
+                                 : std::to_string(l);
+    h << "<tr><td>" << (l < K ? name : std::string("unlabeled")) << "</td><td><span class=\"sw\" style=\"background:"
       << cssColor(l < K ? l : -1) << "\"></span></td><td><span class=\"bar\" style=\"width:" << fmtNumber(200 * f, "%.1f")
       << "px;background:" << cssColor(l < K ? l : -1) << "\"></span> " << percent(f) << "</td></tr>";
   }

@@ -120,6 +120,22 @@ TEST(Report, AccuracyChartAppearsWithGroundTruth) {
   EXPECT_NE(html.find("final accuracy 90.0%"), std::string::npos);
 }
 
+TEST(Report, TheLegendNamesThePartsWhereTheyHaveNames) {
+  const auto dir = tempDir("report-names");
+  const Mesh cubes = twoCubes();
+  ReportData data;
+  data.title = "names";
+  data.clusters = 2;
+  data.partNames = {"seat<", ""};
+  data.shapes.push_back({"a", &cubes, twoCubeLabels(), ""});
+  ReportOptions o;
+  o.threeJsPath = "/nonexistent/three.js";
+  writeReport(data, dir.string(), o);
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("<tr><td>0 seat&lt;</td>"), std::string::npos);
+  EXPECT_NE(html.find("<tr><td>1</td>"), std::string::npos);
+}
+
 TEST(Report, EmbedsTheMeshesForTheViewer) {
   if (!std::filesystem::exists(threeJs())) GTEST_SKIP() << "three.js not installed: run npm ci --prefix report";
   const auto dir = tempDir("report_viewer");
