@@ -283,18 +283,37 @@ int runDemo(const DemoArgs& a, const Chatter& chatter) {
 }
 
 /// `coseg bench`: the table on stdout, row by row, and the JSON Lines file.
+/// `coseg bench --json`: the JSON Lines file is rewritten whole
+/// (atomically) after each line, so a reader never sees a half-written
+/// line. It is created empty first (an unwritable path fails at once), and
+/// removed again if the run fails before its first line (`abandon`).
+class JsonLinesFile {
+ public:
+  explicit JsonLinesFile(std::string path) : path_(std::move(path)) {
+    if (!path_.empty()) writeFileAtomically(path_, "");
+  }
+  void add(const std::string& line) {
+    if (path_.empty()) return;
+    lines_ += line + "\n";
+    writeFileAtomically(path_, lines_);
+  }
+  void abandon() {
+    std::error_code ec;
+    if (!path_.empty() && lines_.empty()) fs::remove(path_, ec);
+  }
+
+ private:
+  std::string path_, lines_;
+};
+
 int runBenchCommand(const std::string& dataDir, const BenchOptions& options, const std::string& jsonPath,
                     bool quiet) {
   const bool withPaper = !options.paperCsv.empty();
   const bool withHuman = !options.humanDir.empty();
-  // The JSON Lines file is rewritten whole (atomically) after each
-  // category, so a reader never sees a half-written line. It is created
-  // empty first (an unwritable path fails at once), and removed again if
-  // the run fails before its first line. The table's header comes with
-  // its first row, so a refused run prints nothing on stdout.
-  std::string jsonLines;
+  // The table's header comes with its first row, so a refused run prints
+  // nothing on stdout.
+  JsonLinesFile jsonLines(jsonPath);
   bool headerPrinted = false;
-  if (!jsonPath.empty()) writeFileAtomically(jsonPath, "");
   Progress progress(quiet);
   std::vector<BenchResult> results;
   try {
@@ -315,15 +334,11 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
                                      r.shapes - r.heldOut.shapes, 100 * r.heldOut.solvedAccuracy,
                                      r.heldOut.applySecondsPerShape, r.heldOut.descriptorSecondsPerShape)
                       << std::endl;
-          if (!jsonPath.empty()) {
-            jsonLines += benchJsonLine(r) + "\n";
-            writeFileAtomically(jsonPath, jsonLines);
-          }
+          jsonLines.add(benchJsonLine(r));
         },
         std::ref(progress));
   } catch (...) {
-    std::error_code ec;
-    if (!jsonPath.empty() && jsonLines.empty()) fs::remove(jsonPath, ec);
+    jsonLines.abandon();
     throw;
   }
   std::cout << benchTableMean(results, withPaper, withHuman) << std::endl;
@@ -334,8 +349,7 @@ int runBenchCommand(const std::string& dataDir, const BenchOptions& options, con
 /// the JSON Lines rewritten whole after each category.
 int runGuidedBenchCommand(const std::string& dataDir, const BenchOptions& options, const std::vector<std::string>& protocol,
                           const std::string& jsonPath, bool quiet) {
-  std::string jsonLines;
-  if (!jsonPath.empty()) writeFileAtomically(jsonPath, "");
+  JsonLinesFile jsonLines(jsonPath);
   Progress progress(quiet);
   std::vector<GuidedBenchResult> results;
   bool headerPrinted = false;
@@ -356,15 +370,11 @@ int runGuidedBenchCommand(const std::string& dataDir, const BenchOptions& option
                                    guidedProtocolName(r.protocol), 100 * r.accuracy, 100 * r.accuracyMin, 100 * r.accuracyMax, each, r.secondsCold,
                                    r.secondsWarm, fmt::join(r.partsMissingFromLabels, " "))
                     << std::endl;
-          if (!jsonPath.empty()) {
-            jsonLines += guidedBenchJsonLine(r) + "\n";
-            writeFileAtomically(jsonPath, jsonLines);
-          }
+          jsonLines.add(guidedBenchJsonLine(r));
         },
         std::ref(progress));
   } catch (...) {
-    std::error_code ec;
-    if (!jsonPath.empty() && jsonLines.empty()) fs::remove(jsonPath, ec);
+    jsonLines.abandon();
     throw;
   }
   for (const std::string& p : protocol) {
@@ -434,6 +444,15 @@ struct RunExtras {
   std::vector<std::string> labeled;
   std::string labeledFormat;
 };
+
+/// `coseg run --labeled PATH... [--labeled-format F]`.
+void addLabeledOptions(CLI::App* run, RunExtras& extras) {
+  run->add_option("--labeled", extras.labeled,
+                  "label files or folders of them (<id>_labels.txt, <id>.seg, gt/<id>.seg; faces may be left free): "
+                  "co-segment so that the set follows these parts (docs/guided.md)");
+  run->add_option("--labeled-format", extras.labeledFormat, "labeled, psb or coseg (default: told from each file)")
+      ->check(CLI::IsMember({"labeled", "psb", "coseg"}));
+}
 
 /// The checks of -k, --names and --labeled together, before any work.
 void checkPartsFlags(const RunOptions& o, const RunExtras& extras) {
@@ -682,11 +701,7 @@ int main(int argc, char** argv) {
       ->required();
   RunExtras extras;
   addClustersOption(run, runOptions, extras.coarser, extras.clustersText);
-  run->add_option("--labeled", extras.labeled,
-                  "label files or folders of them (<id>_labels.txt, <id>.seg, gt/<id>.seg; faces may be left free): "
-                  "co-segment so that the set follows these parts (docs/guided.md)");
-  run->add_option("--labeled-format", extras.labeledFormat, "labeled, psb or coseg (default: told from each file)")
-      ->check(CLI::IsMember({"labeled", "psb", "coseg"}));
+  addLabeledOptions(run, extras);
   run->add_option("-o,--out", runOut, "output folder")->capture_default_str();
   run->add_option("--gt", runGt, "folder with ground truth (<id>_labels.txt, <id>.seg or gt/<id>.seg): score every iteration");
   run->add_flag("--render", outputs.render, "write a PNG per shape and a contact sheet");

@@ -149,7 +149,9 @@ nlohmann::json runOptionsJson(const RunOptions& o) {
           {"guided",
            {{"extra_clusters", o.guided.extraClusters},
             {"labeled_weight", o.guided.labeledWeight},
-            {"warn_share", o.guided.warnShare}}}};
+            {"weights", weightsJson(o.guided.weights)},
+            {"warn_share", o.guided.warnShare},
+            {"low_confidence", o.guided.lowConfidence}}}};
 }
 
 namespace {
@@ -360,7 +362,9 @@ RunOptions readRunOptions(const nlohmann::json& j) {
     const Reader guided = r.child("guided");
     guided.get("extra_clusters", o.guided.extraClusters);
     guided.get("labeled_weight", o.guided.labeledWeight);
+    o.guided.weights = readWeights(guided.child("weights"));
     guided.get("warn_share", o.guided.warnShare);
+    guided.get("low_confidence", o.guided.lowConfidence);
   }
   return o;
 }
