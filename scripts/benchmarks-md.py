@@ -311,16 +311,19 @@ def guided_table(path, command, unsupervised):
             if c not in DEVELOPMENT:
                 held[p].append(r["accuracy"])
             cells += [pct(r["accuracy"]), f"{pct(r['accuracy_min'])}-{pct(r['accuracy_max'])}"]
-        first = by.get((c, protocols[0])) if protocols else None
+        first = next((by[(c, p)] for p in protocols if (c, p) in by), None)
+        one = by.get((c, "1"))
         missing = sorted({m for p in protocols if (c, p) in by for m in by[(c, p)]["parts_missing_from_labels"]})
         u = unsupervised.get(c)
         out.append(f"| {c}{'' if c in DEVELOPMENT else '*'} | " + " | ".join(cells) +
-                   f" | {'-' if u is None else pct(u)} | {pct(first.get('human_rand_index_error')) if first else '-'} | "
+                   f" | {'-' if u is None else pct(u)} | {pct(one.get('human_rand_index_error')) if one else '-'} | "
                    f"{first['seconds_cold']:.1f} | {first['seconds_warm']:.1f} | {' '.join(missing)} |")
     if categories:
         us = [unsupervised[c] for c in categories if c in unsupervised]
-        out.append("| **mean** | " + " | ".join(f"**{pct(sum(v) / len(v))}** | " for v in sums.values()) +
-                   f" {pct(sum(us) / len(us)) if us else '-'} | | | | |")
+        cells = []
+        for v in sums.values():
+            cells += [f"**{pct(sum(v) / len(v))}**" if v else "-", ""]
+        out.append("| **mean** | " + " | ".join(cells) + f" | {pct(sum(us) / len(us)) if us else '-'} | | | | |")
         dev = {p: [by[(c, p)]["accuracy"] for c in categories if c in DEVELOPMENT and (c, p) in by] for p in protocols}
         out += ["", "Development categories / held out: " + "; ".join(
             f"{PROTOCOLS[p]} {pct(sum(dev[p]) / len(dev[p])) if dev[p] else '-'}% / "

@@ -288,6 +288,15 @@ TEST(GuidedCli, BadLabelFilesAreRefusedWithOneLineAndNothingWritten) {
   const nlohmann::json j = nlohmann::json::parse(coseg::testing::slurp(fs::path(out) / "coseg.json"));
   EXPECT_EQ(j.at("part_names"), nlohmann::json(f.partNames));
   EXPECT_EQ(j.at("guided").at("shapes").size(), 3u);
+  // Its model labels new shapes with the labels' parts.
+  const std::string applied = (dir / "applied").string();
+  const coseg::testing::CliResult a = coseg::testing::runCoseg(
+      "apply -q --no-cache --model " + out + "/model.coseg " + shapes + " -o " + applied, dir);
+  ASSERT_EQ(a.status, 0) << a.err;
+  const nlohmann::json model = nlohmann::json::parse(coseg::testing::slurp(fs::path(applied) / "coseg.json"));
+  EXPECT_EQ(model.at("part_names"), nlohmann::json(f.partNames));
+  EXPECT_EQ(coseg::testing::slurp(fs::path(applied) / (name + ".seg")).size(),
+            coseg::testing::slurp(fs::path(out) / (name + ".seg")).size());
   fs::remove_all(dir);
 }
 
