@@ -103,13 +103,14 @@ struct CoSegmentation {
   /// One record per run (RunOptions::restarts), in order.
   struct Restart {
     uint64_t seed = 0;
-    /// creaseScore of the run's final labels.
+    /// creaseScore of the run's final labels; in a guided run, the referee's
+    /// score instead: its agreement with the labeled faces (clusterParts).
     double crease = 0;
     /// Its last iteration's energy (NaN without iterations).
     double energy = 0;
   };
   std::vector<Restart> restarts;
-  /// Index in `restarts` of the run kept (the first of highest crease score).
+  /// Index in `restarts` of the run kept (the first of highest score).
   int chosenRestart = 0;
   /// A guided run's (coSegmentGuided), empty otherwise: the shapes with
   /// labeled faces; per shape, per triangle, the confidence (GuidedResult);
