@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// coSegmentGuided: `coseg run --labeled`, the per-shape stages without
-// patches, then the guided stage (guided.hpp) on the user's labels.
+// coSegmentGuided: `coseg run --labeled`, the per-shape stages, the
+// unsupervised start and its cues, then the guided stage (guided.hpp) on
+// the user's labels.
 #include <chrono>
 #include <string>
 
@@ -69,7 +70,7 @@ std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
   if (reuse && reuse->runs.count(k)) {
     every = &reuse->runs.at(k);
   } else {
-    const CoSegmentation run = runRestarts(meshes, prepared, u, {}, progress, cancel, {}, &computed);
+    const CoSegmentation run = runRestarts(meshes, prepared, u, {}, progress, cancel, &computed);
     out.seconds.initial = run.seconds.initial;
     out.seconds.refine = run.seconds.refine;
     out.patchCounts = run.patchCounts;

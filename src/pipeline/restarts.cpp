@@ -59,8 +59,7 @@ std::uint64_t restartSeed(std::uint64_t seed, int r) {
 
 CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                            const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
-                           const CancelFlag* cancel, const SetScorer& referee,
-                           std::vector<std::vector<Eigen::VectorXi>>* every) {
+                           const CancelFlag* cancel, std::vector<std::vector<Eigen::VectorXi>>* every) {
   const int n = static_cast<int>(meshes.size());
   if (static_cast<int>(prepared.size()) != n)
     throw InvalidInput("coSegmentPrepared: " + std::to_string(prepared.size()) + " prepared shapes for " +
@@ -100,10 +99,9 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
     record.crease = creaseScore(graphs, run.labels);
     record.energy = run.iterations.empty() ? std::numeric_limits<double>::quiet_NaN() : run.iterations.back().energy;
     out.restarts.push_back(record);
-    const double score = referee ? referee(run.labels) : record.crease;
     if (every) every->push_back(run.labels);
-    if (score > best) {
-      best = score;
+    if (record.crease > best) {
+      best = record.crease;
       out.chosenRestart = r;
       out.initialLabels = std::move(run.initialLabels);
       out.labels = std::move(run.labels);

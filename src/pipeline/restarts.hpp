@@ -17,14 +17,12 @@ std::uint64_t restartSeed(std::uint64_t seed, int r);
 /// 4) and the refinement (section 5), each run with its own seed
 /// (restartSeed) and its own patches (PreparedShape::patches for the first,
 /// restartPatches[r - 1] for run r), and keeps the first run of highest
-/// crease score, or of highest `referee` score where one is given (a guided
-/// run's: the agreement with the labeled faces). `every`, when given,
-/// receives every run's final labels, in order. \pre validateRunOptions. \throw InvalidInput if a shape has
+/// crease score. `every`, when given, receives every run's final labels,
+/// in order (a guided run referees them by the labels; guided_run.cpp). \pre validateRunOptions. \throw InvalidInput if a shape has
 /// fewer patchings than the restarts need; Cancelled when `cancel` is set,
 /// checked before each run and between its two stages.
 CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                            const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
-                           const CancelFlag* cancel, const SetScorer& referee = {},
-                           std::vector<std::vector<Eigen::VectorXi>>* every = nullptr);
+                           const CancelFlag* cancel, std::vector<std::vector<Eigen::VectorXi>>* every = nullptr);
 
 }  // namespace coseg
