@@ -139,8 +139,15 @@ target_link_libraries(coseg_core INTERFACE coseg_pipeline coseg_version)
 set_target_properties(coseg_core PROPERTIES EXPORT_NAME core)
 add_library(coseg::core ALIAS coseg_core)
 
-add_executable(coseg apps/coseg.cpp)
+# The command-line tool: main dispatches; apps/cli.* hold what the
+# subcommands share, apps/<subcommand>.cpp one subcommand each.
+add_executable(coseg apps/main.cpp apps/cli.cpp apps/demo.cpp apps/run.cpp apps/apply.cpp apps/eval.cpp
+                     apps/describe.cpp apps/render.cpp apps/bench.cpp)
+target_include_directories(coseg PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_link_libraries(coseg PRIVATE coseg::core CLI11::CLI11 fmt::fmt)
+# CLI11 is parsed once for all the subcommands' files (STYLE.md: heavy
+# template libraries stay cheap to build on two cores).
+target_precompile_headers(coseg PRIVATE <CLI/CLI.hpp>)
 
 if(COSEG_BUILD_PYTHON)
   add_subdirectory(python)
