@@ -38,6 +38,8 @@ find_package(fmt REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
+# The labeling page's HTTP server (`coseg label`, src/label).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
@@ -139,12 +141,28 @@ target_link_libraries(coseg_core INTERFACE coseg_pipeline coseg_version)
 set_target_properties(coseg_core PROPERTIES EXPORT_NAME core)
 add_library(coseg::core ALIAS coseg_core)
 
+# The labeling page (`coseg label`): its server, a library of the tool's
+# own (not installed), with the page's files (label/) built in.
+file(GLOB COSEG_PAGE_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/label/*.html ${PROJECT_SOURCE_DIR}/label/*.js
+     ${PROJECT_SOURCE_DIR}/label/*.css)
+set(COSEG_PAGE_CPP ${PROJECT_BINARY_DIR}/generated/label_assets.cpp)
+add_custom_command(
+  OUTPUT ${COSEG_PAGE_CPP}
+  COMMAND ${CMAKE_COMMAND} "-DFILES=${COSEG_PAGE_FILES}" -DOUTPUT=${COSEG_PAGE_CPP}
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed-files.cmake
+  DEPENDS ${COSEG_PAGE_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed-files.cmake
+  COMMENT "Building the labeling page's files into coseg" VERBATIM)
+file(GLOB COSEG_LABEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/label/*.cpp)
+add_library(coseg_label STATIC ${COSEG_LABEL_SOURCES} ${COSEG_PAGE_CPP})
+target_include_directories(coseg_label PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(coseg_label PUBLIC coseg_pipeline PkgConfig::HTTPLIB nlohmann_json::nlohmann_json fmt::fmt)
+
 # The command-line tool: main dispatches; apps/cli.* hold what the
 # subcommands share, apps/<subcommand>.cpp one subcommand each.
 add_executable(coseg apps/main.cpp apps/cli.cpp apps/demo.cpp apps/run.cpp apps/apply.cpp apps/eval.cpp
-                     apps/describe.cpp apps/render.cpp apps/bench.cpp)
-target_include_directories(coseg PRIVATE ${PROJECT_SOURCE_DIR}/apps)
-target_link_libraries(coseg PRIVATE coseg::core CLI11::CLI11 fmt::fmt)
+                     apps/describe.cpp apps/render.cpp apps/bench.cpp apps/label.cpp)
+target_include_directories(coseg PRIVATE ${PROJECT_SOURCE_DIR}/apps ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(coseg PRIVATE coseg::core coseg_label CLI11::CLI11 fmt::fmt)
 # CLI11 is parsed once for all the subcommands' files (STYLE.md: heavy
 # template libraries stay cheap to build on two cores).
 target_precompile_headers(coseg PRIVATE <CLI/CLI.hpp>)

@@ -17,7 +17,8 @@ FUZZ_CI_SECONDS ?= 20
 # What the tool and `make run` need, as Debian packages.
 RUN_PACKAGES = cmake ninja-build g++ pkg-config make zstd \
   libeigen3-dev libspectra-dev libembree-dev libmaxflow-dev libtbb-dev \
-  libcli11-dev nlohmann-json3-dev libstb-dev libspdlog-dev libfmt-dev libtinygltf-dev
+  libcli11-dev nlohmann-json3-dev libstb-dev libspdlog-dev libfmt-dev libtinygltf-dev \
+  libcpp-httplib-dev
 # What the tests and benchmarks need besides: the Python module is built
 # with pybind11 for Debian's python3 and numpy; chromium checks the report;
 # meshlab under xvfb checks that MeshLab reads the coloured PLY.

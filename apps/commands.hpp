@@ -85,4 +85,14 @@ struct BenchArgs {
 CLI::App* addBenchCommand(CLI::App& app, BenchArgs& args);
 int runBench(const BenchArgs& args, const Globals& globals);
 
+/// `coseg label`: the labeling page on 127.0.0.1 (apps/label.cpp, src/label).
+struct LabelArgs {
+  std::string family, out = "coseg-out";
+  int port = 8765;
+  RunOptions options;  ///< the runs' flags, as `coseg run`'s; --cache defaults to defaultDescriptorCacheDir()
+  bool report = false;
+};
+CLI::App* addLabelCommand(CLI::App& app, LabelArgs& args);
+int runLabel(const LabelArgs& args, const Globals& globals);
+
 }  // namespace coseg::cli

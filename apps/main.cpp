@@ -36,8 +36,10 @@ int main(int argc, char** argv) {
   CLI::App* render = addRenderCommand(app, renderArgs);
   BenchArgs benchArgs;
   CLI::App* bench = addBenchCommand(app, benchArgs);
+  LabelArgs labelArgs;
+  CLI::App* label = addLabelCommand(app, labelArgs);
   app.footer("Examples:\n  coseg demo -o family/\n  coseg run family/ -k 3 -o out/ --gt family/\n"
-             "  coseg <subcommand> --help\n\nExit codes (every subcommand): 0 ok, 1 bad input, 2 usage, 3 I/O, "
+             "  coseg label family/ -o out/\n  coseg <subcommand> --help\n\nExit codes (every subcommand): 0 ok, 1 bad input, 2 usage, 3 I/O, "
              "4 not enough memory, 5 solver failure, 130 / 143 interrupted (SIGINT / SIGTERM)");
 
   // A refused command line is one line on stderr naming the flag.
@@ -59,6 +61,7 @@ int main(int argc, char** argv) {
     if (*describe) return runDescribe(describeArgs, globals);
     if (*render) return runRender(renderArgs, globals);
     if (*bench) return runBench(benchArgs, globals);
+    if (*label) return runLabel(labelArgs, globals);
   } catch (...) {
     return reportFailure(std::current_exception());
   }

@@ -62,6 +62,13 @@ if(COSEG_BUILD_PYTHON)
   set(_consumer_python ${COSEG_PYTHON})
 endif()
 
+# The labeling page (tests/label, pytest): `coseg label`'s server, and the
+# page in headless Chromium driven through the DevTools protocol.
+add_test(NAME label_page
+         COMMAND ${COSEG_PYTHON} -m pytest -q -p no:cacheprovider --basetemp=${PROJECT_BINARY_DIR}/test-tmp/label
+                 ${CMAKE_CURRENT_SOURCE_DIR}/label)
+set_tests_properties(label_page PROPERTIES TIMEOUT 1800 ENVIRONMENT "COSEG_EXE=$<TARGET_FILE:coseg>")
+
 # The installed CMake package: a project in tests/consumer finds it with
 # find_package(coseg) in a fresh prefix; see tests/consumer/run.sh.
 add_test(NAME cmake_consumer
