@@ -38,7 +38,7 @@ SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_u
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize/lsan.supp:print_suppressions=0
 
-.PHONY: run test build tool configure configure-run deps deps-run bench bench-scale clean \
+.PHONY: run test build tool configure configure-run deps deps-run bench bench-scale bench-label clean \
   test-sanitize configure-sanitize fuzz fuzz-ci fuzz-build configure-fuzz deps-fuzz
 
 # Installs the packages named in $(1) that are missing (apt-get as root).
@@ -135,6 +135,13 @@ bench: build
 # about an hour on 2 cores, so not part of `make test`).
 bench-scale: tool
 	scripts/bench-scale.py $(BUILD)/coseg $(BUILD)/scale $(BUILD)/bench-scale.jsonl
+
+# The labeling page in headless Chromium on PSB Bust (20 shapes of about 44k
+# faces): the load until every shape is drawn, and a brush stroke's latency
+# (scripts/bench-label.py, docs/label.md; a few minutes).
+bench-label: build
+	scripts/unpack-data.sh ../shared/data $(BUILD)/psb $(BUILD)/psb-human
+	/usr/bin/python3 scripts/bench-label.py $(BUILD)/coseg $(BUILD)/psb/Bust --json $(BUILD)/bench-label.jsonl
 
 clean:
 	rm -rf $(BUILD) $(OUT) $(SANITIZE_BUILD) $(FUZZ_BUILD)

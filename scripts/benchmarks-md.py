@@ -2,6 +2,7 @@
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
 usage: benchmarks-md.py --guided GUIDED.jsonl COMMAND --into BENCHMARKS.md
+       benchmarks-md.py --label LABEL.jsonl COMMAND --into BENCHMARKS.md
        benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
                         [--held-out-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
                         [--preset-paper PAPER_PRESET.jsonl COMMAND] [--guided GUIDED.jsonl COMMAND]
@@ -36,6 +37,11 @@ over the 5 choices of labeled shapes), beside the unsupervised accuracy of
 BENCH.jsonl and Kalogerakis et al.'s 93.8%. With --into FILE instead of
 BENCH.jsonl and the rest, only that section of FILE (an earlier output of
 this script, whose first table gives the unsupervised accuracies) is
+written anew, in place.
+
+--label takes the JSON Lines of scripts/bench-label.py (`make
+bench-label`), one line per family: the labeling page's load and stroke
+latency in headless Chromium. Only with --into: that section of FILE is
 written anew, in place.
 
 MERGED.jsonl, optional, is a run of `coseg bench --label-scheme` on the
@@ -348,16 +354,41 @@ def unsupervised_from(markdown):
     return acc
 
 
-def splice_guided(path, guided, command):
+LABEL_SECTION = "## The labeling page (`coseg label`)"
+
+
+def label_table(path, command):
+    rows = [json.loads(line) for line in open(path) if line.strip()]
+    out = ["", LABEL_SECTION, "",
+           "scripts/bench-label.py: the page in headless Chromium (software WebGL, SwiftShader, 1280 x 800, 2 cores),",
+           "served by `coseg label`. The load runs from navigation until every shape of the first page is drawn",
+           "(fresh tabs); a stroke from the pointer event to the frame that shows its faces (short strokes on the",
+           "first shape). Targets: load under 5 s, a stroke under 50 ms.", "",
+           f"- command: `{command}`", "",
+           "| family | shapes | drawn | faces | load ms (min / median / max) | stroke ms (min / median / max) |",
+           "|---|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        ld, st = r["load_ms"], r["stroke_ms"]
+        out.append(f"| {r['family']} | {r['shapes']} | {r['shapes_drawn']} | {r['faces']:,} | "
+                   f"{ld['min']:,.0f} / {ld['median']:,.0f} / {ld['max']:,.0f} | "
+                   f"{st['min']:.1f} / {st['median']:.1f} / {st['max']:.1f} |")
+    return out
+
+
+def splice_section(path, heading, lines):
     text = open(path).read()
-    section = "\n".join(guided_table(guided, command, unsupervised_from(text))[1:]) + "\n"
-    start = text.find(GUIDED_SECTION)
+    section = "\n".join(lines[1:]) + "\n"
+    start = text.find(heading)
     if start < 0:
         text = text.rstrip("\n") + "\n\n" + section
     else:
         end = text.find("\n## ", start + 1)
         text = text[:start] + section + (text[end + 1:] if end >= 0 else "")
     open(path, "w").write(text)
+
+
+def splice_guided(path, guided, command):
+    splice_section(path, GUIDED_SECTION, guided_table(guided, command, unsupervised_from(open(path).read())))
 
 
 def preset_paper_table(path, command, rows):
@@ -412,7 +443,7 @@ def main():
     seeds = preset_paper = held_out_commit = None
     guided = None
     while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
-                                                "--preset-paper", "--held-out-commit", "--guided"):
+                                                "--preset-paper", "--held-out-commit", "--guided", "--label"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
@@ -433,6 +464,12 @@ def main():
             del sys.argv[1:4]
             if len(sys.argv) == 3 and sys.argv[1] == "--into":
                 return splice_guided(sys.argv[2], guided[0], guided[1])
+        elif sys.argv[1] == "--label":
+            label = (sys.argv[2], sys.argv[3])
+            del sys.argv[1:4]
+            if len(sys.argv) == 3 and sys.argv[1] == "--into":
+                return splice_section(sys.argv[2], LABEL_SECTION, label_table(*label))
+            sys.exit("--label goes with --into BENCHMARKS.md")
         elif sys.argv[1] == "--held-out":
             held_out = (sys.argv[2].split(","), sys.argv[3])
             del sys.argv[1:4]

@@ -134,6 +134,22 @@ void Family::loadStrokes() {
 }
 
 void Family::loadOutputs() {
+  // A guided run's labels are its parts (coseg.json "part_names"): shown
+  // as the parts of those names now, and free where a part is gone.
+  std::vector<int> toPart;
+  const fs::path record = fs::path(out_) / "coseg.json";
+  if (isFile(record)) {
+    try {
+      const nlohmann::json j = nlohmann::json::parse(slurp(record));
+      if (j.contains("part_names") && j["part_names"].is_array())
+        for (const std::string& name : j["part_names"].get<std::vector<std::string>>()) {
+          const auto at = std::find(parts_.begin(), parts_.end(), name);
+          toPart.push_back(at == parts_.end() ? -1 : static_cast<int>(at - parts_.begin()));
+        }
+    } catch (const std::exception&) {
+      toPart.clear();  // not one of ours: its labels are taken as they are
+    }
+  }
   for (int i = 0; i < size(); ++i) {
     const int faces = inputs_.meshes[i].inputFaceCount;
     const fs::path seg = fs::path(out_) / (inputs_.names[i] + ".seg");
@@ -141,6 +157,10 @@ void Family::loadOutputs() {
     outputs_[i] = {};
     if (isFile(seg)) outputs_[i].labels = readLabels(seg.string(), LabelFormat::Psb, faces).label;
     if (isFile(conf)) outputs_[i].confidence = readConfidence(conf, faces);
+    for (Eigen::Index f = 0; f < outputs_[i].labels.size(); ++f) {
+      int& l = outputs_[i].labels[f];
+      if (!toPart.empty()) l = l < static_cast<int>(toPart.size()) ? toPart[l] : -1;
+    }
   }
 }
 
@@ -292,6 +312,10 @@ void Family::setParts(const std::vector<std::string>& parts, const std::vector<i
       changed |= to[old] != old;
     }
     if (changed) writeStrokes(i);
+    for (Eigen::Index f = 0; f < outputs_[i].labels.size(); ++f) {
+      int& l = outputs_[i].labels[f];
+      if (l >= 0) l = l < static_cast<int>(to.size()) ? to[l] : -1;
+    }
   }
   ++version_;
 }
