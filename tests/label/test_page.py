@@ -2,8 +2,9 @@
 """The labeling page in headless Chromium, driven by synthetic pointer events
 through the DevTools protocol (cdp.py): strokes reach the saved label file
 on the faces under the brush, a reload keeps them, a run from the page gives
-the labels of `coseg run --labeled` with that file. Skips where Chromium is
-not installed."""
+the labels of `coseg run --labeled` with that file, and bad requests from a
+browser (no token, `..`, an oversized body, another origin) are refused while
+the server goes on. Skips where Chromium is not installed."""
 import filecmp
 import json
 
@@ -104,3 +105,31 @@ def test_a_run_from_the_page_gives_the_labels_of_coseg_run_labeled(coseg_exe, de
     run_tool(coseg_exe, "-q", "run", family, "--labeled", out / "strokes", "-o", by_cli)
     for sh in fam["shapes"]:
         assert filecmp.cmp(out / f"{sh['id']}.seg", by_cli / f"{sh['id']}.seg", shallow=False), sh["id"]
+
+
+def test_bad_requests_from_a_browser_get_their_errors_and_the_server_goes_on(demo, tmp_path, server_factory):
+    family, _ = demo
+    s = server_factory(family, tmp_path / "out")
+    with Browser() as browser:
+        page = open_page(browser, s)
+        token = f"{{headers: {{'X-Coseg-Token': '{s.token}'}}}}"
+        # The browser folds '..' and '%2e%2e' segments itself; encoded slashes reach the server.
+        statuses = page.evaluate(f"""(async () => {{
+            const status = async (url, init) => (await fetch(url, init)).status;
+            return {{
+                noToken: await status('/api/family'),
+                wrongToken: await status('/api/family', {{headers: {{'X-Coseg-Token': 'x'}}}}),
+                dotDot: await status('/file/a%2f..%2f..%2fetc%2fpasswd', {token}),
+                oversized: await status('/api/strokes/0', {{method: 'PUT', body: new Uint8Array((64 << 20) + 1),
+                                                          headers: {{'X-Coseg-Token': '{s.token}'}}}}),
+                after: await status('/api/state', {token}),
+            }};
+        }})()""")
+        assert statuses == {"noToken": 403, "wrongToken": 403, "dotDot": 403, "oversized": 413, "after": 200}, statuses
+        # A page of another origin cannot read the server's answers (no CORS), and the server refuses it.
+        other = browser.open("data:text/html,<title>elsewhere</title>")
+        got = other.evaluate(f"fetch('http://127.0.0.1:{s.port}/api/family?token={s.token}')"
+                             ".then(r => 'read ' + r.status, e => 'blocked')")
+        assert got == "blocked", got
+        assert s.alive()
+        page.wait_for("document.body.dataset.state === 'ready'", timeout=10)
