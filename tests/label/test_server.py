@@ -85,7 +85,7 @@ def test_strokes_reach_label_files_and_survive_a_restart(demo, tmp_path, server_
     want = [0 if l == 2 else -1 for l in labels]
     assert struct.unpack(f"<{faces}i", s.request("GET", "/api/strokes/1")[1]) == tuple(want)
     assert fam["shapes"][1]["painted"] == 30
-    s.stop()
+    assert s.stop() == 0, "coseg label did not stop cleanly on SIGTERM"
     again = server_factory(family, out)
     assert [p["name"] for p in again.json("GET", "/api/family")["parts"]] == ["foot"]
     assert struct.unpack(f"<{faces}i", again.request("GET", "/api/strokes/1")[1]) == tuple(want)
