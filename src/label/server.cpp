@@ -131,11 +131,19 @@ class LabelServer {
     if (port_ < 0 || (options_.port != 0 && !server.bind_to_port("127.0.0.1", port_)))
       throw IoError(fmt::format("127.0.0.1:{}: cannot listen there (in use?); choose another port with --port",
                                 options_.port));
-    std::thread listener([&server] { server.listen_after_bind(); });
+    std::atomic<bool> ended{false};
+    std::thread listener([&server, &ended] {
+      server.listen_after_bind();
+      ended = true;
+    });
     if (options_.onListening) options_.onListening(fmt::format("http://127.0.0.1:{}/?token={}", port_, token_));
-    while (!stop && server.is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    while (!stop && !ended) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     runner_.cancel();
-    server.stop();
+    // Server::stop does nothing until the listener runs: asked again until it ends.
+    while (!ended) {
+      server.stop();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     listener.join();
   }
 

@@ -139,5 +139,5 @@ def server_factory(coseg_exe):
         return s
 
     yield start
-    for s in started:
-        s.stop()
+    codes = [s.stop() for s in started]
+    assert all(c == 0 for c in codes), f"coseg label did not stop cleanly on SIGTERM: exit codes {codes}"
