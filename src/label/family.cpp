@@ -20,14 +20,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path.string() + ": cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 bool isFile(const fs::path& path) {
   std::error_code ec;
   return fs::is_regular_file(path, ec);
@@ -49,7 +41,7 @@ void checkPartName(const std::string& name) {
 
 /// Per line, one number in [0, 1]; an unreadable line gives 0.
 Eigen::VectorXf readConfidence(const fs::path& path, int faces) {
-  std::istringstream in(slurp(path));
+  std::istringstream in(readFile(path.string()));
   Eigen::VectorXf c(faces);
   std::string line;
   int i = 0;
@@ -62,7 +54,28 @@ Eigen::VectorXf readConfidence(const fs::path& path, int faces) {
   return c;
 }
 
+/// The part names a run wrote to `out`/coseg.json ("part_names"); none
+/// where it is absent or not one of ours.
+std::vector<std::string> runPartNames(const std::string& out) {
+  const fs::path record = fs::path(out) / "coseg.json";
+  if (!isFile(record)) return {};
+  try {
+    const nlohmann::json j = nlohmann::json::parse(readFile(record.string()));
+    if (j.contains("part_names") && j["part_names"].is_array()) return j["part_names"].get<std::vector<std::string>>();
+  } catch (const std::exception&) {
+  }
+  return {};
+}
+
 }  // namespace
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path + ": cannot be read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 std::vector<std::string> paletteHex() {
   std::vector<std::string> out;
@@ -100,21 +113,14 @@ void Family::loadParts() {
   const fs::path file = fs::path(strokesDir()) / "parts.json";
   if (isFile(file)) {
     try {
-      parts_ = nlohmann::json::parse(slurp(file)).at("parts").get<std::vector<std::string>>();
+      parts_ = nlohmann::json::parse(readFile(file.string())).at("parts").get<std::vector<std::string>>();
       for (const std::string& p : parts_) checkPartName(p);
     } catch (const std::exception& e) {
       throw IoError(fmt::format("{}: not a list of parts ({})", file.string(), e.what()));
     }
     return;
   }
-  const fs::path record = fs::path(out_) / "coseg.json";
-  if (!isFile(record)) return;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(slurp(record));
-    if (j.contains("part_names") && j["part_names"].is_array()) parts_ = j["part_names"].get<std::vector<std::string>>();
-  } catch (const std::exception&) {
-    // A coseg.json that is not one of ours names no parts.
-  }
+  parts_ = runPartNames(out_);
 }
 
 void Family::loadStrokes() {
@@ -137,18 +143,9 @@ void Family::loadOutputs() {
   // A guided run's labels are its parts (coseg.json "part_names"): shown
   // as the parts of those names now, and free where a part is gone.
   std::vector<int> toPart;
-  const fs::path record = fs::path(out_) / "coseg.json";
-  if (isFile(record)) {
-    try {
-      const nlohmann::json j = nlohmann::json::parse(slurp(record));
-      if (j.contains("part_names") && j["part_names"].is_array())
-        for (const std::string& name : j["part_names"].get<std::vector<std::string>>()) {
-          const auto at = std::find(parts_.begin(), parts_.end(), name);
-          toPart.push_back(at == parts_.end() ? -1 : static_cast<int>(at - parts_.begin()));
-        }
-    } catch (const std::exception&) {
-      toPart.clear();  // not one of ours: its labels are taken as they are
-    }
+  for (const std::string& name : runPartNames(out_)) {
+    const auto at = std::find(parts_.begin(), parts_.end(), name);
+    toPart.push_back(at == parts_.end() ? -1 : static_cast<int>(at - parts_.begin()));
   }
   for (int i = 0; i < size(); ++i) {
     const int faces = inputs_.meshes[i].inputFaceCount;

@@ -79,6 +79,9 @@ class Family {
   int version_ = 1;
 };
 
+/// A whole file's bytes. \throw IoError naming it when it cannot be read.
+std::string readFile(const std::string& path);
+
 /// The report's palette as "#rrggbb", by label.
 std::vector<std::string> paletteHex();
 

@@ -52,13 +52,6 @@ void sendError(Response& res, int status, const std::string& message) {
 
 void sendJson(Response& res, const nlohmann::json& j) { res.set_content(j.dump(), "application/json"); }
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 /// A request's file under one of `roots`, or "" (with `status` set) when the
 /// path climbs out (`..`), is absolute, passes a symbolic link or names no
 /// regular file.
@@ -100,7 +93,7 @@ class LabelServer {
     if (three.empty())
       throw IoError("three.js (three.module.min.js) is not installed beside coseg: the page cannot draw; "
                     "build with npm available or install coseg");
-    threeJs_ = slurp(three);
+    threeJs_ = label::readFile(three);
     std::error_code ec;
     if (fs::is_directory(o.family, ec)) roots_.push_back(o.family);
     roots_.insert(roots_.begin(), o.out);
@@ -276,7 +269,7 @@ void LabelServer::routes(httplib::Server& s) {
     int status = 0;
     const fs::path file = servedFile(req.matches[1], roots_, status);
     if (file.empty()) return sendError(res, status, status == 404 ? "no such file" : "forbidden: that path is refused");
-    res.set_content(slurp(file), file.extension() == ".json" ? "application/json" : "application/octet-stream");
+    res.set_content(label::readFile(file.string()), file.extension() == ".json" ? "application/json" : "application/octet-stream");
   });
 }
 
