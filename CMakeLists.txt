@@ -159,13 +159,34 @@ target_link_libraries(coseg_label PUBLIC coseg_pipeline PkgConfig::HTTPLIB nlohm
 
 # The command-line tool: main dispatches; apps/cli.* hold what the
 # subcommands share, apps/<subcommand>.cpp one subcommand each.
-add_executable(coseg apps/main.cpp apps/cli.cpp apps/demo.cpp apps/run.cpp apps/apply.cpp apps/eval.cpp
-                     apps/describe.cpp apps/render.cpp apps/bench.cpp apps/label.cpp)
-target_include_directories(coseg PRIVATE ${PROJECT_SOURCE_DIR}/apps ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(coseg PRIVATE coseg::core coseg_label CLI11::CLI11 fmt::fmt)
+# The subcommands coseg-mpi runs too (run, apply, bench) and what they
+# share are one library, built once for both tools.
+add_library(coseg_commands STATIC apps/cli.cpp apps/run.cpp apps/apply.cpp apps/bench.cpp)
+target_include_directories(coseg_commands PUBLIC ${PROJECT_SOURCE_DIR}/apps PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(coseg_commands PUBLIC coseg::core CLI11::CLI11 fmt::fmt)
 # CLI11 is parsed once for all the subcommands' files (STYLE.md: heavy
 # template libraries stay cheap to build on two cores).
+target_precompile_headers(coseg_commands PRIVATE <CLI/CLI.hpp>)
+add_executable(coseg apps/main.cpp apps/demo.cpp apps/eval.cpp apps/describe.cpp apps/render.cpp apps/label.cpp)
+target_include_directories(coseg PRIVATE ${PROJECT_SOURCE_DIR}/apps ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(coseg PRIVATE coseg_commands coseg_label)
 target_precompile_headers(coseg PRIVATE <CLI/CLI.hpp>)
+
+# coseg-mpi (docs/mpi.md): the same run, apply and bench with the shapes
+# spread over MPI ranks; built where Debian's OpenMPI is installed (make
+# mpi installs it). The plain coseg does not link MPI.
+set(MPI_CXX_SKIP_MPICXX ON)  # the C API only, not the deprecated C++ bindings
+find_package(MPI COMPONENTS CXX)
+option(COSEG_BUILD_MPI "Build coseg-mpi (needs MPI)" ${MPI_CXX_FOUND})
+if(COSEG_BUILD_MPI)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "COSEG_BUILD_MPI is ON but no MPI was found (apt-get install libopenmpi-dev openmpi-bin)")
+  endif()
+  add_executable(coseg-mpi apps/mpi_main.cpp src/mpi/mpi_spread.cpp)
+  target_include_directories(coseg-mpi PRIVATE ${PROJECT_SOURCE_DIR}/apps ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(coseg-mpi PRIVATE coseg_commands MPI::MPI_CXX)
+  install(TARGETS coseg-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 
 if(COSEG_BUILD_PYTHON)
   add_subdirectory(python)

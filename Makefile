@@ -1,7 +1,7 @@
 # coseg: `make run` sets up, builds and co-segments the bundled demo family;
 # `make test` sets up, builds and runs the whole test suite;
 # `make test-sanitize` runs it under ASan and UBSan, `make fuzz` the fuzz
-# targets (docs/robustness.md).
+# targets (docs/robustness.md); `make mpi` builds coseg-mpi (docs/mpi.md).
 # All install the Debian packages they need with apt-get when run as root.
 
 BUILD ?= build
@@ -25,6 +25,8 @@ RUN_PACKAGES = cmake ninja-build g++ pkg-config make zstd \
 TEST_PACKAGES = libgtest-dev libgmock-dev libbenchmark-dev chromium \
   python3-dev python3-numpy python3-pytest pybind11-dev python3-pybind11 \
   meshlab xvfb xauth libgl1-mesa-dri
+# What coseg-mpi needs besides the tool's (make mpi; make test builds it too).
+MPI_PACKAGES = libopenmpi-dev openmpi-bin
 # What the fuzz targets need besides the tool's: clang and its libFuzzer,
 # ASan and UBSan runtimes.
 FUZZ_PACKAGES = clang-14 libclang-rt-14-dev
@@ -38,7 +40,7 @@ SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_u
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize/lsan.supp:print_suppressions=0
 
-.PHONY: run test build tool configure configure-run deps deps-run bench bench-scale bench-label clean \
+.PHONY: run test build tool configure configure-run deps deps-run deps-mpi mpi bench bench-scale bench-label clean \
   test-sanitize configure-sanitize fuzz fuzz-ci fuzz-build configure-fuzz deps-fuzz
 
 # Installs the packages named in $(1) that are missing (apt-get as root).
@@ -60,7 +62,10 @@ deps-run:
 	$(call install_missing,$(RUN_PACKAGES))
 
 deps:
-	$(call install_missing,$(RUN_PACKAGES) $(TEST_PACKAGES))
+	$(call install_missing,$(RUN_PACKAGES) $(TEST_PACKAGES) $(MPI_PACKAGES))
+
+deps-mpi:
+	$(call install_missing,$(RUN_PACKAGES) $(MPI_PACKAGES))
 
 deps-fuzz:
 	$(call install_missing,$(RUN_PACKAGES) $(FUZZ_PACKAGES))
@@ -69,17 +74,22 @@ deps-fuzz:
 # packages are not needed (configure turns them back on).
 configure-run: deps-run
 	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DCOSEG_BUILD_TESTS=OFF -DCOSEG_BUILD_BENCH=OFF -DCOSEG_BUILD_PYTHON=OFF >/dev/null
+	  -DCOSEG_BUILD_TESTS=OFF -DCOSEG_BUILD_BENCH=OFF -DCOSEG_BUILD_PYTHON=OFF -DCOSEG_BUILD_MPI=OFF >/dev/null
 
 configure: deps
 	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DCOSEG_BUILD_TESTS=ON -DCOSEG_BUILD_BENCH=ON -DCOSEG_BUILD_PYTHON=ON >/dev/null
+	  -DCOSEG_BUILD_TESTS=ON -DCOSEG_BUILD_BENCH=ON -DCOSEG_BUILD_PYTHON=ON -DCOSEG_BUILD_MPI=ON >/dev/null
 
 # The tool and the libraries it links: all that `make run` needs.
 tool: configure-run
 	@cmake --build $(BUILD) -j $(JOBS) --target coseg
 
-# Everything: the tool, the tests and the benchmarks.
+# coseg-mpi, the tool under MPI (docs/mpi.md), and the tool.
+mpi: deps-mpi
+	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DCOSEG_BUILD_MPI=ON >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS) --target coseg coseg-mpi
+
+# Everything: the tool, coseg-mpi, the tests and the benchmarks.
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
@@ -102,7 +112,7 @@ configure-sanitize: deps deps-fuzz
 	@cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(SANITIZE_CXX) \
 	  -DCMAKE_CXX_FLAGS="$(SANITIZE_FLAGS) -gline-tables-only" -DCMAKE_EXE_LINKER_FLAGS="$(SANITIZE_FLAGS)" \
 	  -DCMAKE_SHARED_LINKER_FLAGS="$(SANITIZE_FLAGS)" \
-	  -DCOSEG_BUILD_TESTS=ON -DCOSEG_BUILD_BENCH=OFF -DCOSEG_BUILD_PYTHON=OFF >/dev/null
+	  -DCOSEG_BUILD_TESTS=ON -DCOSEG_BUILD_BENCH=OFF -DCOSEG_BUILD_PYTHON=OFF -DCOSEG_BUILD_MPI=OFF >/dev/null
 
 test-sanitize: configure-sanitize
 	@cmake --build $(SANITIZE_BUILD) -j $(JOBS)
@@ -112,7 +122,8 @@ test-sanitize: configure-sanitize
 # The libFuzzer targets (fuzz/), with clang, in $(FUZZ_BUILD).
 configure-fuzz: deps-fuzz
 	@cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++-14 \
-	  -DCOSEG_BUILD_FUZZ=ON -DCOSEG_BUILD_TESTS=OFF -DCOSEG_BUILD_BENCH=OFF -DCOSEG_BUILD_PYTHON=OFF >/dev/null
+	  -DCOSEG_BUILD_FUZZ=ON -DCOSEG_BUILD_TESTS=OFF -DCOSEG_BUILD_BENCH=OFF -DCOSEG_BUILD_PYTHON=OFF \
+	  -DCOSEG_BUILD_MPI=OFF >/dev/null
 
 fuzz-build: configure-fuzz
 	@cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_targets

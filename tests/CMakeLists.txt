@@ -69,6 +69,16 @@ add_test(NAME label_page
                  ${CMAKE_CURRENT_SOURCE_DIR}/label)
 set_tests_properties(label_page PROPERTIES TIMEOUT 1800 ENVIRONMENT "COSEG_EXE=$<TARGET_FILE:coseg>")
 
+# coseg-mpi under mpirun (tests/mpi, pytest): the plain tool's labels at 1,
+# 2 and 4 ranks, on loopback, as root where CI runs (--allow-run-as-root).
+if(COSEG_BUILD_MPI)
+  add_test(NAME mpi_identity
+           COMMAND ${COSEG_PYTHON} -m pytest -q -p no:cacheprovider --basetemp=${PROJECT_BINARY_DIR}/test-tmp/mpi
+                   ${CMAKE_CURRENT_SOURCE_DIR}/mpi)
+  set_tests_properties(mpi_identity PROPERTIES FIXTURES_REQUIRED psb TIMEOUT 1800
+                       ENVIRONMENT "COSEG_EXE=$<TARGET_FILE:coseg>;COSEG_MPI_EXE=$<TARGET_FILE:coseg-mpi>;MPIRUN=${MPIEXEC_EXECUTABLE};COSEG_PSB_DIR=${COSEG_PSB_DIR}")
+endif()
+
 # The installed CMake package: a project in tests/consumer finds it with
 # find_package(coseg) in a fresh prefix; see tests/consumer/run.sh.
 add_test(NAME cmake_consumer

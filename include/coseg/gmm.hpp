@@ -11,9 +11,13 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace coseg {
+namespace bytes {
+class Reader;
+}
 
 /// Options of `GaussianMixture::fit`.
 struct GmmOptions {
@@ -103,6 +107,11 @@ class GaussianMixture {
   /// Weighted log-likelihood sum_i w_i log p(x_i) of the samples the fit used
   /// (the subsample, with its weights); NaN for a mixture built from parameters.
   double logLikelihood() const { return logLikelihood_; }
+
+  /// Every parameter as raw bytes (spread.hpp), and back: the same
+  /// mixture to the last bit, as coseg-mpi shares fitted models.
+  void appendBytes(std::string& out) const;
+  static GaussianMixture readBytes(bytes::Reader& in);
 
  private:
   Eigen::VectorXd weights_;

@@ -79,6 +79,8 @@ void checkOutputFolder(const std::string& outDir);
 /// \throw IoError if the folder or a file cannot be written; Cancelled when
 ///        `cancel` is set. Either way the staging folder is removed and
 ///        `outDir` is as it was.
+/// With several processes (spread.hpp), once all have come here, rank 0
+/// writes and the others return an empty object.
 nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
                                const std::vector<Mesh>& meshes, const CoSegmentation& result,
                                const nlohmann::json& runOptions, const OutputOptions& options = {},

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "coseg/errors.hpp"
+#include "coseg/spread.hpp"
 #include "coseg/labels.hpp"
 #include "coseg/render.hpp"
 #include "coseg/report.hpp"
@@ -306,6 +307,10 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
                                const std::vector<Mesh>& meshes, const CoSegmentation& result,
                                const nlohmann::json& runOptions, const OutputOptions& options,
                                const CancelFlag* cancel) {
+  // Every process has its labels before anything is written (one that
+  // failed has ended the job).
+  shapeSpread().barrier();
+  if (shapeSpread().rank() != 0) return nlohmann::json::object();
   checkOutputFolder(outDir);
   std::error_code ec;
   const fs::path target = fs::absolute(fs::path(outDir)).lexically_normal();

@@ -15,6 +15,7 @@
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/model.hpp"
+#include "coseg/spread.hpp"
 #include "pipeline/each_shape.hpp"
 #include "pipeline/restarts.hpp"
 
@@ -236,6 +237,57 @@ void toSetFrame(DualGraph& g, double scale) {
   for (DualEdge& e : g.edges) e.length *= scale;
 }
 
+std::vector<std::int64_t> triangleCounts(const std::vector<Mesh>& meshes) {
+  std::vector<std::int64_t> faces;
+  for (const Mesh& m : meshes) faces.push_back(m.triangleCount());
+  return faces;
+}
+
+/// Every process receives the descriptors and patches of the shapes the
+/// others own.
+void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std::vector<PreparedShape>& shapes) {
+  std::vector<std::string> bytes(shapes.size());
+  auto putPatches = [](std::string& out, const OverSegmentation& p) {
+    bytes::putMatrix(out, p.patchOfTriangle);
+    bytes::put<int>(out, p.patchCount);
+  };
+  for (size_t i = 0; i < shapes.size(); ++i) {
+    if (owners[i] != spread.rank()) continue;
+    const PreparedShape& s = shapes[i];
+    std::string& out = bytes[i];
+    bytes::putMatrix(out, s.descriptors.values);
+    bytes::put<std::int64_t>(out, static_cast<std::int64_t>(s.descriptors.names.size()));
+    for (size_t c = 0; c < s.descriptors.names.size(); ++c) {
+      bytes::putString(out, s.descriptors.names[c]);
+      bytes::put<DescriptorKind>(out, s.descriptors.kinds[c]);
+    }
+    putPatches(out, s.patches);
+    bytes::put<std::int64_t>(out, static_cast<std::int64_t>(s.restartPatches.size()));
+    for (const OverSegmentation& p : s.restartPatches) putPatches(out, p);
+  }
+  spread.share(owners, bytes);
+  for (size_t i = 0; i < shapes.size(); ++i) {
+    if (owners[i] == spread.rank()) continue;
+    bytes::Reader in(bytes[i]);
+    PreparedShape& s = shapes[i];
+    s.descriptors.values = in.getMatrix<Eigen::MatrixXd>();
+    const auto columns = in.get<std::int64_t>();
+    for (std::int64_t c = 0; c < columns; ++c) {
+      s.descriptors.names.push_back(in.getString());
+      s.descriptors.kinds.push_back(in.get<DescriptorKind>());
+    }
+    auto getPatches = [&in]() {
+      OverSegmentation p;
+      p.patchOfTriangle = in.getMatrix<Eigen::VectorXi>();
+      p.patchCount = in.get<int>();
+      return p;
+    };
+    s.patches = getPatches();
+    const auto restarts = in.get<std::int64_t>();
+    for (std::int64_t r = 0; r < restarts; ++r) s.restartPatches.push_back(getPatches());
+  }
+}
+
 }  // namespace
 
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
@@ -252,12 +304,20 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
   std::vector<double> tg(n), td(n), tp(n);
   std::atomic<int> done{0};
   if (progress) progress("shapes", 0, n);
+  // With several processes (spread.hpp), each describes and over-segments
+  // the shapes it owns, and the others receive them (shareShapes).
+  const ShapeSpread& spread = shapeSpread();
+  const std::vector<int> owners = shapeOwners(triangleCounts(meshes), spread.ranks());
   // Shapes run in parallel; each stage is deterministic, so order does not matter.
   forEachShape(n, [&](int i) {
     throwIfCancelled(cancel);
     auto a = std::chrono::steady_clock::now();
     shapes[i].graph = buildDualGraph(meshes[i]);
     tg[i] = secondsSince(a);
+    if (owners[i] != spread.rank()) {
+      toSetFrame(shapes[i].graph, meshes[i].unit / largestUnit);
+      return;
+    }
     throwIfCancelled(cancel);
     a = std::chrono::steady_clock::now();
     shapes[i].descriptors = cachedDescriptors(meshes[i], shapes[i].graph, descriptorOptions,
@@ -276,6 +336,7 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
     toSetFrame(shapes[i].graph, meshes[i].unit / largestUnit);
     if (progress) progress("shapes", ++done, n);
   });
+  if (spread.ranks() > 1) shareShapes(spread, owners, shapes);
   if (seconds) {
     // Per-stage seconds are summed over shapes and scaled to the wall time
     // of the parallel loop, so that the stages add up to it.

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "coseg/gmm.hpp"
 
+#include "coseg/spread.hpp"
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
@@ -437,6 +439,32 @@ Eigen::VectorXd GaussianMixture::logDensity(const Eigen::MatrixXd& X) const {
     rowLogSumExp(logp.middleRows(begin, end - begin), lse.segment(begin, end - begin), false);
   });
   return lse;
+}
+
+void GaussianMixture::appendBytes(std::string& out) const {
+  bytes::putMatrix(out, weights_);
+  bytes::putMatrix(out, means_);
+  bytes::put<std::int64_t>(out, static_cast<std::int64_t>(covariances_.size()));
+  for (const Eigen::MatrixXd& c : covariances_) bytes::putMatrix(out, c);
+  bytes::put<std::int64_t>(out, static_cast<std::int64_t>(cholesky_.size()));
+  for (const Eigen::MatrixXd& c : cholesky_) bytes::putMatrix(out, c);
+  bytes::putMatrix(out, logConstant_);
+  bytes::putMatrix(out, extra_);
+  bytes::put<double>(out, logLikelihood_);
+}
+
+GaussianMixture GaussianMixture::readBytes(bytes::Reader& in) {
+  GaussianMixture g;
+  g.weights_ = in.getMatrix<Eigen::VectorXd>();
+  g.means_ = in.getMatrix<Eigen::MatrixXd>();
+  g.covariances_.resize(static_cast<size_t>(in.get<std::int64_t>()));
+  for (Eigen::MatrixXd& c : g.covariances_) c = in.getMatrix<Eigen::MatrixXd>();
+  g.cholesky_.resize(static_cast<size_t>(in.get<std::int64_t>()));
+  for (Eigen::MatrixXd& c : g.cholesky_) c = in.getMatrix<Eigen::MatrixXd>();
+  g.logConstant_ = in.getMatrix<Eigen::VectorXd>();
+  g.extra_ = in.getMatrix<Eigen::VectorXd>();
+  g.logLikelihood_ = in.get<double>();
+  return g;
 }
 
 }  // namespace coseg

@@ -12,6 +12,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "coseg/spread.hpp"
+
 #include "coseg/errors.hpp"
 #include "coseg/random.hpp"
 #include "refine/refine_parts.hpp"
@@ -282,16 +284,21 @@ ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, c
   if (out.active.empty()) throw SolverError("refine: no cluster has a face of positive area");
   const int k = static_cast<int>(out.active.size());
   out.models.resize(k);
-  tbb::parallel_for(0, k, [&](int j) {
-    const int c = out.active[j];
-    const ClusterRows rows = refine_parts::gatherCluster(state, labels, c, clusterRows[c], context);
-    GmmOptions gmm = state.options.gmm;
-    gmm.tightnessColumns = state.options.tightnessPrior;
-    if (!context.empty()) gmm.columnFloor = state.context.floor;
-    gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
-                                  static_cast<std::uint64_t>(c));
-    out.models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
-  });
+  // Each cluster's model is fitted by one process (spread.hpp).
+  runOwned(
+      itemOwners(k, shapeSpread().ranks()),
+      [&](size_t j) {
+        const int c = out.active[j];
+        const ClusterRows rows = refine_parts::gatherCluster(state, labels, c, clusterRows[c], context);
+        GmmOptions gmm = state.options.gmm;
+        gmm.tightnessColumns = state.options.tightnessPrior;
+        if (!context.empty()) gmm.columnFloor = state.context.floor;
+        gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
+                                      static_cast<std::uint64_t>(c));
+        out.models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
+      },
+      [&](size_t j, std::string& bytes) { out.models[j].appendBytes(bytes); },
+      [&](size_t j, bytes::Reader& in) { out.models[j] = GaussianMixture::readBytes(in); });
   out.cueLog = cueTables(state, labels, out.active);
   double activeArea = 0;
   for (int j = 0; j < k; ++j) activeArea += clusterArea[out.active[j]];
@@ -377,6 +384,9 @@ RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOpt
     totalArea += area[s].sum();
   }
   context = contextSetup(graphs, options, clusters, d);
+  std::vector<std::int64_t> faces;
+  for (const Eigen::MatrixXd& f : features) faces.push_back(f.rows());
+  owners = shapeOwners(faces, shapeSpread().ranks());
 }
 
 Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64_t salt, bool withContext) {
@@ -393,10 +403,23 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
     for (size_t j = 0; j < models.active.size(); ++j) indexOf[models.active[j]] = static_cast<int>(j);
 
     std::vector<ShapeLabels> next(state.shapeCount);
-    tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
-      throwIfCancelled(state.cancel);
-      next[s] = relabelShape(state, s, pass.labels[s], models, indexOf, context);
-    });
+    // Each shape's graph cut on its owner (spread.hpp).
+    runOwned(
+        state.owners,
+        [&](size_t s) {
+          throwIfCancelled(state.cancel);
+          next[s] = relabelShape(state, s, pass.labels[s], models, indexOf, context);
+        },
+        [&](size_t s, std::string& out) {
+          bytes::putMatrix(out, next[s].labels);
+          bytes::put<double>(out, next[s].energy);
+          bytes::put<double>(out, next[s].changedArea);
+        },
+        [&](size_t s, bytes::Reader& in) {
+          next[s].labels = in.getMatrix<Eigen::VectorXi>();
+          next[s].energy = in.get<double>();
+          next[s].changedArea = in.get<double>();
+        });
     IterationRecord record;
     double changedArea = 0;
     for (size_t s = 0; s < state.shapeCount; ++s) record.energy += next[s].energy, changedArea += next[s].changedArea;

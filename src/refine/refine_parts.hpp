@@ -70,6 +70,8 @@ struct RefineState {
   /// Per shape, the smoothness edges (smoothnessEdges).
   std::vector<std::vector<WeightedEdge>> edges;
   ContextSetup context;
+  /// Per shape, the process that computes its graph cuts (spread.hpp).
+  std::vector<int> owners;
   /// The run's stop flag (null: none), read between iterations and shapes.
   const CancelFlag* cancel = nullptr;
 };

@@ -9,6 +9,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "coseg/spread.hpp"
+
 #include "coseg/errors.hpp"
 #include "coseg/random.hpp"
 #include "refine/refine_parts.hpp"
@@ -119,24 +121,47 @@ SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<E
   model.clusters = common.clusters;
   model.scaling = state.scaling;
   model.models.resize(plain.active.size());
-  // Each cluster's fit quantiles over the set's faces it holds.
-  tbb::parallel_for(size_t(0), plain.active.size(), [&](size_t j) {
+  for (size_t j = 0; j < plain.active.size(); ++j) {
     ClusterModel& cm = model.models[j];
     cm.label = plain.active[j];
     cm.logPrior = plain.logPrior[static_cast<Eigen::Index>(j)];
     cm.features = plain.models[j];
     if (state.context.enabled) cm.withContext = context.models[j];
-    std::vector<std::pair<double, double>> scored;
-    for (size_t s = 0; s < state.shapeCount; ++s) {
-      const Eigen::VectorXd logp = cm.features.logDensity(state.features[s]);
-      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
-        if (labels[s][t] == cm.label && state.area[s][t] > 0) scored.emplace_back(logp[t], state.area[s][t]);
-    }
-    cm.fitQuantiles = weightedQuantiles(scored);
-  });
+  }
+  // Each cluster's fit quantiles over the set's faces it holds, each
+  // cluster on one process (spread.hpp).
+  runOwned(
+      itemOwners(static_cast<int>(plain.active.size()), shapeSpread().ranks()),
+      [&](size_t j) {
+        ClusterModel& cm = model.models[j];
+        std::vector<std::pair<double, double>> scored;
+        for (size_t s = 0; s < state.shapeCount; ++s) {
+          const Eigen::VectorXd logp = cm.features.logDensity(state.features[s]);
+          for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+            if (labels[s][t] == cm.label && state.area[s][t] > 0) scored.emplace_back(logp[t], state.area[s][t]);
+        }
+        cm.fitQuantiles = weightedQuantiles(scored);
+      },
+      [&](size_t j, std::string& out) {
+        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXd>(model.models[j].fitQuantiles.data(),
+                                                                 static_cast<Eigen::Index>(model.models[j].fitQuantiles.size())));
+      },
+      [&](size_t j, bytes::Reader& in) {
+        const Eigen::VectorXd q = in.getMatrix<Eigen::VectorXd>();
+        model.models[j].fitQuantiles.assign(q.data(), q.data() + q.size());
+      });
+  // Each shape's fit on its owner.
+  std::vector<double> fit(state.shapeCount, -1);
+  runOwned(
+      state.owners,
+      [&](size_t s) {
+        if (labels[s].size() > 0 && labels[s].maxCoeff() >= 0)
+          fit[s] = areaMean(faceConfidence(state, s, model, labels[s]), state.area[s]);
+      },
+      [&](size_t s, std::string& out) { bytes::put<double>(out, fit[s]); },
+      [&](size_t s, bytes::Reader& in) { fit[s] = in.get<double>(); });
   for (size_t s = 0; s < state.shapeCount; ++s)
-    if (labels[s].size() > 0 && labels[s].maxCoeff() >= 0)
-      model.shapeFits.push_back(areaMean(faceConfidence(state, s, model, labels[s]), state.area[s]));
+    if (labels[s].size() > 0 && labels[s].maxCoeff() >= 0) model.shapeFits.push_back(fit[s]);
   std::sort(model.shapeFits.begin(), model.shapeFits.end());
   return model;
 }
@@ -149,7 +174,10 @@ std::vector<Eigen::VectorXd> setConfidence(const SetModel& model, const std::vec
   c.clusters = model.clusters;
   RefineState state(shapes, c, options, {}, &model.scaling);
   std::vector<Eigen::VectorXd> out(shapes.size());
-  tbb::parallel_for(size_t(0), shapes.size(), [&](size_t s) { out[s] = faceConfidence(state, s, model, labels[s]); });
+  runOwned(
+      state.owners, [&](size_t s) { out[s] = faceConfidence(state, s, model, labels[s]); },
+      [&](size_t s, std::string& bytes) { bytes::putMatrix(bytes, out[s]); },
+      [&](size_t s, bytes::Reader& in) { out[s] = in.getMatrix<Eigen::VectorXd>(); });
   return out;
 }
 

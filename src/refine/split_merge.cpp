@@ -9,6 +9,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "coseg/spread.hpp"
+
 #include "coseg/random.hpp"
 #include "refine/refine_parts.hpp"
 
@@ -41,18 +43,22 @@ struct SplitFits {
 Eigen::MatrixXd posteriorGram(const RefineState& state, const Pass& pass) {
   const int k = static_cast<int>(pass.last.active.size());
   std::vector<Eigen::MatrixXd> gram(state.shapeCount, Eigen::MatrixXd::Zero(k, k));
-  tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
-    Eigen::MatrixXd P(state.features[s].rows(), k);
-    for (int j = 0; j < k; ++j)
-      P.col(j) = modelLogDensity(state, pass.last.models[j], s, pass.last.active[j], pass.context).array() +
-                 pass.last.logPrior[j];
-    for (Eigen::Index t = 0; t < P.rows(); ++t) {
-      const double mx = P.row(t).maxCoeff();
-      P.row(t) = (P.row(t).array() - mx).exp();
-      P.row(t) /= P.row(t).sum();
-    }
-    gram[s] = P.transpose() * state.area[s].asDiagonal() * P;
-  });
+  runOwned(
+      state.owners,
+      [&](size_t s) {
+        Eigen::MatrixXd P(state.features[s].rows(), k);
+        for (int j = 0; j < k; ++j)
+          P.col(j) = modelLogDensity(state, pass.last.models[j], s, pass.last.active[j], pass.context).array() +
+                     pass.last.logPrior[j];
+        for (Eigen::Index t = 0; t < P.rows(); ++t) {
+          const double mx = P.row(t).maxCoeff();
+          P.row(t) = (P.row(t).array() - mx).exp();
+          P.row(t) /= P.row(t).sum();
+        }
+        gram[s] = P.transpose() * state.area[s].asDiagonal() * P;
+      },
+      [&](size_t s, std::string& out) { bytes::putMatrix(out, gram[s]); },
+      [&](size_t s, bytes::Reader& in) { gram[s] = in.getMatrix<Eigen::MatrixXd>(); });
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k, k);
   for (const auto& g : gram) G += g;
   return G;
@@ -105,7 +111,9 @@ SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const
   const int k = static_cast<int>(pass.last.active.size());
   SplitFits fits{std::vector<double>(k, -std::numeric_limits<double>::infinity()),
                  std::vector<std::optional<GaussianMixture>>(k), std::vector<Eigen::MatrixXd>(k)};
-  tbb::parallel_for(0, k, [&](int j) {
+  // Each cluster's split is fitted by one process (spread.hpp).
+  runOwned(itemOwners(k, shapeSpread().ranks()), [&](size_t jj) {
+    const int j = static_cast<int>(jj);
     const int c = pass.last.active[j];
     // The context's inputs, per shape (the features are read in place).
     std::vector<Eigen::MatrixXd> input(q.empty() ? 0 : state.shapeCount);
@@ -148,6 +156,15 @@ SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const
     g.components = 2;
     fits.two[j] = GaussianMixture::fit(rows.X, rows.w, g);
     if (fits.two[j]->components() == 2) fits.gain[j] = fits.two[j]->logLikelihood() - one.logLikelihood();
+  }, [&](size_t j, std::string& out) {
+    bytes::put<double>(out, fits.gain[j]);
+    bytes::put<char>(out, fits.two[j].has_value());
+    if (fits.two[j]) fits.two[j]->appendBytes(out);
+    bytes::putMatrix(out, fits.offset[j]);
+  }, [&](size_t j, bytes::Reader& in) {
+    fits.gain[j] = in.get<double>();
+    if (in.get<char>()) fits.two[j] = GaussianMixture::readBytes(in);
+    fits.offset[j] = in.getMatrix<Eigen::MatrixXd>();
   });
   return fits;
 }
@@ -245,12 +262,17 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
     move.split = pass.last.active[split];
     if (componentOf[split].empty()) {
       componentOf[split].resize(state.shapeCount);
-      tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
-        const Eigen::MatrixXd context = q.empty() ? Eigen::MatrixXd() : pieceContext(state, pass.labels, s, move.split, q);
-        const Eigen::MatrixXd& input = q.empty() ? state.features[s] : context;
-        const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(input.rowwise() - fits.offset[split].row(s));
-        componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
-      });
+      runOwned(
+          state.owners,
+          [&](size_t s) {
+            const Eigen::MatrixXd context =
+                q.empty() ? Eigen::MatrixXd() : pieceContext(state, pass.labels, s, move.split, q);
+            const Eigen::MatrixXd& input = q.empty() ? state.features[s] : context;
+            const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(input.rowwise() - fits.offset[split].row(s));
+            componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
+          },
+          [&](size_t s, std::string& out) { bytes::putMatrix(out, componentOf[split][s]); },
+          [&](size_t s, bytes::Reader& in) { componentOf[split][s] = in.getMatrix<Eigen::VectorXi>(); });
     }
     move.component = componentOf[split];
   };

@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// coseg-mpi: `coseg run`, `apply` and `bench` with the shapes spread over
+// MPI ranks (docs/mpi.md): `mpirun -np N coseg-mpi run ...`. Every rank
+// parses the same line and runs the same subcommand; the shapes' work is
+// shared out by the spread (spread.hpp), and rank 0 alone prints and
+// writes. The other subcommands are refused with one line.
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "cli.hpp"
+#include "commands.hpp"
+#include "coseg/errors.hpp"
+#include "mpi/mpi_spread.hpp"
+
+using namespace coseg::cli;
+
+namespace {
+
+/// The subcommand of coseg that coseg-mpi does not run, if the line names one.
+std::string refusedSubcommand(int argc, char** argv) {
+  static const std::array<std::string, 5> kOthers = {"demo", "eval", "describe", "render", "label"};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "run" || a == "apply" || a == "bench") return "";
+    for (const std::string& o : kOthers)
+      if (a == o) return o;
+  }
+  return "";
+}
+
+/// A rank other than 0 prints nothing: its output would repeat rank 0's.
+/// Its stderr is kept for a failure of its own (`failureStream`).
+FILE* silenceOtherRanks(int rank) {
+  if (rank == 0) return stderr;
+  FILE* kept = fdopen(dup(fileno(stderr)), "w");
+  if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) return kept;
+  return kept;
+}
+
+int parseAndRun(int argc, char** argv, int rank) {
+  CLI::App app{"coseg-mpi: coseg run, apply and bench with the shapes spread over MPI ranks (mpirun -np N coseg-mpi ...)"};
+  app.require_subcommand(1);
+  Globals globals;
+  addGlobalOptions(app, globals);
+  RunArgs runArgs;
+  CLI::App* run = addRunCommand(app, runArgs);
+  ApplyArgs applyArgs;
+  CLI::App* apply = addApplyCommand(app, applyArgs);
+  BenchArgs benchArgs;
+  CLI::App* bench = addBenchCommand(app, benchArgs);
+  app.footer("Example:\n  mpirun -np 4 coseg-mpi run family/ -k 3 -o out/\n\n"
+             "The other subcommands of coseg (demo, eval, describe, render, label) are not run under MPI.");
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("coseg-mpi: ") + e.what() + " (coseg-mpi --help)\n";
+  });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : static_cast<int>(coseg::ExitCode::Usage);
+  }
+  // Rank 0 writes the JSON Lines alone.
+  if (rank != 0) benchArgs.json.clear();
+  tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
+                                  globals.threads > 0 ? globals.threads : tbb::info::default_concurrency());
+  if (*run) return runRun(runArgs, globals);
+  if (*apply) return runApply(applyArgs, globals);
+  if (*bench) return runBench(benchArgs, globals);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (const std::string other = refusedSubcommand(argc, argv); !other.empty()) {
+    std::fprintf(stderr, "coseg-mpi: '%s' is not run under MPI (coseg-mpi runs run, apply and bench): use coseg %s\n",
+                 other.c_str(), other.c_str());
+    return static_cast<int>(coseg::ExitCode::Usage);
+  }
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  const coseg::mpi::MpiSpread spread;
+  coseg::installShapeSpread(&spread);
+  FILE* failures = silenceOtherRanks(spread.rank());
+  int code = 0;
+  try {
+    code = parseAndRun(argc, argv, spread.rank());
+  } catch (...) {
+    if (spread.rank() != 0) {
+      // Rank 0 reports a failure that every rank meets (bad input is read
+      // by all) and ends the job; a rank that fails alone reports its own.
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+      std::ostringstream line;
+      std::streambuf* was = std::cerr.rdbuf(line.rdbuf());
+      code = reportFailure(std::current_exception());
+      std::cerr.rdbuf(was);
+      std::fprintf(failures, "coseg-mpi: rank %d: %s", spread.rank(), line.str().c_str());
+      std::fflush(failures);
+    } else {
+      code = reportFailure(std::current_exception());
+    }
+    if (spread.ranks() > 1) MPI_Abort(MPI_COMM_WORLD, code);
+  }
+  coseg::installShapeSpread(nullptr);
+  MPI_Finalize();
+  return code;
+}

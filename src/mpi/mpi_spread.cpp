@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "mpi/mpi_spread.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <string>
+
+#include "coseg/errors.hpp"
+
+namespace coseg::mpi {
+namespace {
+
+}  // namespace
+
+MpiSpread::MpiSpread() {
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks_);
+}
+
+void MpiSpread::share(const std::vector<int>& owners, std::vector<std::string>& perShape) const {
+  const size_t n = perShape.size();
+  if (owners.size() != n)
+    throw InvalidInput("share: " + std::to_string(owners.size()) + " owners for " + std::to_string(n) + " shapes");
+  // Every shape's size, from its owner (the others add 0).
+  std::vector<std::int64_t> size(n, 0);
+  for (size_t s = 0; s < n; ++s)
+    if (owners[s] == rank_) size[s] = static_cast<std::int64_t>(perShape[s].size());
+  MPI_Allreduce(MPI_IN_PLACE, size.data(), static_cast<int>(n), MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+  // Each rank's entries back to back, in shape order.
+  std::vector<std::int64_t> total(static_cast<size_t>(ranks_), 0);
+  for (size_t s = 0; s < n; ++s) total[static_cast<size_t>(owners[s])] += size[s];
+  std::string mine;
+  mine.reserve(static_cast<size_t>(total[static_cast<size_t>(rank_)]));
+  for (size_t s = 0; s < n; ++s)
+    if (owners[s] == rank_) mine += perShape[s];
+  std::vector<std::string> all(static_cast<size_t>(ranks_));
+  for (int r = 0; r < ranks_; ++r) all[static_cast<size_t>(r)].resize(static_cast<size_t>(total[static_cast<size_t>(r)]));
+  const std::int64_t longest = *std::max_element(total.begin(), total.end());
+  std::vector<int> counts(static_cast<size_t>(ranks_)), offsets(static_cast<size_t>(ranks_));
+  // Rounds of at most `step` bytes per rank, so that the counts and their
+  // sum stay within MPI's int.
+  const std::int64_t step = std::max<std::int64_t>(1, (std::int64_t(1) << 31) / ranks_ - 1);
+  std::string chunk;
+  for (std::int64_t at = 0; at < longest; at += step) {
+    int sum = 0;
+    for (int r = 0; r < ranks_; ++r) {
+      const std::int64_t left = std::max<std::int64_t>(0, total[static_cast<size_t>(r)] - at);
+      counts[static_cast<size_t>(r)] = static_cast<int>(std::min(step, left));
+      offsets[static_cast<size_t>(r)] = sum;
+      sum += counts[static_cast<size_t>(r)];
+    }
+    chunk.resize(static_cast<size_t>(sum));
+    MPI_Allgatherv(mine.data() + std::min<std::int64_t>(at, static_cast<std::int64_t>(mine.size())),
+                   counts[static_cast<size_t>(rank_)], MPI_BYTE, chunk.data(), counts.data(), offsets.data(), MPI_BYTE,
+                   MPI_COMM_WORLD);
+    for (int r = 0; r < ranks_; ++r)
+      std::copy_n(chunk.data() + offsets[static_cast<size_t>(r)], counts[static_cast<size_t>(r)],
+                  all[static_cast<size_t>(r)].data() + at);
+  }
+  std::vector<std::int64_t> read(static_cast<size_t>(ranks_), 0);
+  for (size_t s = 0; s < n; ++s) {
+    const auto r = static_cast<size_t>(owners[s]);
+    if (owners[s] != rank_) perShape[s] = all[r].substr(static_cast<size_t>(read[r]), static_cast<size_t>(size[s]));
+    read[r] += size[s];
+  }
+}
+
+}  // namespace coseg::mpi

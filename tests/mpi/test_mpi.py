@@ -1,0 +1,123 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""coseg-mpi under mpirun (ctest `mpi_identity`): the same .seg files as the
+plain coseg, byte for byte, at 1, 2 and 4 ranks; the other subcommands and
+bad input refused with one line. Needs COSEG_EXE, COSEG_MPI_EXE and MPIRUN
+(set by ctest); the PSB test needs COSEG_PSB_DIR and skips without it."""
+import os
+import pathlib
+import shutil
+import subprocess
+
+import pytest
+
+
+def env(name):
+    value = os.environ.get(name)
+    if not value:
+        pytest.fail(f"{name} is not set: run these tests through ctest (make test)")
+    return value
+
+
+def run(args, check=True, timeout=600):
+    result = subprocess.run([str(a) for a in args], capture_output=True, text=True, timeout=timeout)
+    if check and result.returncode != 0:
+        raise AssertionError(f"{' '.join(map(str, args))} exited {result.returncode}: {result.stderr}")
+    return result
+
+
+def mpi(np_, *args, check=True):
+    """coseg-mpi under mpirun with `np_` ranks, on loopback only."""
+    return run([env("MPIRUN"), "--allow-run-as-root", "--oversubscribe", "--mca", "btl_tcp_if_include", "lo",
+                "-np", np_, env("COSEG_MPI_EXE"), *args], check=check)
+
+
+def coseg(*args, check=True):
+    return run([env("COSEG_EXE"), *args], check=check)
+
+
+def seg_files(folder):
+    return {p.name: p.read_bytes() for p in sorted(pathlib.Path(folder).glob("*.seg"))}
+
+
+@pytest.fixture(scope="module")
+def family(tmp_path_factory):
+    """Six demo animals (legs, torso, head, tail), meshes and truth."""
+    made = tmp_path_factory.mktemp("animals")
+    coseg("-q", "demo", "--kind", "animal", "-n", 6, "--seed", 2, "--faces", 3000, "-o", made)
+    return made
+
+
+@pytest.fixture(scope="module")
+def plain(family, tmp_path_factory):
+    out = tmp_path_factory.mktemp("plain") / "out"
+    coseg("-q", "run", family, "-k", 4, "-o", out, "--cache", "")
+    return out
+
+
+@pytest.mark.parametrize("ranks", [1, 2, 4])
+def test_run_writes_the_plain_tools_labels_at_any_rank_count(family, plain, tmp_path, ranks):
+    out = tmp_path / "out"
+    mpi(ranks, "-q", "run", family, "-k", 4, "-o", out, "--cache", "")
+    expected = seg_files(plain)
+    assert len(expected) == 6
+    assert seg_files(out) == expected
+    # One output folder, written whole: no staging folder is left beside it.
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert (out / "coseg.json").is_file() and (out / "model.coseg").is_file()
+
+
+def test_cache_written_by_two_ranks_is_found_at_another_count(family, plain, tmp_path):
+    cache = tmp_path / "cache"
+    mpi(2, "-q", "run", family, "-k", 4, "-o", tmp_path / "a", "--cache", cache)
+    # Each shape's entry, written by the rank that owns it.
+    assert len(list(cache.glob("*.desc"))) == 6
+    mpi(4, "-q", "run", family, "-k", 4, "-o", tmp_path / "b", "--cache", cache)
+    assert seg_files(tmp_path / "b") == seg_files(plain)
+
+
+def test_guided_run_writes_the_plain_tools_labels(family, tmp_path):
+    labeled = tmp_path / "labeled"
+    labeled.mkdir()
+    shutil.copy(family / "animal_00_labels.txt", labeled)
+    coseg("-q", "run", family, "--labeled", labeled, "-o", tmp_path / "plain", "--cache", "")
+    mpi(2, "-q", "run", family, "--labeled", labeled, "-o", tmp_path / "mpi", "--cache", "")
+    assert seg_files(tmp_path / "mpi") == seg_files(tmp_path / "plain")
+    assert (tmp_path / "mpi" / "animal_01.conf").read_bytes() == (tmp_path / "plain" / "animal_01.conf").read_bytes()
+
+
+def test_apply_writes_the_plain_tools_labels(family, plain, tmp_path):
+    coseg("-q", "apply", "--model", plain / "model.coseg", family, "-o", tmp_path / "plain", "--cache", "")
+    mpi(2, "-q", "apply", "--model", plain / "model.coseg", family, "-o", tmp_path / "mpi", "--cache", "")
+    assert seg_files(tmp_path / "mpi") == seg_files(tmp_path / "plain")
+
+
+def test_other_subcommands_are_refused_with_one_line(tmp_path):
+    for sub in ["demo", "eval", "describe", "render", "label"]:
+        r = run([env("COSEG_MPI_EXE"), sub, "--help"], check=False)
+        assert r.returncode == 2
+        lines = r.stderr.strip().split("\n")
+        assert len(lines) == 1 and f"'{sub}'" in lines[0] and "coseg-mpi" in lines[0]
+
+
+def test_bad_mesh_is_named_and_nothing_is_written(family, tmp_path):
+    inputs = tmp_path / "inputs"
+    shutil.copytree(family, inputs)
+    (inputs / "animal_03.off").write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n")  # cut short
+    r = mpi(2, "-q", "run", inputs, "-k", 4, "-o", tmp_path / "out", "--cache", "", check=False)
+    assert r.returncode != 0
+    assert "animal_03.off" in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_psb_category_writes_the_plain_tools_labels(tmp_path):
+    psb = pathlib.Path(os.environ.get("COSEG_PSB_DIR", ""))
+    if not (psb / "Plier" / ".done").is_file():
+        pytest.skip(f"no benchmark data in {psb} (needs ../shared/data)")
+    meshes = tmp_path / "plier"
+    meshes.mkdir()
+    for name in ["201", "202", "203", "204", "205", "206"]:
+        (meshes / f"{name}.off").symlink_to(psb / "Plier" / f"{name}.off")
+    coseg("-q", "run", meshes, "-k", 3, "-o", tmp_path / "plain", "--cache", "")
+    mpi(2, "-q", "run", meshes, "-k", 3, "-o", tmp_path / "mpi", "--cache", "")
+    assert len(seg_files(tmp_path / "plain")) == 6
+    assert seg_files(tmp_path / "mpi") == seg_files(tmp_path / "plain")
