@@ -40,7 +40,7 @@ SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_u
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize/lsan.supp:print_suppressions=0
 
-.PHONY: run test build tool configure configure-run deps deps-run deps-mpi mpi bench bench-scale bench-label clean \
+.PHONY: run test build tool configure configure-run deps deps-run deps-mpi mpi bench bench-scale bench-scale-mpi bench-label clean \
   test-sanitize configure-sanitize fuzz fuzz-ci fuzz-build configure-fuzz deps-fuzz
 
 # Installs the packages named in $(1) that are missing (apt-get as root).
@@ -146,6 +146,13 @@ bench: build
 # about an hour on 2 cores, so not part of `make test`).
 bench-scale: tool
 	scripts/bench-scale.py $(BUILD)/coseg $(BUILD)/scale $(BUILD)/bench-scale.jsonl
+
+# coseg-mpi at 1, 2 and 4 ranks against the plain tool on 1,000 and 4,000
+# synthetic shapes of about 5k faces: seconds by stage, each rank's peak
+# memory, the bytes the shares move (scripts/bench-scale-mpi.py,
+# docs/mpi.md; about two hours on 2 cores, so not part of `make test`).
+bench-scale-mpi: mpi
+	scripts/bench-scale-mpi.py $(BUILD)/coseg $(BUILD)/coseg-mpi mpirun $(BUILD)/scale $(BUILD)/bench-scale-mpi.jsonl
 
 # The labeling page in headless Chromium on PSB Bust (20 shapes of about 44k
 # faces): the load until every shape is drawn, and a brush stroke's latency

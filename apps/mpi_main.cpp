@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -47,7 +48,8 @@ FILE* silenceOtherRanks(int rank) {
   return kept;
 }
 
-int parseAndRun(int argc, char** argv, int rank) {
+int parseAndRun(int argc, char** argv, const coseg::mpi::MpiSpread& spread) {
+  const int rank = spread.rank();
   CLI::App app{"coseg-mpi: coseg run, apply and bench with the shapes spread over MPI ranks (mpirun -np N coseg-mpi ...)"};
   app.require_subcommand(1);
   Globals globals;
@@ -58,6 +60,10 @@ int parseAndRun(int argc, char** argv, int rank) {
   CLI::App* apply = addApplyCommand(app, applyArgs);
   BenchArgs benchArgs;
   CLI::App* bench = addBenchCommand(app, benchArgs);
+  std::string rankStats;
+  app.add_option("--rank-stats", rankStats,
+                 "after a run, write every rank's peak memory and what its shares moved, by topic, as JSON to this "
+                 "file (docs/mpi.md)");
   app.footer("Example:\n  mpirun -np 4 coseg-mpi run family/ -k 3 -o out/\n\n"
              "The other subcommands of coseg (demo, eval, describe, render, label) are not run under MPI.");
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
@@ -72,10 +78,18 @@ int parseAndRun(int argc, char** argv, int rank) {
   if (rank != 0) benchArgs.json.clear();
   tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                   globals.threads > 0 ? globals.threads : tbb::info::default_concurrency());
-  if (*run) return runRun(runArgs, globals);
-  if (*apply) return runApply(applyArgs, globals);
-  if (*bench) return runBench(benchArgs, globals);
-  return 0;
+  int code = 0;
+  if (*run) code = runRun(runArgs, globals);
+  if (*apply) code = runApply(applyArgs, globals);
+  if (*bench) code = runBench(benchArgs, globals);
+  if (code == 0 && !rankStats.empty()) {
+    const std::string json = coseg::mpi::rankStatsJson(spread);
+    if (rank == 0) {
+      std::ofstream out(rankStats);
+      if (!(out << json)) throw coseg::IoError(rankStats + ": cannot write the rank statistics");
+    }
+  }
+  return code;
 }
 
 }  // namespace
@@ -93,7 +107,7 @@ int main(int argc, char** argv) {
   FILE* failures = silenceOtherRanks(spread.rank());
   int code = 0;
   try {
-    code = parseAndRun(argc, argv, spread.rank());
+    code = parseAndRun(argc, argv, spread);
   } catch (...) {
     if (spread.rank() != 0) {
       // Rank 0 reports a failure that every rank meets (bad input is read

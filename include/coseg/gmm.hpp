@@ -84,6 +84,23 @@ class GaussianMixture {
   ///        weights or invalid options.
   static GaussianMixture fit(const Eigen::MatrixXd& X, const Eigen::VectorXd& w, const GmmOptions& options = {});
 
+  /// The samples `fit` works on, chosen from the weights alone: every row
+  /// of positive weight, or when there are more than options.maxSamples a
+  /// systematic subsample of them (probability proportional to weight, one
+  /// offset from options.seed), each with its sample weight. So a caller
+  /// whose rows are spread over processes (spread.hpp) fetches the chosen
+  /// rows only. 	hrow SolverError if no weight is positive.
+  struct Samples {
+    std::vector<Eigen::Index> rows;
+    Eigen::VectorXd weights;
+  };
+  static Samples chooseSamples(const Eigen::VectorXd& w, const GmmOptions& options = {});
+  /// `fit` on the chosen samples: row j of `samples` is row rows[j] of X,
+  /// `weights` its sample weight (Samples::weights); the same mixture as
+  /// fit(X, w, options) to the last bit.
+  static GaussianMixture fitSamples(const Eigen::MatrixXd& samples, const Eigen::VectorXd& weights,
+                                    const GmmOptions& options = {});
+
   /// log p(x) for every row of `X` (n x D), by a stable log-sum-exp over the
   /// components. \throw InvalidInput if X has not D columns.
   Eigen::VectorXd logDensity(const Eigen::MatrixXd& X) const;

@@ -35,8 +35,27 @@ class ShapeSpread {
   virtual void barrier() const {}
 };
 
+/// Names what the shares that follow carry ("labels", "cluster models"),
+/// for the counts of coseg-mpi's --rank-stats; the name before it comes
+/// back when it ends. Shares run on one thread, outside parallel loops.
+class ShareTopic {
+ public:
+  explicit ShareTopic(const char* name);
+  ~ShareTopic();
+  ShareTopic(const ShareTopic&) = delete;
+  ShareTopic& operator=(const ShareTopic&) = delete;
+  /// The innermost topic in force ("other" outside any).
+  static const char* current();
+
+ private:
+  const char* previous_;
+};
+
 /// The spread in force: the one installed, or the single process.
 const ShapeSpread& shapeSpread();
+/// The single process, whatever is installed: for work that one process
+/// does alone (coseg apply's shapes, each labeled where it is read).
+const ShapeSpread& singleProcess();
 /// Installs `spread` for the whole process (nullptr: the single process
 /// again). Call it before any run, from one thread.
 void installShapeSpread(const ShapeSpread* spread);
@@ -106,13 +125,13 @@ class Reader {
 }  // namespace bytes
 
 /// Runs `work(i)`, in parallel, for the items i (0 <= i < owners.size())
-/// that this process owns; then, with several processes, every result
+/// that this process of `spread` owns; then, with several processes, every result
 /// reaches every process: `put(i, bytes)` appends item i's result on its
 /// owner, `get(i, reader)` reads it back on the others. With one process,
 /// a parallel loop over every item.
 template <class Work, class Put, class Get>
-void runOwned(const std::vector<int>& owners, const Work& work, const Put& put, const Get& get) {
-  const ShapeSpread& spread = shapeSpread();
+void runOwned(const ShapeSpread& spread, const std::vector<int>& owners, const Work& work, const Put& put,
+              const Get& get) {
   const int rank = spread.rank();
   tbb::parallel_for(size_t(0), owners.size(), [&](size_t i) {
     if (owners[i] == rank) work(i);

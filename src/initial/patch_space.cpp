@@ -5,6 +5,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "coseg/spread.hpp"
+
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <array>
@@ -50,20 +52,42 @@ struct ColumnRanges {
   std::vector<int> active;
 };
 
+/// Per shape, its owner among the processes (spread.hpp), which alone
+/// holds its descriptors.
+std::vector<int> initialOwners(const std::vector<InitialShape>& shapes) {
+  std::vector<std::int64_t> faces;
+  for (const auto& sh : shapes) faces.push_back(sh.area->size());
+  return shapeOwners(faces, shapeSpread().ranks());
+}
+
 ColumnRanges robustRanges(const std::vector<InitialShape>& shapes, const InitialOptions& o,
-                          const std::vector<double>& columnWeight) {
+                          const std::vector<double>& columnWeight, const std::vector<int>& owners) {
   const int S = static_cast<int>(shapes.size());
   const int D = shapes[0].descriptors->columns();
   long long totalFaces = 0;
-  for (const auto& sh : shapes) totalFaces += sh.area->size();
+  std::vector<long long> firstFace(S + 1, 0);
+  for (int s = 0; s < S; ++s) firstFace[s + 1] = totalFaces += shapes[s].area->size();
   const long long stride = std::max<long long>(1, totalFaces / 200000);
+  // The faces taken, per shape (index % stride == 0), and their
+  // descriptors, read on the shape's owner.
+  std::vector<std::vector<Eigen::Index>> taken(S);
+  for (int s = 0; s < S; ++s)
+    for (long long index = (firstFace[s] + stride - 1) / stride * stride; index < firstFace[s + 1]; index += stride)
+      taken[s].push_back(static_cast<Eigen::Index>(index - firstFace[s]));
+  std::vector<Eigen::MatrixXd> values(S);
+  runOwned(
+      shapeSpread(), owners,
+      [&](size_t s) {
+        values[s] = shapes[s].descriptors->values(taken[s], Eigen::all);
+      },
+      [&](size_t s, std::string& out) { bytes::putMatrix(out, values[s]); },
+      [&](size_t s, bytes::Reader& in) { values[s] = in.getMatrix<Eigen::MatrixXd>(); });
   ColumnRanges r{std::vector<double>(D), std::vector<double>(D), {}};
   tbb::parallel_for(0, D, [&](int c) {
     std::vector<std::pair<double, double>> pool;
-    long long index = 0;
     for (int s = 0; s < S; ++s)
-      for (Eigen::Index t = 0; t < shapes[s].area->size(); ++t, ++index)
-        if (index % stride == 0) pool.emplace_back(shapes[s].descriptors->values(t, c), (*shapes[s].area)[t]);
+      for (size_t i = 0; i < taken[s].size(); ++i)
+        pool.emplace_back(values[s](static_cast<Eigen::Index>(i), c), (*shapes[s].area)[taken[s][i]]);
     double total = 0;
     for (const auto& p : pool) total += p.second;
     if (!(total > 0)) {  // all degenerate: count faces instead
@@ -93,7 +117,8 @@ struct PatchHistograms {
   Eigen::VectorXd shapeShare;
 };
 
-PatchHistograms patchHistograms(const std::vector<InitialShape>& shapes, const ColumnRanges& ranges, int B) {
+PatchHistograms patchHistograms(const std::vector<InitialShape>& shapes, const ColumnRanges& ranges, int B,
+                                const std::vector<int>& owners) {
   const int S = static_cast<int>(shapes.size());
   const int C = static_cast<int>(ranges.active.size());
   PatchHistograms out;
@@ -101,7 +126,9 @@ PatchHistograms patchHistograms(const std::vector<InitialShape>& shapes, const C
   for (int s = 0; s < S; ++s) out.firstPatch[s + 1] = out.firstPatch[s] + shapes[s].patches->patchCount;
   out.cdf = Eigen::MatrixXd::Zero(out.firstPatch[S], static_cast<Eigen::Index>(C) * (B - 1));
   out.shapeShare = Eigen::VectorXd::Zero(out.firstPatch[S]);
-  tbb::parallel_for(0, S, [&](int s) {
+  // Each shape's rows on its owner (spread.hpp).
+  runOwned(shapeSpread(), owners, [&](size_t shape) {
+    const int s = static_cast<int>(shape);
     const InitialShape& sh = shapes[s];
     const int P = sh.patches->patchCount;
     Eigen::MatrixXd hist = Eigen::MatrixXd::Zero(P, static_cast<Eigen::Index>(C) * B);
@@ -133,6 +160,14 @@ PatchHistograms patchHistograms(const std::vector<InitialShape>& shapes, const C
         }
       }
     }
+  }, [&](size_t s, std::string& bytes) {
+    const int first = out.firstPatch[s], P = out.firstPatch[s + 1] - first;
+    bytes::putMatrix(bytes, Eigen::MatrixXd(out.cdf.middleRows(first, P)));
+    bytes::putMatrix(bytes, Eigen::VectorXd(out.shapeShare.segment(first, P)));
+  }, [&](size_t s, bytes::Reader& in) {
+    const int first = out.firstPatch[s], P = out.firstPatch[s + 1] - first;
+    out.cdf.middleRows(first, P) = in.getMatrix<Eigen::MatrixXd>();
+    out.shapeShare.segment(first, P) = in.getMatrix<Eigen::VectorXd>();
   });
   return out;
 }
@@ -234,7 +269,9 @@ void validateInitialInput(const std::vector<InitialShape>& shapes, const CommonO
     const InitialShape& sh = shapes[s];
     if (!sh.area || !sh.descriptors || !sh.patches) throw InvalidInput(shapeName(s) + " has a null pointer");
     const Eigen::Index nt = sh.area->size();
-    if (sh.descriptors->values.rows() != nt || sh.patches->patchOfTriangle.size() != nt)
+    // With several processes, a shape's descriptors are on its owner alone.
+    const bool elsewhere = sh.descriptors->values.rows() == 0 && shapeSpread().ranks() > 1;
+    if ((!elsewhere && sh.descriptors->values.rows() != nt) || sh.patches->patchOfTriangle.size() != nt)
       throw InvalidInput(shapeName(s) + ": " + std::to_string(nt) + " areas, " +
                          std::to_string(sh.descriptors->values.rows()) + " descriptor rows, " +
                          std::to_string(sh.patches->patchOfTriangle.size()) + " patch ids; all must match");
@@ -253,7 +290,7 @@ void validateInitialInput(const std::vector<InitialShape>& shapes, const CommonO
       used[p] = 1;
       if (!((*sh.area)[t] >= 0) || !std::isfinite((*sh.area)[t]))
         throw InvalidInput(shapeName(s) + ": triangle " + std::to_string(t) + " has a negative or non-finite area");
-      for (int c = 0; c < sh.descriptors->columns(); ++c)
+      for (int c = 0; c < sh.descriptors->columns() && !elsewhere; ++c)
         if (!std::isfinite(sh.descriptors->values(t, c)))
           throw InvalidInput(shapeName(s) + ": triangle " + std::to_string(t) + " has a non-finite descriptor '" +
                              (c < static_cast<int>(sh.descriptors->names.size()) ? sh.descriptors->names[c]
@@ -293,9 +330,11 @@ PatchDistance PatchDistance::subset(const std::vector<int>& rows) const {
 }
 
 PatchSpace buildPatchSpace(const std::vector<InitialShape>& shapes, const InitialOptions& o) {
+  const ShareTopic topic("initial");
   const std::vector<double> columnWeight = columnWeights(*shapes[0].descriptors, o);
-  const ColumnRanges ranges = robustRanges(shapes, o, columnWeight);
-  PatchHistograms histograms = patchHistograms(shapes, ranges, o.bins);
+  const std::vector<int> owners = initialOwners(shapes);
+  const ColumnRanges ranges = robustRanges(shapes, o, columnWeight, owners);
+  PatchHistograms histograms = patchHistograms(shapes, ranges, o.bins, owners);
   std::vector<double> activeWeight;
   for (int c : ranges.active) activeWeight.push_back(columnWeight[c]);
   return PatchSpace{PatchDistance(histograms.cdf, activeWeight, o.bins), std::move(histograms.firstPatch),

@@ -11,12 +11,19 @@ namespace {
 
 const ShapeSpread kSingleProcess;
 const ShapeSpread* installed = nullptr;
+const char* topic = "other";
 
 }  // namespace
+
+ShareTopic::ShareTopic(const char* name) : previous_(topic) { topic = name; }
+ShareTopic::~ShareTopic() { topic = previous_; }
+const char* ShareTopic::current() { return topic; }
 
 void ShapeSpread::share(const std::vector<int>&, std::vector<std::string>&) const {}
 
 const ShapeSpread& shapeSpread() { return installed ? *installed : kSingleProcess; }
+
+const ShapeSpread& singleProcess() { return kSingleProcess; }
 
 void installShapeSpread(const ShapeSpread* spread) { installed = spread; }
 

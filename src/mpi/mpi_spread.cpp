@@ -2,8 +2,12 @@
 #include "mpi/mpi_spread.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <fstream>
 #include <cstdint>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "coseg/errors.hpp"
 
@@ -17,7 +21,16 @@ MpiSpread::MpiSpread() {
   MPI_Comm_size(MPI_COMM_WORLD, &ranks_);
 }
 
+void MpiSpread::barrier() const {
+  const auto t0 = std::chrono::steady_clock::now();
+  MPI_Barrier(MPI_COMM_WORLD);
+  Traffic& t = traffic_[ShareTopic::current()];
+  t.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ++t.calls;
+}
+
 void MpiSpread::share(const std::vector<int>& owners, std::vector<std::string>& perShape) const {
+  const auto t0 = std::chrono::steady_clock::now();
   const size_t n = perShape.size();
   if (owners.size() != n)
     throw InvalidInput("share: " + std::to_string(owners.size()) + " owners for " + std::to_string(n) + " shapes");
@@ -57,12 +70,51 @@ void MpiSpread::share(const std::vector<int>& owners, std::vector<std::string>& 
       std::copy_n(chunk.data() + offsets[static_cast<size_t>(r)], counts[static_cast<size_t>(r)],
                   all[static_cast<size_t>(r)].data() + at);
   }
+  Traffic& traffic = traffic_[ShareTopic::current()];
+  ++traffic.calls;
+  for (int r = 0; r < ranks_; ++r)
+    (r == rank_ ? traffic.bytesOut : traffic.bytesIn) += total[static_cast<size_t>(r)];
   std::vector<std::int64_t> read(static_cast<size_t>(ranks_), 0);
   for (size_t s = 0; s < n; ++s) {
     const auto r = static_cast<size_t>(owners[s]);
     if (owners[s] != rank_) perShape[s] = all[r].substr(static_cast<size_t>(read[r]), static_cast<size_t>(size[s]));
     read[r] += size[s];
   }
+  traffic.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+namespace {
+
+/// This process's peak resident memory (VmHWM), in MiB.
+double peakMib() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  return 0;
+}
+
+}  // namespace
+
+std::string rankStatsJson(const MpiSpread& spread) {
+  nlohmann::json mine;
+  mine["rank"] = spread.rank();
+  mine["peak_rss_mib"] = peakMib();
+  for (const auto& [topic, t] : spread.traffic())
+    mine["shares"][topic] = {{"bytes_in", t.bytesIn}, {"bytes_out", t.bytesOut}, {"calls", t.calls}, {"seconds", t.seconds}};
+  const std::string text = mine.dump();
+  int size = static_cast<int>(text.size());
+  std::vector<int> sizes(static_cast<size_t>(spread.ranks())), offsets(static_cast<size_t>(spread.ranks()), 0);
+  MPI_Gather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  for (size_t r = 1; r < sizes.size(); ++r) offsets[r] = offsets[r - 1] + sizes[r - 1];
+  std::string all(spread.rank() == 0 ? static_cast<size_t>(offsets.back() + sizes.back()) : 0, '\0');
+  MPI_Gatherv(text.data(), size, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+  if (spread.rank() != 0) return "";
+  nlohmann::json out;
+  out["ranks"] = nlohmann::json::array();
+  for (size_t r = 0; r < sizes.size(); ++r)
+    out["ranks"].push_back(nlohmann::json::parse(all.substr(static_cast<size_t>(offsets[r]), static_cast<size_t>(sizes[r]))));
+  return out.dump(2) + "\n";
 }
 
 }  // namespace coseg::mpi

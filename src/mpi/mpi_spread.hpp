@@ -4,6 +4,10 @@
 // `coseg-mpi`, the only code that includes mpi.h.
 #include <mpi.h>
 
+#include <cstdint>
+#include <map>
+#include <string>
+
 #include "coseg/spread.hpp"
 
 namespace coseg::mpi {
@@ -18,10 +22,23 @@ class MpiSpread final : public ShapeSpread {
   /// Allgather of every rank's entries, in chunks that keep each count
   /// within MPI's int.
   void share(const std::vector<int>& owners, std::vector<std::string>& perShape) const override;
-  void barrier() const override { MPI_Barrier(MPI_COMM_WORLD); }
+  void barrier() const override;
+
+  /// What this rank's shares moved and how long they took (waiting for the
+  /// others included), by ShareTopic.
+  struct Traffic {
+    std::int64_t bytesIn = 0, bytesOut = 0, calls = 0;
+    double seconds = 0;
+  };
+  const std::map<std::string, Traffic>& traffic() const { return traffic_; }
 
  private:
   int rank_ = 0, ranks_ = 1;
+  mutable std::map<std::string, Traffic> traffic_;
 };
+
+/// Every rank's peak memory and traffic, as JSON, on rank 0 (the others
+/// get ""). Collective.
+std::string rankStatsJson(const MpiSpread& spread);
 
 }  // namespace coseg::mpi

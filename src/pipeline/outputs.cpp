@@ -309,7 +309,10 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
                                const CancelFlag* cancel) {
   // Every process has its labels before anything is written (one that
   // failed has ended the job).
-  shapeSpread().barrier();
+  {
+    const ShareTopic topic("outputs");
+    shapeSpread().barrier();
+  }
   if (shapeSpread().rank() != 0) return nlohmann::json::object();
   checkOutputFolder(outDir);
   std::error_code ec;

@@ -243,9 +243,11 @@ std::vector<std::int64_t> triangleCounts(const std::vector<Mesh>& meshes) {
   return faces;
 }
 
-/// Every process receives the descriptors and patches of the shapes the
-/// others own.
+/// Every process receives the patches of the shapes the others own, and
+/// their descriptors' columns: the values stay on the owner (no rows
+/// elsewhere), which computes what the set-wide stages need of them.
 void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std::vector<PreparedShape>& shapes) {
+  const ShareTopic topic("shapes");
   std::vector<std::string> bytes(shapes.size());
   auto putPatches = [](std::string& out, const OverSegmentation& p) {
     bytes::putMatrix(out, p.patchOfTriangle);
@@ -255,7 +257,6 @@ void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std:
     if (owners[i] != spread.rank()) continue;
     const PreparedShape& s = shapes[i];
     std::string& out = bytes[i];
-    bytes::putMatrix(out, s.descriptors.values);
     bytes::put<std::int64_t>(out, static_cast<std::int64_t>(s.descriptors.names.size()));
     for (size_t c = 0; c < s.descriptors.names.size(); ++c) {
       bytes::putString(out, s.descriptors.names[c]);
@@ -270,8 +271,8 @@ void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std:
     if (owners[i] == spread.rank()) continue;
     bytes::Reader in(bytes[i]);
     PreparedShape& s = shapes[i];
-    s.descriptors.values = in.getMatrix<Eigen::MatrixXd>();
     const auto columns = in.get<std::int64_t>();
+    s.descriptors.values.resize(0, columns);
     for (std::int64_t c = 0; c < columns; ++c) {
       s.descriptors.names.push_back(in.getString());
       s.descriptors.kinds.push_back(in.get<DescriptorKind>());

@@ -344,12 +344,19 @@ GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::Vect
   if (!X.allFinite()) throw InvalidInput("GMM fit: a sample has a non-finite coordinate");
   if (!w.allFinite() || (w.array() < 0).any()) throw InvalidInput("GMM fit: a sample weight is negative or non-finite");
 
+  const Samples chosen = chooseSamples(w, options);
+  Eigen::MatrixXd samples(static_cast<Eigen::Index>(chosen.rows.size()), X.cols());
+  for (size_t j = 0; j < chosen.rows.size(); ++j) samples.row(static_cast<Eigen::Index>(j)) = X.row(chosen.rows[j]);
+  return fitSamples(samples, chosen.weights, options);
+}
+
+GaussianMixture::Samples GaussianMixture::chooseSamples(const Eigen::VectorXd& w, const GmmOptions& options) {
   // The samples EM works on: every positive-weight point, or a systematic
   // probability-proportional-to-weight subsample of them (one uniform offset,
   // equal steps through the cumulative weight in row order, so it is spread
   // over the whole input and each point is taken about w_i / step times).
   std::vector<Eigen::Index> rows;
-  for (Eigen::Index i = 0; i < X.rows(); ++i)
+  for (Eigen::Index i = 0; i < w.size(); ++i)
     if (w[i] > 0) rows.push_back(i);
   if (rows.empty()) throw SolverError("GMM fit: no samples with positive weight (an empty cluster?)");
   std::vector<double> sampleWeight;
@@ -378,13 +385,20 @@ GaussianMixture GaussianMixture::fit(const Eigen::MatrixXd& X, const Eigen::Vect
     sampleRow = rows;
     for (Eigen::Index i : rows) sampleWeight.push_back(w[i]);
   }
-  const Eigen::Index n = static_cast<Eigen::Index>(sampleRow.size());
-  Eigen::MatrixXd samples(n, X.cols());
-  Eigen::VectorXd weights(n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    samples.row(j) = X.row(sampleRow[j]);
-    weights[j] = sampleWeight[j];
-  }
+  Samples out;
+  out.rows = std::move(sampleRow);
+  out.weights = Eigen::Map<const Eigen::VectorXd>(sampleWeight.data(), static_cast<Eigen::Index>(sampleWeight.size()));
+  return out;
+}
+
+GaussianMixture GaussianMixture::fitSamples(const Eigen::MatrixXd& samples, const Eigen::VectorXd& weights,
+                                            const GmmOptions& options) {
+  validateOptions(options);
+  if (samples.rows() != weights.size() || samples.rows() < 1)
+    throw InvalidInput("GMM fit: " + std::to_string(samples.rows()) + " samples, " + std::to_string(weights.size()) +
+                       " weights");
+  const Eigen::Index n = samples.rows();
+  const Eigen::MatrixXd& X = samples;
 
   // Ridge relative to the data's spread; absolute where the data has none
   // (all points identical up to rounding). The tightness columns count in

@@ -81,26 +81,17 @@ Context labelContext(const RefineState& state, const Labels& labels) {
   return q;
 }
 
-ClusterRows gatherCluster(const RefineState& state, const Labels& labels, int c, Eigen::Index count, const Context& q) {
+void clusterRowsOf(const RefineState& state, size_t s, int c, const std::vector<Eigen::Index>& faces, const Context& q,
+                   Eigen::Ref<Eigen::MatrixXd> rows) {
   const Eigen::Index d = state.d;
-  ClusterRows rows{Eigen::MatrixXd(count, d + (q.empty() ? 0 : state.context.columns)), Eigen::VectorXd(count)};
-  Eigen::Index row = 0;
-  for (size_t s = 0; s < state.shapeCount; ++s)
-    for (Eigen::Index t = 0; t < labels[s].size(); ++t) {
-      const double a = state.area[s][t];
-      if (labels[s][t] == c && a > 0) {
-        const bool fixed = state.fixed[s] && (*state.fixed[s])[t] >= 0;
-        rows.X.row(row).head(d) = state.features[s].row(t);
-        if (!q.empty()) {
-          Eigen::Index col = d;
-          for (int c2 = 0; c2 < state.clusters; ++c2)
-            if (c2 != c) rows.X(row, col++) = state.options.contextWeight * q[s](t, c2);
-        }
-        rows.w[row] = fixed ? a * state.options.fixedWeight : a;
-        ++row;
-      }
-    }
-  return rows;
+  for (size_t i = 0; i < faces.size(); ++i) {
+    const Eigen::Index row = static_cast<Eigen::Index>(i), t = faces[i];
+    rows.row(row).head(d) = state.features[s].row(t);
+    if (q.empty()) continue;
+    Eigen::Index col = d;
+    for (int c2 = 0; c2 < state.clusters; ++c2)
+      if (c2 != c) rows(row, col++) = state.options.contextWeight * q[s](t, c2);
+  }
 }
 
 Eigen::VectorXd modelLogDensity(const RefineState& state, const GaussianMixture& model, size_t s, int c,

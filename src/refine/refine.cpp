@@ -70,15 +70,19 @@ void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions&
     const RefineShape& shape = shapes[s];
     if (!shape.graph || !shape.features) throw InvalidInput(shapeName(s) + " has a null graph or features pointer");
     const Eigen::MatrixXd& f = *shape.features;
-    if (f.rows() != shape.graph->nodeCount())
+    // With several processes, a shape's features are on its owner alone
+    // (spread.hpp): none elsewhere.
+    const bool elsewhere = f.rows() == 0 && shapeSpread().ranks() > 1;
+    if (!elsewhere && f.rows() != shape.graph->nodeCount())
       throw InvalidInput(shapeName(s) + " has " + std::to_string(f.rows()) + " feature rows, its dual graph has " +
                          std::to_string(shape.graph->nodeCount()) + " faces");
-    if (shape.fixed && shape.fixed->size() != f.rows())
+    const Eigen::Index faces = shape.graph->nodeCount();
+    if (shape.fixed && shape.fixed->size() != faces)
       throw InvalidInput(shapeName(s) + " has " + std::to_string(shape.fixed->size()) + " fixed labels, its dual graph has " +
-                         std::to_string(f.rows()) + " faces");
-    if (shape.cues && shape.cues->rows() != f.rows())
+                         std::to_string(faces) + " faces");
+    if (shape.cues && shape.cues->rows() != faces)
       throw InvalidInput(shapeName(s) + " has " + std::to_string(shape.cues->rows()) + " rows of cues, its dual graph has " +
-                         std::to_string(f.rows()) + " faces");
+                         std::to_string(faces) + " faces");
     if (bool(shape.cues) != bool(shapes[0].cues) || (shape.cues && shape.cues->cols() != shapes[0].cues->cols()))
       throw InvalidInput(shapeName(s) + ": every shape needs the same cue columns");
     if (columns < 0) columns = f.cols();
@@ -130,36 +134,58 @@ std::vector<Eigen::VectorXd> faceAreas(const std::vector<RefineShape>& shapes) {
 
 /// refineFeatures without the checks. `fixed`, when given, is a solved
 /// set's scaling (SetModel::scaling), used in place of the one `shapes`
-/// give; the scaling used goes to `used`.
+/// give; the scaling used goes to `used`. With the shapes spread over
+/// processes (`owners` of `spread`), each shape's sums and standardized
+/// features are computed on its owner, and the features are kept there
+/// alone (empty elsewhere); the set's moments are its shapes' sums added in
+/// shape order, as one process adds them.
 std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options,
-                                                  const FeatureScaling* fixed = nullptr,
-                                                  FeatureScaling* used = nullptr) {
+                                                  const FeatureScaling* fixed, FeatureScaling* used,
+                                                  const ShapeSpread& spread, const std::vector<int>& owners) {
+  const ShareTopic topic("feature moments");
   const Eigen::Index d = shapes[0].features->cols();
   double totalArea = 0;
   for (const RefineShape& s : shapes) totalArea += s.graph->area.cwiseMax(0.0).sum();
   const bool uniform = !(totalArea > 0);  // no area at all: every face weighs 1
   const std::vector<Eigen::VectorXd> area = faceAreas(shapes);
-
-  // Area-weighted mean and variance over the faces of shapes [first, last)
-  // (two passes, summed in shape order).
-  auto moments = [&](size_t first, size_t last) {
-    Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(d);
-    double weightSum = 0;
-    for (size_t i = first; i < last; ++i) {
-      const Eigen::VectorXd w = uniform ? Eigen::VectorXd::Ones(shapes[i].graph->nodeCount()) : area[i];
-      mean += w.transpose() * *shapes[i].features;
-      weightSum += w.sum();
-    }
-    mean /= weightSum;
-    Eigen::RowVectorXd variance = Eigen::RowVectorXd::Zero(d);
-    for (size_t i = first; i < last; ++i) {
-      const Eigen::VectorXd w = uniform ? Eigen::VectorXd::Ones(shapes[i].graph->nodeCount()) : area[i];
-      variance += w.transpose() * (shapes[i].features->rowwise() - mean).array().square().matrix();
-    }
-    variance /= weightSum;
-    return std::make_pair(mean, variance);
+  const size_t n = shapes.size();
+  auto weightOf = [&](size_t i) -> Eigen::VectorXd {
+    return uniform ? Eigen::VectorXd::Ones(shapes[i].graph->nodeCount()) : area[i];
   };
-  const auto [mean, variance] = moments(0, shapes.size());
+  // Area-weighted mean and variance over the set (two passes, each shape's
+  // sum added in shape order).
+  std::vector<Eigen::RowVectorXd> part(n);
+  std::vector<double> weight(n, 0.0);
+  auto putPart = [&](size_t i, std::string& out) {
+    bytes::putMatrix(out, part[i]);
+    bytes::put<double>(out, weight[i]);
+  };
+  auto getPart = [&](size_t i, bytes::Reader& in) {
+    part[i] = in.getMatrix<Eigen::RowVectorXd>();
+    weight[i] = in.get<double>();
+  };
+  runOwned(
+      spread, owners,
+      [&](size_t i) {
+        const Eigen::VectorXd w = weightOf(i);
+        part[i] = w.transpose() * *shapes[i].features;
+        weight[i] = w.sum();
+      },
+      putPart, getPart);
+  Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(d);
+  double weightSum = 0;
+  for (size_t i = 0; i < n; ++i) mean += part[i], weightSum += weight[i];
+  mean /= weightSum;
+  runOwned(
+      spread, owners,
+      [&](size_t i) {
+        const Eigen::VectorXd w = weightOf(i);
+        part[i] = w.transpose() * (shapes[i].features->rowwise() - mean).array().square().matrix();
+      },
+      putPart, getPart);
+  Eigen::RowVectorXd variance = Eigen::RowVectorXd::Zero(d);
+  for (size_t i = 0; i < n; ++i) variance += part[i];
+  variance /= weightSum;
 
   // Kind weight w spread over the kind's m columns as w / sqrt(m).
   std::array<int, kDescriptorKinds> columnsOfKind{};
@@ -175,21 +201,6 @@ std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>
     // A column constant over the set carries nothing: it becomes 0.
     scale[c] = (sd > 1e-12 * std::max(1.0, std::abs(mean[c]))) ? kindWeight / sd : 0.0;
   }
-  // Each shape to its own mean and standard deviation (columns constant on
-  // the shape only centred), then the set-wide kind weights.
-  std::vector<Eigen::MatrixXd> out;
-  out.reserve(shapes.size());
-  for (size_t i = 0; i < shapes.size(); ++i) {
-    const auto [m, v] = moments(i, i + 1);
-    Eigen::RowVectorXd own(d);
-    for (Eigen::Index c = 0; c < d; ++c) {
-      const double sd = std::sqrt(v[c]);
-      // scale x the set's sd (about the kind weight), or a solved set's.
-      const double weight = fixed ? fixed->weight[c] : scale[c] * std::sqrt(variance[c]);
-      own[c] = weight == 0 ? 0.0 : (sd > 1e-12 * std::max(1.0, std::abs(m[c])) ? weight / sd : 0.0);
-    }
-    out.push_back(((shapes[i].features->rowwise() - m).array().rowwise() * own.array()).matrix());
-  }
   // The columns that carry nothing (weight 0, or constant over the set) are
   // left out; RefineOptions::tightnessPrior stands for what they gave the models.
   std::vector<Eigen::Index> kept;
@@ -200,8 +211,26 @@ std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>
       if (scale[c] != 0) kept.push_back(c);
     if (kept.empty()) kept.push_back(0);  // keep the shapes' matrices non-empty
   }
-  if (static_cast<Eigen::Index>(kept.size()) < d)
-    for (Eigen::MatrixXd& f : out) f = f(Eigen::all, kept).eval();
+  // Each shape to its own mean and standard deviation (columns constant on
+  // the shape only centred), then the set-wide kind weights; on its owner.
+  std::vector<Eigen::MatrixXd> out(n, Eigen::MatrixXd(0, static_cast<Eigen::Index>(kept.size())));
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    if (owners[i] != spread.rank()) return;
+    const Eigen::MatrixXd& f = *shapes[i].features;
+    const Eigen::VectorXd w = weightOf(i);
+    const double wsum = w.sum();
+    const Eigen::RowVectorXd m = (w.transpose() * f) / wsum;
+    const Eigen::RowVectorXd v = (w.transpose() * (f.rowwise() - m).array().square().matrix()) / wsum;
+    Eigen::RowVectorXd own(d);
+    for (Eigen::Index c = 0; c < d; ++c) {
+      const double sd = std::sqrt(v[c]);
+      // scale x the set's sd (about the kind weight), or a solved set's.
+      const double wc = fixed ? fixed->weight[c] : scale[c] * std::sqrt(variance[c]);
+      own[c] = wc == 0 ? 0.0 : (sd > 1e-12 * std::max(1.0, std::abs(m[c])) ? wc / sd : 0.0);
+    }
+    out[i] = ((f.rowwise() - m).array().rowwise() * own.array()).matrix();
+    if (static_cast<Eigen::Index>(kept.size()) < d) out[i] = out[i](Eigen::all, kept).eval();
+  });
   if (used) {
     used->kept = kept;
     used->weight.resize(d);
@@ -265,6 +294,67 @@ std::vector<Eigen::MatrixXd> cueTables(const RefineState& state, const Labels& l
   return out;
 }
 
+std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& labels, const std::vector<int>& clusterOf,
+                                       const std::vector<GmmOptions>& options, Eigen::Index columns, bool fixedWeighs,
+                                       const RowsOf& rowsOf) {
+  const ShareTopic topic("samples");
+  const size_t fits = clusterOf.size(), n = state.shapeCount;
+  auto member = [&](size_t j, size_t s, Eigen::Index t) { return labels[s][t] == clusterOf[j] && state.area[s][t] > 0; };
+  // Per fit: the weights in shape then face order, where each shape's
+  // faces begin, and the samples chosen from them.
+  std::vector<std::vector<Eigen::Index>> start(fits, std::vector<Eigen::Index>(n + 1, 0));
+  std::vector<GaussianMixture::Samples> chosen(fits);
+  tbb::parallel_for(size_t(0), fits, [&](size_t j) {
+    std::vector<double> w;
+    for (size_t s = 0; s < n; ++s) {
+      start[j][s] = static_cast<Eigen::Index>(w.size());
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+        if (member(j, s, t)) {
+          const bool fixed = fixedWeighs && state.fixed[s] && (*state.fixed[s])[t] >= 0;
+          w.push_back(fixed ? state.area[s][t] * state.options.fixedWeight : state.area[s][t]);
+        }
+    }
+    start[j][n] = static_cast<Eigen::Index>(w.size());
+    chosen[j] = GaussianMixture::chooseSamples(Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<Eigen::Index>(w.size())),
+                                               options[j]);
+  });
+  std::vector<ClusterRows> out(fits);
+  for (size_t j = 0; j < fits; ++j)
+    out[j] = ClusterRows{Eigen::MatrixXd(static_cast<Eigen::Index>(chosen[j].rows.size()), columns), chosen[j].weights};
+  // The samples of shape s for fit j: [first, last) of chosen[j].rows.
+  auto range = [&](size_t j, size_t s) {
+    const auto& rows = chosen[j].rows;
+    const auto first = std::lower_bound(rows.begin(), rows.end(), start[j][s]) - rows.begin();
+    const auto last = std::lower_bound(rows.begin(), rows.end(), start[j][s + 1]) - rows.begin();
+    return std::make_pair(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(last));
+  };
+  runOwned(
+      *state.spread, state.owners,
+      [&](size_t s) {
+        for (size_t j = 0; j < fits; ++j) {
+          const auto [first, last] = range(j, s);
+          std::vector<Eigen::Index> faces;
+          Eigen::Index index = start[j][s], next = first;
+          for (Eigen::Index t = 0; t < labels[s].size() && next < last; ++t)
+            if (member(j, s, t) && index++ == chosen[j].rows[static_cast<size_t>(next)]) faces.push_back(t), ++next;
+          rowsOf(static_cast<int>(j), s, faces, out[j].X.middleRows(first, last - first));
+        }
+      },
+      [&](size_t s, std::string& bytes) {
+        for (size_t j = 0; j < fits; ++j) {
+          const auto [first, last] = range(j, s);
+          bytes::putMatrix(bytes, Eigen::MatrixXd(out[j].X.middleRows(first, last - first)));
+        }
+      },
+      [&](size_t s, bytes::Reader& in) {
+        for (size_t j = 0; j < fits; ++j) {
+          const auto [first, last] = range(j, s);
+          out[j].X.middleRows(first, last - first) = in.getMatrix<Eigen::MatrixXd>();
+        }
+      });
+  return out;
+}
+
 ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, const Context& context,
                                std::uint64_t base, int iteration, std::vector<bool>& dropped) {
   const int clusters = state.clusters;
@@ -284,19 +374,25 @@ ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, c
   if (out.active.empty()) throw SolverError("refine: no cluster has a face of positive area");
   const int k = static_cast<int>(out.active.size());
   out.models.resize(k);
+  std::vector<GmmOptions> options(k, state.options.gmm);
+  for (int j = 0; j < k; ++j) {
+    GmmOptions& gmm = options[j];
+    gmm.tightnessColumns = state.options.tightnessPrior;
+    if (!context.empty()) gmm.columnFloor = state.context.floor;
+    gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
+                                  static_cast<std::uint64_t>(out.active[j]));
+  }
+  const Eigen::Index columns = state.d + (context.empty() ? 0 : state.context.columns);
+  const std::vector<ClusterRows> samples = refine_parts::gatherSamples(
+      state, labels, out.active, options, columns, true,
+      [&](int j, size_t s, const std::vector<Eigen::Index>& faces, Eigen::Ref<Eigen::MatrixXd> rows) {
+        refine_parts::clusterRowsOf(state, s, out.active[j], faces, context, rows);
+      });
   // Each cluster's model is fitted by one process (spread.hpp).
+  const ShareTopic topic("cluster models");
   runOwned(
-      itemOwners(k, shapeSpread().ranks()),
-      [&](size_t j) {
-        const int c = out.active[j];
-        const ClusterRows rows = refine_parts::gatherCluster(state, labels, c, clusterRows[c], context);
-        GmmOptions gmm = state.options.gmm;
-        gmm.tightnessColumns = state.options.tightnessPrior;
-        if (!context.empty()) gmm.columnFloor = state.context.floor;
-        gmm.seed = random::deriveSeed(random::deriveSeed(base, static_cast<std::uint64_t>(iteration)),
-                                      static_cast<std::uint64_t>(c));
-        out.models[j] = GaussianMixture::fit(rows.X, rows.w, gmm);
-      },
+      *state.spread, itemOwners(k, state.spread->ranks()),
+      [&](size_t j) { out.models[j] = GaussianMixture::fitSamples(samples[j].X, samples[j].w, options[j]); },
       [&](size_t j, std::string& bytes) { out.models[j].appendBytes(bytes); },
       [&](size_t j, bytes::Reader& in) { out.models[j] = GaussianMixture::readBytes(in); });
   out.cueLog = cueTables(state, labels, out.active);
@@ -366,8 +462,13 @@ void validateInputs(const std::vector<RefineShape>& shapes, const RefineOptions&
 }
 
 RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common,
-                         const RefineOptions& options, const Scorer& scorer, const FeatureScaling* fixed)
+                         const RefineOptions& options, const Scorer& scorer, const FeatureScaling* fixed,
+                         bool local)
     : options(options), scorer(scorer), clusters(common.clusters), seed(common.seed), shapeCount(shapes.size()) {
+  spread = local ? &singleProcess() : &shapeSpread();
+  std::vector<std::int64_t> faces;
+  for (const RefineShape& s : shapes) faces.push_back(s.graph->nodeCount());
+  owners = shapeOwners(faces, spread->ranks());
   for (const RefineShape& s : shapes) {
     graphs.push_back(s.graph), this->fixed.push_back(s.fixed), cues.push_back(s.cues);
     if (!s.cues) continue;
@@ -375,8 +476,8 @@ RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOpt
     for (Eigen::Index r = 0; r < s.cues->cols(); ++r)
       if (s.cues->rows() > 0) cueCategories[r] = std::max(cueCategories[r], s.cues->col(r).maxCoeff() + 1);
   }
-  features = standardizedFeatures(shapes, options, fixed, &scaling);
-  d = features[0].cols();
+  features = standardizedFeatures(shapes, options, fixed, &scaling, *spread, owners);
+  d = static_cast<Eigen::Index>(scaling.kept.size());
   area = faceAreas(shapes);
   edges.resize(shapeCount);
   for (size_t s = 0; s < shapeCount; ++s) {
@@ -384,9 +485,6 @@ RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOpt
     totalArea += area[s].sum();
   }
   context = contextSetup(graphs, options, clusters, d);
-  std::vector<std::int64_t> faces;
-  for (const Eigen::MatrixXd& f : features) faces.push_back(f.rows());
-  owners = shapeOwners(faces, shapeSpread().ranks());
 }
 
 Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64_t salt, bool withContext) {
@@ -404,8 +502,9 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
 
     std::vector<ShapeLabels> next(state.shapeCount);
     // Each shape's graph cut on its owner (spread.hpp).
+    const ShareTopic topic("labels");
     runOwned(
-        state.owners,
+        *state.spread, state.owners,
         [&](size_t s) {
           throwIfCancelled(state.cancel);
           next[s] = relabelShape(state, s, pass.labels[s], models, indexOf, context);
@@ -440,7 +539,8 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
 std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shapes, const RefineOptions& options) {
   validateOptions(options);
   validateShapes(shapes, options);
-  return standardizedFeatures(shapes, options);
+  return standardizedFeatures(shapes, options, nullptr, nullptr, singleProcess(),
+                              std::vector<int>(shapes.size(), 0));
 }
 
 std::vector<WeightedEdge> smoothnessEdges(const DualGraph& graph, const RefineOptions& options) {

@@ -18,6 +18,7 @@
 #include "coseg/gmm.hpp"
 #include "coseg/graph_cut.hpp"
 #include "coseg/refine.hpp"
+#include "coseg/spread.hpp"
 
 namespace coseg::refine_parts {
 
@@ -44,8 +45,10 @@ struct ContextSetup {
 struct RefineState {
   /// `scaling`, when given, is a solved set's (SetModel::scaling), used in
   /// place of the one `shapes` give.
+  /// `local`: this process does all of the state's work alone, whatever
+  /// the spread (coseg apply labels each shape where it is read).
   RefineState(const std::vector<RefineShape>& shapes, const CommonOptions& common, const RefineOptions& options,
-              const Scorer& scorer, const FeatureScaling* scaling = nullptr);
+              const Scorer& scorer, const FeatureScaling* scaling = nullptr, bool local = false);
 
   const RefineOptions& options;
   const Scorer& scorer;
@@ -70,17 +73,37 @@ struct RefineState {
   /// Per shape, the smoothness edges (smoothnessEdges).
   std::vector<std::vector<WeightedEdge>> edges;
   ContextSetup context;
-  /// Per shape, the process that computes its graph cuts (spread.hpp).
+  /// The processes the shapes are spread over (spread.hpp), and per shape
+  /// its owner: the one that holds its features and computes its graph
+  /// cuts; `features[s]` is empty (no rows) on the others.
+  const ShapeSpread* spread = nullptr;
   std::vector<int> owners;
+  bool owns(size_t s) const { return owners[s] == spread->rank(); }
   /// The run's stop flag (null: none), read between iterations and shapes.
   const CancelFlag* cancel = nullptr;
 };
 
-/// The faces of one cluster as a model's samples: rows X, weights w.
+/// A model's samples: rows X, sample weights w (GaussianMixture::Samples).
 struct ClusterRows {
   Eigen::MatrixXd X;
   Eigen::VectorXd w;
 };
+
+/// Fills the rows of the given faces of shape s (in that order) for fit j;
+/// called on the owner of s, for every fit, even with no face.
+using RowsOf = std::function<void(int j, size_t s, const std::vector<Eigen::Index>& faces, Eigen::Ref<Eigen::MatrixXd> rows)>;
+
+/// The samples of several fits, fit j over the faces of positive area
+/// labeled clusterOf[j] (in shape then face order), each weighted by its
+/// area (times RefineOptions::fixedWeight for a fixed face when
+/// `fixedWeighs`). The samples are chosen from the weights alone
+/// (GaussianMixture::chooseSamples with options[j]), which every process
+/// has; their rows (`columns` wide) are made by `rowsOf` on the owners of
+/// their shapes and reach every process (spread.hpp). So fitSamples on
+/// them gives what GaussianMixture::fit gives on all the faces' rows.
+std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& labels, const std::vector<int>& clusterOf,
+                                       const std::vector<GmmOptions>& options, Eigen::Index columns, bool fixedWeighs,
+                                       const RowsOf& rowsOf);
 
 /// One iteration's cluster models: the active clusters (those with a
 /// model, increasing ids), their models and log priors, in that order.
@@ -149,11 +172,11 @@ ContextSetup contextSetup(const std::vector<const DualGraph*>& graphs, const Ref
 /// when the context is off.
 Context labelContext(const RefineState& state, const Labels& labels);
 
-/// The `count` faces (of positive area) labeled c, in shape then face order,
-/// area weighted; with a context q, each row also carries the weighted
-/// proximities of its face to every other cluster.
-ClusterRows gatherCluster(const RefineState& state, const Labels& labels, int c, Eigen::Index count,
-                          const Context& q = {});
+/// The model input of the given faces of shape s for cluster c: their
+/// features and, with a context q, the weighted proximities of each face
+/// to every other cluster (as modelInput).
+void clusterRowsOf(const RefineState& state, size_t s, int c, const std::vector<Eigen::Index>& faces, const Context& q,
+                   Eigen::Ref<Eigen::MatrixXd> rows);
 
 /// log p(f | c) of `model` (cluster c) for every face of shape s, with the
 /// context q or without (empty).

@@ -108,6 +108,7 @@ SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<E
   validateCommonOptions(common, 1, "fitSetModel");
   refine_parts::validateInputs(shapes, options);
   checkLabels(shapes, labels, common.clusters);
+  const ShareTopic topic("model");
   RefineState state(shapes, common, options, {});
   const std::uint64_t base = random::deriveSeed(common.seed, random::salt::kSetModel);
   std::vector<bool> dropped(common.clusters, false);
@@ -128,32 +129,43 @@ SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<E
     cm.features = plain.models[j];
     if (state.context.enabled) cm.withContext = context.models[j];
   }
-  // Each cluster's fit quantiles over the set's faces it holds, each
-  // cluster on one process (spread.hpp).
+  // Each cluster's fit quantiles over the set's faces it holds: per shape,
+  // on its owner, log p(f | c) of its faces of positive area in their
+  // clusters, in face order; then per cluster, over the shapes in order.
+  std::vector<int> indexOf(static_cast<size_t>(common.clusters), -1);
+  for (size_t j = 0; j < plain.active.size(); ++j) indexOf[static_cast<size_t>(plain.active[j])] = static_cast<int>(j);
+  std::vector<Eigen::VectorXd> logp(state.shapeCount);
+  auto counted = [&](size_t s, Eigen::Index t) {
+    return labels[s][t] >= 0 && indexOf[static_cast<size_t>(labels[s][t])] >= 0 && state.area[s][t] > 0;
+  };
   runOwned(
-      itemOwners(static_cast<int>(plain.active.size()), shapeSpread().ranks()),
-      [&](size_t j) {
-        ClusterModel& cm = model.models[j];
-        std::vector<std::pair<double, double>> scored;
-        for (size_t s = 0; s < state.shapeCount; ++s) {
-          const Eigen::VectorXd logp = cm.features.logDensity(state.features[s]);
-          for (Eigen::Index t = 0; t < labels[s].size(); ++t)
-            if (labels[s][t] == cm.label && state.area[s][t] > 0) scored.emplace_back(logp[t], state.area[s][t]);
+      *state.spread, state.owners,
+      [&](size_t s) {
+        std::vector<Eigen::VectorXd> byCluster(plain.active.size());
+        for (size_t j = 0; j < plain.active.size(); ++j) byCluster[j] = model.models[j].features.logDensity(state.features[s]);
+        std::vector<double> values;
+        for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+          if (counted(s, t)) values.push_back(byCluster[static_cast<size_t>(indexOf[static_cast<size_t>(labels[s][t])])][t]);
+        logp[s] = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+      },
+      [&](size_t s, std::string& out) { bytes::putMatrix(out, logp[s]); },
+      [&](size_t s, bytes::Reader& in) { logp[s] = in.getMatrix<Eigen::VectorXd>(); });
+  tbb::parallel_for(size_t(0), plain.active.size(), [&](size_t j) {
+    std::vector<std::pair<double, double>> scored;
+    for (size_t s = 0; s < state.shapeCount; ++s) {
+      Eigen::Index i = 0;
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+        if (counted(s, t)) {
+          if (labels[s][t] == model.models[j].label) scored.emplace_back(logp[s][i], state.area[s][t]);
+          ++i;
         }
-        cm.fitQuantiles = weightedQuantiles(scored);
-      },
-      [&](size_t j, std::string& out) {
-        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXd>(model.models[j].fitQuantiles.data(),
-                                                                 static_cast<Eigen::Index>(model.models[j].fitQuantiles.size())));
-      },
-      [&](size_t j, bytes::Reader& in) {
-        const Eigen::VectorXd q = in.getMatrix<Eigen::VectorXd>();
-        model.models[j].fitQuantiles.assign(q.data(), q.data() + q.size());
-      });
+    }
+    model.models[j].fitQuantiles = weightedQuantiles(scored);
+  });
   // Each shape's fit on its owner.
   std::vector<double> fit(state.shapeCount, -1);
   runOwned(
-      state.owners,
+      *state.spread, state.owners,
       [&](size_t s) {
         if (labels[s].size() > 0 && labels[s].maxCoeff() >= 0)
           fit[s] = areaMean(faceConfidence(state, s, model, labels[s]), state.area[s]);
@@ -175,7 +187,7 @@ std::vector<Eigen::VectorXd> setConfidence(const SetModel& model, const std::vec
   RefineState state(shapes, c, options, {}, &model.scaling);
   std::vector<Eigen::VectorXd> out(shapes.size());
   runOwned(
-      state.owners, [&](size_t s) { out[s] = faceConfidence(state, s, model, labels[s]); },
+      *state.spread, state.owners, [&](size_t s) { out[s] = faceConfidence(state, s, model, labels[s]); },
       [&](size_t s, std::string& bytes) { bytes::putMatrix(bytes, out[s]); },
       [&](size_t s, bytes::Reader& in) { out[s] = in.getMatrix<Eigen::VectorXd>(); });
   return out;
@@ -192,7 +204,7 @@ LabelsWithConfidence labelWithModel(const SetModel& model, const RefineShape& sh
   refine_parts::validateInputs(one, options);
   CommonOptions c = common;
   c.clusters = model.clusters;
-  RefineState state(one, c, options, {}, &model.scaling);
+  RefineState state(one, c, options, {}, &model.scaling, true);
   const Eigen::Index n = shape.graph->nodeCount();
   std::vector<int> indexOf(model.clusters, -1);
   for (size_t j = 0; j < model.models.size(); ++j) indexOf[model.models[j].label] = static_cast<int>(j);

@@ -44,7 +44,7 @@ Eigen::MatrixXd posteriorGram(const RefineState& state, const Pass& pass) {
   const int k = static_cast<int>(pass.last.active.size());
   std::vector<Eigen::MatrixXd> gram(state.shapeCount, Eigen::MatrixXd::Zero(k, k));
   runOwned(
-      state.owners,
+      *state.spread, state.owners,
       [&](size_t s) {
         Eigen::MatrixXd P(state.features[s].rows(), k);
         for (int j = 0; j < k; ++j)
@@ -109,63 +109,75 @@ Eigen::MatrixXd pieceContext(const RefineState& state, const Labels& labels, siz
 /// pieces in at least half of the shapes is split.
 SplitFits fitSplits(const RefineState& state, const Pass& pass, int round, const Context& q) {
   const int k = static_cast<int>(pass.last.active.size());
+  const size_t n = state.shapeCount;
   SplitFits fits{std::vector<double>(k, -std::numeric_limits<double>::infinity()),
                  std::vector<std::optional<GaussianMixture>>(k), std::vector<Eigen::MatrixXd>(k)};
-  // Each cluster's split is fitted by one process (spread.hpp).
-  runOwned(itemOwners(k, shapeSpread().ranks()), [&](size_t jj) {
-    const int j = static_cast<int>(jj);
+  // With a context: per shape, per cluster, its pieces (on the shape's owner).
+  std::vector<Eigen::VectorXi> pieces(n, Eigen::VectorXi::Zero(k));
+  if (!q.empty())
+    runOwned(
+        *state.spread, state.owners,
+        [&](size_t s) {
+          for (int j = 0; j < k; ++j) pieceContext(state, pass.labels, s, pass.last.active[j], q, &pieces[s][j]);
+        },
+        [&](size_t s, std::string& out) { bytes::putMatrix(out, pieces[s]); },
+        [&](size_t s, bytes::Reader& in) { pieces[s] = in.getMatrix<Eigen::VectorXi>(); });
+  std::vector<int> split, clusterOf;
+  std::vector<GmmOptions> options;
+  for (int j = 0; j < k; ++j) {
     const int c = pass.last.active[j];
-    // The context's inputs, per shape (the features are read in place).
-    std::vector<Eigen::MatrixXd> input(q.empty() ? 0 : state.shapeCount);
     Eigen::Index count = 0;
     size_t inPieces = 0;
-    for (size_t s = 0; s < state.shapeCount; ++s) {
-      if (!q.empty()) {
-        int pieces = 0;
-        input[s] = pieceContext(state, pass.labels, s, c, q, &pieces);
-        inPieces += pieces >= 2;
-      }
+    for (size_t s = 0; s < n; ++s) {
+      inPieces += pieces[s][j] >= 2;
       for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
         if (pass.labels[s][t] == c && state.area[s][t] > 0) ++count;
     }
-    if (count < 4 || (!q.empty() && 2 * inPieces < state.shapeCount)) return;
-    const auto& source = q.empty() ? state.features : input;
-    ClusterRows rows{Eigen::MatrixXd(count, source[0].cols()), Eigen::VectorXd(count)};
-    // Each shape's block of rows loses its weighted mean.
-    fits.offset[j] = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(state.shapeCount), rows.X.cols());
-    Eigen::Index row = 0;
-    for (size_t s = 0; s < state.shapeCount; ++s) {
-      const Eigen::Index first = row;
-      double w = 0;
-      for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
-        if (pass.labels[s][t] == c && state.area[s][t] > 0) {
-          rows.X.row(row) = source[s].row(t);
-          rows.w[row] = state.area[s][t];
-          fits.offset[j].row(s) += rows.w[row] * rows.X.row(row), w += rows.w[row];
-          ++row;
-        }
-      if (w > 0) fits.offset[j].row(s) /= w;
-      rows.X.middleRows(first, row - first).rowwise() -= fits.offset[j].row(s);
-    }
+    if (count < 4 || (!q.empty() && 2 * inPieces < n)) continue;
     GmmOptions g = state.options.gmm;
     g.tightnessColumns = state.options.tightnessPrior;
     g.seed = random::deriveSeed(random::deriveSeed(state.seed, random::salt::kSplitFit + static_cast<std::uint64_t>(round)),
                                 static_cast<std::uint64_t>(c));
-    g.components = 1;
-    const GaussianMixture one = GaussianMixture::fit(rows.X, rows.w, g);
-    g.components = 2;
-    fits.two[j] = GaussianMixture::fit(rows.X, rows.w, g);
-    if (fits.two[j]->components() == 2) fits.gain[j] = fits.two[j]->logLikelihood() - one.logLikelihood();
-  }, [&](size_t j, std::string& out) {
-    bytes::put<double>(out, fits.gain[j]);
-    bytes::put<char>(out, fits.two[j].has_value());
-    if (fits.two[j]) fits.two[j]->appendBytes(out);
-    bytes::putMatrix(out, fits.offset[j]);
-  }, [&](size_t j, bytes::Reader& in) {
-    fits.gain[j] = in.get<double>();
-    if (in.get<char>()) fits.two[j] = GaussianMixture::readBytes(in);
-    fits.offset[j] = in.getMatrix<Eigen::MatrixXd>();
-  });
+    split.push_back(j), clusterOf.push_back(c), options.push_back(g);
+  }
+  // Each shape's rows of a cluster lose their weighted mean there (the
+  // offset, kept on the shape's owner, which alone reads it).
+  const Eigen::Index columns = q.empty() ? state.d : state.context.columns;
+  for (int j : split) fits.offset[j] = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), columns);
+  const std::vector<ClusterRows> samples = gatherSamples(
+      state, pass.labels, clusterOf, options, columns, false,
+      [&](int i, size_t s, const std::vector<Eigen::Index>& faces, Eigen::Ref<Eigen::MatrixXd> rows) {
+        const int j = split[i], c = clusterOf[i];
+        const Eigen::MatrixXd context = q.empty() ? Eigen::MatrixXd() : pieceContext(state, pass.labels, s, c, q);
+        const Eigen::MatrixXd& source = q.empty() ? state.features[s] : context;
+        double w = 0;
+        for (Eigen::Index t = 0; t < pass.labels[s].size(); ++t)
+          if (pass.labels[s][t] == c && state.area[s][t] > 0)
+            fits.offset[j].row(s) += state.area[s][t] * source.row(t), w += state.area[s][t];
+        if (w > 0) fits.offset[j].row(s) /= w;
+        for (size_t f = 0; f < faces.size(); ++f)
+          rows.row(static_cast<Eigen::Index>(f)) = source.row(faces[f]) - fits.offset[j].row(s);
+      });
+  // Each cluster's split is fitted by one process (spread.hpp).
+  runOwned(
+      *state.spread, itemOwners(static_cast<int>(split.size()), state.spread->ranks()),
+      [&](size_t i) {
+        const int j = split[i];
+        GmmOptions g = options[i];
+        g.components = 1;
+        const GaussianMixture one = GaussianMixture::fitSamples(samples[i].X, samples[i].w, g);
+        g.components = 2;
+        fits.two[j] = GaussianMixture::fitSamples(samples[i].X, samples[i].w, g);
+        if (fits.two[j]->components() == 2) fits.gain[j] = fits.two[j]->logLikelihood() - one.logLikelihood();
+      },
+      [&](size_t i, std::string& out) {
+        bytes::put<double>(out, fits.gain[split[i]]);
+        fits.two[split[i]]->appendBytes(out);
+      },
+      [&](size_t i, bytes::Reader& in) {
+        fits.gain[split[i]] = in.get<double>();
+        fits.two[split[i]] = GaussianMixture::readBytes(in);
+      });
   return fits;
 }
 
@@ -263,7 +275,7 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
     if (componentOf[split].empty()) {
       componentOf[split].resize(state.shapeCount);
       runOwned(
-          state.owners,
+          *state.spread, state.owners,
           [&](size_t s) {
             const Eigen::MatrixXd context =
                 q.empty() ? Eigen::MatrixXd() : pieceContext(state, pass.labels, s, move.split, q);
@@ -361,6 +373,7 @@ int cappedPresence(const RefineState& state, const Labels& labels, int cap) {
 }  // namespace
 
 void runSplitMerge(const RefineState& state, Pass& current, std::vector<IterationRecord>& records, bool withContext) {
+  const ShareTopic topic("split-merge");
   const RefineOptions& o = state.options;
   const int candidates = o.splitMergeCandidates;
   // The presence is capped at splitMergeMinShare of the shapes (all of them for 0).
