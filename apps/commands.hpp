@@ -40,6 +40,9 @@ struct RunArgs {
   std::string clustersText;
   std::vector<std::string> labeled;
   std::string labeledFormat;
+  /// --resume: keep the run's state in <out>.coseg-checkpoint/, and take up
+  /// what an interrupted run of the same inputs and options kept there.
+  bool resume = false;
 };
 CLI::App* addRunCommand(CLI::App& app, RunArgs& args);
 int runRun(const RunArgs& args, const Globals& globals);

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -48,6 +49,36 @@ FILE* silenceOtherRanks(int rank) {
   return kept;
 }
 
+/// The output folder must be on a filesystem every rank shares (the
+/// checkpoint beside it too): rank 0 leaves a mark beside it, and every
+/// rank must see it. \throw IoError naming the folder otherwise.
+void checkSharedFolder(const coseg::mpi::MpiSpread& spread, const std::string& out) {
+  namespace fs = std::filesystem;
+  if (spread.ranks() == 1) return;
+  fs::path folder = fs::absolute(fs::path(out)).lexically_normal();
+  if (!folder.has_filename()) folder = folder.parent_path();
+  const fs::path mark = folder.parent_path() / (".coseg-mpi-shared-" + std::to_string(::getpid()));
+  std::string name = mark.string();
+  // Every rank looks for rank 0's mark, by rank 0's name of it.
+  int size = static_cast<int>(name.size());
+  MPI_Bcast(&size, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  name.resize(static_cast<size_t>(size));
+  MPI_Bcast(name.data(), size, MPI_CHAR, 0, MPI_COMM_WORLD);
+  std::error_code ec;
+  int wrote = 0;
+  if (spread.rank() == 0) wrote = static_cast<bool>(std::ofstream(name).put('\n'));
+  // A folder rank 0 cannot write to is refused by the run's own check.
+  MPI_Bcast(&wrote, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (!wrote) return;
+  int seen = fs::exists(name, ec) ? 1 : 0, all = 0;
+  MPI_Allreduce(&seen, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (spread.rank() == 0) fs::remove(name, ec);
+  if (!all)
+    throw coseg::IoError(out + ": not on a filesystem every rank shares (a rank cannot see what rank 0 writes beside "
+                               "it); give an output folder that all ranks reach");
+}
+
 int parseAndRun(int argc, char** argv, const coseg::mpi::MpiSpread& spread) {
   const int rank = spread.rank();
   CLI::App app{"coseg-mpi: coseg run, apply and bench with the shapes spread over MPI ranks (mpirun -np N coseg-mpi ...)"};
@@ -78,6 +109,8 @@ int parseAndRun(int argc, char** argv, const coseg::mpi::MpiSpread& spread) {
   if (rank != 0) benchArgs.json.clear();
   tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism,
                                   globals.threads > 0 ? globals.threads : tbb::info::default_concurrency());
+  if (*run) checkSharedFolder(spread, runArgs.out);
+  if (*apply) checkSharedFolder(spread, applyArgs.out);
   int code = 0;
   if (*run) code = runRun(runArgs, globals);
   if (*apply) code = runApply(applyArgs, globals);

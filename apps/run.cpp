@@ -10,11 +10,14 @@
 #include <fmt/ranges.h>
 
 #include "commands.hpp"
+#include "coseg/checkpoint.hpp"
 #include "coseg/guided.hpp"
 #include "coseg/labels.hpp"
 #include "coseg/memory.hpp"
 #include "coseg/model.hpp"
 #include "coseg/run_inputs.hpp"
+#include "coseg/spread.hpp"
+#include "coseg/version.hpp"
 
 namespace coseg::cli {
 
@@ -74,6 +77,19 @@ void printRunDetails(const CoSegmentation& result) {
                            s.graph, s.descriptors, s.patches, s.initial, s.refine, s.total);
 }
 
+/// What a checkpoint's state belongs to: the version, the options that
+/// change the labels, the parts' names and levels, every input's bytes, and
+/// the labels of a guided run.
+std::string runKey(const RunArgs& a, const RunOptions& o, const RunInputs& shapes, const Guide& guide) {
+  std::vector<std::string> parts = {version(), runOptionsJson(o).dump(), fmt::format("{}", fmt::join(a.coarser, ",")),
+                                    a.labeledFormat};
+  for (const std::string& name : shapes.names) parts.push_back(name);
+  std::vector<std::string> files = shapes.files;
+  for (const std::string& f : guide.files)
+    if (!f.empty()) files.push_back(f);
+  return checkpointKey(parts, files);
+}
+
 }  // namespace
 
 CLI::App* addRunCommand(CLI::App& app, RunArgs& a) {
@@ -96,6 +112,10 @@ CLI::App* addRunCommand(CLI::App& app, RunArgs& a) {
                   "GiB the run may use (0: what the machine has free); a set estimated to need more is refused")
       ->capture_default_str()
       ->check(finiteIn(0.0, 1e6, "FLOAT in [0 - 1e6]"));
+  run->add_flag("--resume", a.resume,
+                "keep the run's state beside the output folder (<out>.coseg-checkpoint/) as it goes, and continue "
+                "an interrupted run of the same inputs and options from it: the same labels as a run never "
+                "interrupted; removed when the run ends");
   addMethodOptions(run, a.options);
   // Defined last, so that its callback runs after the other flags are set,
   // and before the required inputs and -k are checked.
@@ -147,12 +167,16 @@ int runRun(const RunArgs& a, const Globals& globals) {
   const std::vector<Mesh>& meshes = shapes.meshes;
   const bool guided = !a.labeled.empty();
   const Guide guide = guided ? readGuide(a.labeled, shapes.names, meshes, labeledFormatOf(a.labeledFormat)) : Guide{};
+  const std::optional<Checkpoint> checkpoint =
+      a.resume ? std::optional<Checkpoint>(Checkpoint(checkpointFolder(a.out), runKey(a, o, shapes, guide)))
+               : std::nullopt;
+  const Checkpoint* kept = checkpoint ? &*checkpoint : nullptr;
   Progress progress(chatter.quiet);
   catchInterrupts();
   CosegModel model;
   const CoSegmentation result =
-      guided ? coSegmentGuided(meshes, guide, o, scorer, std::ref(progress), shapes.files, &gCancel, &model)
-             : coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel, &model);
+      guided ? coSegmentGuided(meshes, guide, o, scorer, std::ref(progress), shapes.files, &gCancel, &model, nullptr, kept)
+             : coSegment(meshes, o, scorer, std::ref(progress), shapes.files, &gCancel, &model, kept);
   if (!guided) model.names = partNames;
   OutputOptions written = a.outputs;
   if (guided) {
@@ -167,6 +191,8 @@ int runRun(const RunArgs& a, const Globals& globals) {
     written.hierarchy = &hierarchy;
   }
   writeRunOutputs(a.out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
+  // The run has ended: its state goes (rank 0, once every rank is done).
+  if (checkpoint && shapeSpread().rank() == 0) checkpoint->remove();
   if (chatter.verbose) printRunDetails(result);
   if (!chatter.quiet) {
     const std::string kHow =

@@ -80,8 +80,10 @@ def main():
             result = os.path.join(work, f"mpi-{n}x{f}-np{ranks}")
             stats = result + ".ranks.json"
             t0 = time.monotonic()
-            subprocess.run([mpirun, "--allow-run-as-root", "--oversubscribe", "--mca", "btl_tcp_if_include", "lo",
-                            "-np", str(ranks), coseg_mpi, "-q", "--threads", str(threads), "--rank-stats", stats,
+            # --bind-to none: with 2 ranks or fewer OpenMPI binds each to one
+            # core, which would hold a rank of 2 threads to one.
+            subprocess.run([mpirun, "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
+                            "--mca", "btl_tcp_if_include", "lo", "-np", str(ranks), coseg_mpi, "-q", "--threads", str(threads), "--rank-stats", stats,
                             "run", family, "-k", "4", "--no-cache", "-o", result], check=True)
             wall = time.monotonic() - t0
             if seg_files(result) != expected:

@@ -3,6 +3,7 @@
 
 usage: benchmarks-md.py --guided GUIDED.jsonl COMMAND --into BENCHMARKS.md
        benchmarks-md.py --label LABEL.jsonl COMMAND --into BENCHMARKS.md
+       benchmarks-md.py --mpi MPI.jsonl COMMAND --into BENCHMARKS.md
        benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
                         [--held-out-commit REV] [--levels LEVELS.jsonl COMMAND] [--seeds A.jsonl,B.jsonl,... COMMAND]
                         [--preset-paper PAPER_PRESET.jsonl COMMAND] [--guided GUIDED.jsonl COMMAND]
@@ -375,6 +376,34 @@ def label_table(path, command):
     return out
 
 
+MPI_SECTION = "## Past one machine (`coseg-mpi`)"
+
+
+def mpi_table(path, command):
+    rows = [json.loads(line) for line in open(path) if line.strip()]
+    out = ["", MPI_SECTION, "",
+           "scripts/bench-scale-mpi.py: synthetic animal families, `-k 4`, the defaults, no descriptor cache, on one",
+           "machine of 2 cores; the plain coseg on 2 threads, coseg-mpi under mpirun on loopback (4 ranks",
+           "oversubscribed). Every coseg-mpi run wrote the plain run's .seg files, byte for byte. Peak memory per",
+           "rank (VmHWM); 'in per pass' the bytes a rank received by the refinement's shares (labels, samples,",
+           "cluster models) per pass, against the meshes' vertex and face bytes.", "",
+           f"- command: `{command}`", "",
+           "| shapes | faces | tool | ranks x threads | wall s | descriptors s | patches s | initial s | refine s | "
+           "largest rank MiB | MB in per pass | % of meshes |",
+           "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        st = r["stage_seconds"]
+        per_pass = max(r.get("bytes_in_per_pass") or [0])
+        out.append(f"| {r['shapes']} | {r['faces_per_shape']} | {r['tool']} | {r['ranks']} x {r['threads']} | "
+                   f"{r['wall_seconds']:.1f} | {st['descriptors']:.1f} | {st['patches']:.1f} | {st['initial']:.1f} | "
+                   f"{st['refine']:.1f} | {max(r['peak_rss_mib']):.0f} | "
+                   f"{per_pass / 1e6:.2f} | {100 * per_pass / r['mesh_bytes']:.1f} |" if r["tool"] == "coseg-mpi" else
+                   f"| {r['shapes']} | {r['faces_per_shape']} | {r['tool']} | 1 x {r['threads']} | {r['wall_seconds']:.1f} | "
+                   f"{st['descriptors']:.1f} | {st['patches']:.1f} | {st['initial']:.1f} | {st['refine']:.1f} | "
+                   f"{max(r['peak_rss_mib']):.0f} | - | - |")
+    return out
+
+
 def splice_section(path, heading, lines):
     text = open(path).read()
     section = "\n".join(lines[1:]) + "\n"
@@ -443,7 +472,7 @@ def main():
     seeds = preset_paper = held_out_commit = None
     guided = None
     while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
-                                                "--preset-paper", "--held-out-commit", "--guided", "--label"):
+                                                "--preset-paper", "--held-out-commit", "--guided", "--label", "--mpi"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
@@ -470,6 +499,12 @@ def main():
             if len(sys.argv) == 3 and sys.argv[1] == "--into":
                 return splice_section(sys.argv[2], LABEL_SECTION, label_table(*label))
             sys.exit("--label goes with --into BENCHMARKS.md")
+        elif sys.argv[1] == "--mpi":
+            mpi = (sys.argv[2], sys.argv[3])
+            del sys.argv[1:4]
+            if len(sys.argv) == 3 and sys.argv[1] == "--into":
+                return splice_section(sys.argv[2], MPI_SECTION, mpi_table(*mpi))
+            sys.exit("--mpi goes with --into BENCHMARKS.md")
         elif sys.argv[1] == "--held-out":
             held_out = (sys.argv[2].split(","), sys.argv[3])
             del sys.argv[1:4]

@@ -26,6 +26,8 @@
 
 namespace coseg {
 
+class Checkpoint;
+
 /// Everything `coseg run` can set. k, the seed and the iteration count are
 /// the CommonOptions fields; each stage's own knobs are in its options
 /// struct. `coseg run --print-defaults` prints them all (docs/cli.md).
@@ -177,12 +179,14 @@ void validateRunOptions(const std::vector<Mesh>& meshes, const RunOptions& optio
 /// Runs the per-shape stages on every mesh (in parallel, deterministically);
 /// without `withPatches`, no patches (a guided run needs none).
 /// `seconds`, when given, receives the wall time of the graph, descriptor
-/// and patch stages. \throw Cancelled when `cancel` is set (CancelFlag).
+/// and patch stages. `checkpoint`, when given (`coseg run --resume`),
+/// gives the shapes it kept and keeps each shape as it is done.
+/// \throw Cancelled when `cancel` is set (CancelFlag).
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress = {},
                                          const std::vector<std::string>& meshFiles = {},
                                          StageSeconds* seconds = nullptr, const CancelFlag* cancel = nullptr,
-                                         bool withPatches = true);
+                                         bool withPatches = true, const Checkpoint* checkpoint = nullptr);
 
 /// The iterative refinement alone (paper, section 5) of prepared shapes from
 /// the per-triangle labels `start` (-1 = unlabeled), with options.refine and
@@ -209,13 +213,16 @@ struct CosegModel;  // model.hpp
 /// `meshFiles`, when not empty, gives the file each mesh came from (for the
 /// descriptor cache key). `model`, when given, receives the model of the
 /// result (buildModel, model.hpp: what `coseg apply` labels new shapes with);
-/// its fit counts in seconds.total.
+/// its fit counts in seconds.total. `checkpoint`, when given (`coseg run
+/// --resume`, checkpoint.hpp), gives what an interrupted run of the same
+/// inputs and options kept, and keeps each shape and restart as it ends:
+/// the labels are those of a run never interrupted.
 /// \throw InvalidInput for fewer than 2 shapes, k < 2, or k above the
 ///        patches available; Cancelled when `cancel` is set (CancelFlag).
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options,
                          const SetScorer& scorer = {}, const ProgressCallback& progress = {},
                          const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr,
-                         CosegModel* model = nullptr);
+                         CosegModel* model = nullptr, const Checkpoint* checkpoint = nullptr);
 
 /// The unsupervised restarts of a set, by their k, for guided runs of the
 /// same shapes with the same options: they do not depend on the labels,
@@ -231,13 +238,15 @@ struct GuidedStartCache {
 /// are computed at options.guided.weights as well. `model`, when given,
 /// receives the model of the result with the guide's part names; `reuse`
 /// keeps the unsupervised restarts for another call on the same shapes and
-/// options. Arguments as coSegment.
+/// options. Arguments as coSegment (the checkpoint keeps the shapes and the
+/// start's restarts; the guided refinement after them runs again).
 /// \throw InvalidInput for a guide of another size, a labeling of another
 ///        face count, or a k that disagrees; as guidedCoSegment.
 CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& guide, const RunOptions& options,
                                const SetScorer& scorer = {}, const ProgressCallback& progress = {},
                                const std::vector<std::string>& meshFiles = {}, const CancelFlag* cancel = nullptr,
-                               CosegModel* model = nullptr, GuidedStartCache* reuse = nullptr);
+                               CosegModel* model = nullptr, GuidedStartCache* reuse = nullptr,
+                               const Checkpoint* checkpoint = nullptr);
 
 /// The mesh files named by `inputs`: each a mesh file, a folder whose mesh
 /// files (.off .obj .ply .stl .gltf .glb) are taken in natural name order

@@ -52,7 +52,7 @@ std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
                                                const ProgressCallback& progress, const CancelFlag* cancel,
                                                GuidedStartCache* reuse, CoSegmentation& out,
                                                std::vector<std::vector<bool>>& unlabeled,
-                                               std::vector<Eigen::MatrixXi>& cues) {
+                                               std::vector<Eigen::MatrixXi>& cues, const Checkpoint* checkpoint) {
   std::vector<Eigen::VectorXd> area;
   for (const PreparedShape& p : prepared) area.push_back(p.graph.area);
   RunOptions u = o;
@@ -70,7 +70,7 @@ std::vector<Eigen::VectorXi> unsupervisedStart(const std::vector<Mesh>& meshes,
   if (reuse && reuse->runs.count(k)) {
     every = &reuse->runs.at(k);
   } else {
-    const CoSegmentation run = runRestarts(meshes, prepared, u, {}, progress, cancel, &computed);
+    const CoSegmentation run = runRestarts(meshes, prepared, u, {}, progress, cancel, &computed, checkpoint);
     out.seconds.initial = run.seconds.initial;
     out.seconds.refine = run.seconds.refine;
     out.patchCounts = run.patchCounts;
@@ -134,7 +134,7 @@ void markUnlabeledParts(const std::vector<PreparedShape>& prepared, const std::v
 CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& guide, const RunOptions& options,
                                const SetScorer& scorer, const ProgressCallback& progress,
                                const std::vector<std::string>& meshFiles, const CancelFlag* cancel, CosegModel* model,
-                               GuidedStartCache* reuse) {
+                               GuidedStartCache* reuse, const Checkpoint* checkpoint) {
   const auto t0 = std::chrono::steady_clock::now();
   if (options.clusters != 0 && options.clusters != guide.parts())
     throw InvalidInput("-k " + std::to_string(options.clusters) + " disagrees with the " + std::to_string(guide.parts()) +
@@ -150,13 +150,14 @@ CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& gui
   g.refine.weights = o.guided.weights;
   CoSegmentation out;
   const bool withStart = o.guided.extraClusters >= 0;
-  const std::vector<PreparedShape> prepared = prepareShapes(meshes, g, progress, meshFiles, &out.seconds, cancel, withStart);
+  const std::vector<PreparedShape> prepared =
+      prepareShapes(meshes, g, progress, meshFiles, &out.seconds, cancel, withStart, checkpoint);
   std::vector<RefineShape> shapes(prepared.size());
   for (size_t i = 0; i < prepared.size(); ++i) shapes[i] = RefineShape{&prepared[i].graph, &prepared[i].descriptors.values};
   std::vector<std::vector<bool>> unlabeled;
   std::vector<Eigen::MatrixXi> cues;
   const std::vector<Eigen::VectorXi> start =
-      withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, reuse, out, unlabeled, cues)
+      withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, reuse, out, unlabeled, cues, checkpoint)
                 : std::vector<Eigen::VectorXi>{};
   for (size_t i = 0; i < cues.size(); ++i) shapes[i].cues = &cues[i];
   RefineOptions ro = g.refine;

@@ -11,6 +11,7 @@
 #include <limits>
 #include <sstream>
 
+#include "coseg/checkpoint.hpp"
 #include "coseg/describe_io.hpp"
 #include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
@@ -243,49 +244,74 @@ std::vector<std::int64_t> triangleCounts(const std::vector<Mesh>& meshes) {
   return faces;
 }
 
+/// A prepared shape's descriptors (their values when `values`) and patches
+/// as bytes, and back (the dual graph is rebuilt from the mesh).
+void putPrepared(std::string& out, const PreparedShape& s, bool values) {
+  auto putPatches = [&out](const OverSegmentation& p) {
+    bytes::putMatrix(out, p.patchOfTriangle);
+    bytes::put<int>(out, p.patchCount);
+  };
+  if (values) bytes::putMatrix(out, s.descriptors.values);
+  bytes::put<std::int64_t>(out, static_cast<std::int64_t>(s.descriptors.names.size()));
+  for (size_t c = 0; c < s.descriptors.names.size(); ++c) {
+    bytes::putString(out, s.descriptors.names[c]);
+    bytes::put<DescriptorKind>(out, s.descriptors.kinds[c]);
+  }
+  putPatches(s.patches);
+  bytes::put<std::int64_t>(out, static_cast<std::int64_t>(s.restartPatches.size()));
+  for (const OverSegmentation& p : s.restartPatches) putPatches(p);
+}
+
+void getPrepared(bytes::Reader& in, PreparedShape& s, bool values) {
+  if (values) s.descriptors.values = in.getMatrix<Eigen::MatrixXd>();
+  const auto columns = in.get<std::int64_t>();
+  if (!values) s.descriptors.values.resize(0, columns);
+  s.descriptors.names.clear(), s.descriptors.kinds.clear(), s.restartPatches.clear();
+  for (std::int64_t c = 0; c < columns; ++c) {
+    s.descriptors.names.push_back(in.getString());
+    s.descriptors.kinds.push_back(in.get<DescriptorKind>());
+  }
+  auto getPatches = [&in]() {
+    OverSegmentation p;
+    p.patchOfTriangle = in.getMatrix<Eigen::VectorXi>();
+    p.patchCount = in.get<int>();
+    return p;
+  };
+  s.patches = getPatches();
+  const auto restarts = in.get<std::int64_t>();
+  for (std::int64_t r = 0; r < restarts; ++r) s.restartPatches.push_back(getPatches());
+}
+
 /// Every process receives the patches of the shapes the others own, and
 /// their descriptors' columns: the values stay on the owner (no rows
 /// elsewhere), which computes what the set-wide stages need of them.
 void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std::vector<PreparedShape>& shapes) {
   const ShareTopic topic("shapes");
   std::vector<std::string> bytes(shapes.size());
-  auto putPatches = [](std::string& out, const OverSegmentation& p) {
-    bytes::putMatrix(out, p.patchOfTriangle);
-    bytes::put<int>(out, p.patchCount);
-  };
-  for (size_t i = 0; i < shapes.size(); ++i) {
-    if (owners[i] != spread.rank()) continue;
-    const PreparedShape& s = shapes[i];
-    std::string& out = bytes[i];
-    bytes::put<std::int64_t>(out, static_cast<std::int64_t>(s.descriptors.names.size()));
-    for (size_t c = 0; c < s.descriptors.names.size(); ++c) {
-      bytes::putString(out, s.descriptors.names[c]);
-      bytes::put<DescriptorKind>(out, s.descriptors.kinds[c]);
-    }
-    putPatches(out, s.patches);
-    bytes::put<std::int64_t>(out, static_cast<std::int64_t>(s.restartPatches.size()));
-    for (const OverSegmentation& p : s.restartPatches) putPatches(out, p);
-  }
+  for (size_t i = 0; i < shapes.size(); ++i)
+    if (owners[i] == spread.rank()) putPrepared(bytes[i], shapes[i], false);
   spread.share(owners, bytes);
   for (size_t i = 0; i < shapes.size(); ++i) {
     if (owners[i] == spread.rank()) continue;
     bytes::Reader in(bytes[i]);
-    PreparedShape& s = shapes[i];
-    const auto columns = in.get<std::int64_t>();
-    s.descriptors.values.resize(0, columns);
-    for (std::int64_t c = 0; c < columns; ++c) {
-      s.descriptors.names.push_back(in.getString());
-      s.descriptors.kinds.push_back(in.get<DescriptorKind>());
-    }
-    auto getPatches = [&in]() {
-      OverSegmentation p;
-      p.patchOfTriangle = in.getMatrix<Eigen::VectorXi>();
-      p.patchCount = in.get<int>();
-      return p;
-    };
-    s.patches = getPatches();
-    const auto restarts = in.get<std::int64_t>();
-    for (std::int64_t r = 0; r < restarts; ++r) s.restartPatches.push_back(getPatches());
+    getPrepared(in, shapes[i], false);
+  }
+}
+
+/// Shape i's descriptors and patches, as a checkpoint keeps them.
+std::string shapeFile(int i) { return "shape-" + std::to_string(i) + ".bin"; }
+
+/// Shape i's descriptors and patches from `checkpoint`, if it kept them.
+bool resumeShape(const Checkpoint* checkpoint, int i, PreparedShape& s) {
+  if (!checkpoint) return false;
+  const std::optional<std::string> kept = checkpoint->read(shapeFile(i));
+  if (!kept) return false;
+  try {
+    bytes::Reader in(*kept);
+    getPrepared(in, s, true);
+    return true;
+  } catch (const InvalidInput&) {
+    return false;  // cut short: computed again
   }
 }
 
@@ -293,7 +319,8 @@ void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std:
 
 std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const RunOptions& options,
                                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
-                                         StageSeconds* seconds, const CancelFlag* cancel, bool withPatches) {
+                                         StageSeconds* seconds, const CancelFlag* cancel, bool withPatches,
+                                         const Checkpoint* checkpoint) {
   const int n = static_cast<int>(meshes.size());
   if (!meshFiles.empty() && static_cast<int>(meshFiles.size()) != n)
     throw InvalidInput("prepareShapes: " + std::to_string(meshFiles.size()) + " file names for " + std::to_string(n) + " meshes");
@@ -315,8 +342,9 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
     auto a = std::chrono::steady_clock::now();
     shapes[i].graph = buildDualGraph(meshes[i]);
     tg[i] = secondsSince(a);
-    if (owners[i] != spread.rank()) {
+    if (owners[i] != spread.rank() || resumeShape(checkpoint, i, shapes[i])) {
       toSetFrame(shapes[i].graph, meshes[i].unit / largestUnit);
+      if (progress && owners[i] == spread.rank()) progress("shapes", ++done, n);
       return;
     }
     throwIfCancelled(cancel);
@@ -334,6 +362,11 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
                                                      restartSeed(options.seed, r) + static_cast<uint64_t>(i)));
     }
     tp[i] = secondsSince(a);
+    if (checkpoint) {
+      std::string kept;
+      putPrepared(kept, shapes[i], true);
+      checkpoint->write(shapeFile(i), kept);
+    }
     toSetFrame(shapes[i].graph, meshes[i].unit / largestUnit);
     if (progress) progress("shapes", ++done, n);
   });
@@ -383,9 +416,9 @@ namespace {
 // The set-wide stages, with k chosen first where options.clusters is 0.
 CoSegmentation setWideStages(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                              const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
-                             const CancelFlag* cancel) {
+                             const CancelFlag* cancel, const Checkpoint* checkpoint = nullptr) {
   if (options.clusters > 0) {
-    CoSegmentation out = runRestarts(meshes, prepared, options, scorer, progress, cancel);
+    CoSegmentation out = runRestarts(meshes, prepared, options, scorer, progress, cancel, nullptr, checkpoint);
     out.clusters = options.clusters;
     return out;
   }
@@ -397,7 +430,7 @@ CoSegmentation setWideStages(const std::vector<Mesh>& meshes, const std::vector<
   throwIfCancelled(cancel);
   RunOptions chosen = options;
   chosen.clusters = choice.clusters;
-  CoSegmentation out = runRestarts(meshes, prepared, chosen, scorer, progress, cancel);
+  CoSegmentation out = runRestarts(meshes, prepared, chosen, scorer, progress, cancel, nullptr, checkpoint);
   out.clusters = choice.clusters;
   out.clusterCount = std::move(choice);
   out.seconds.clusterCount = seconds;
@@ -415,12 +448,13 @@ CoSegmentation coSegmentPrepared(const std::vector<Mesh>& meshes, const std::vec
 
 CoSegmentation coSegment(const std::vector<Mesh>& meshes, const RunOptions& options, const SetScorer& scorer,
                          const ProgressCallback& progress, const std::vector<std::string>& meshFiles,
-                         const CancelFlag* cancel, CosegModel* model) {
+                         const CancelFlag* cancel, CosegModel* model, const Checkpoint* checkpoint) {
   const auto t0 = std::chrono::steady_clock::now();
   validateRunOptions(meshes, options);
   StageSeconds perShape;
-  const std::vector<PreparedShape> prepared = prepareShapes(meshes, options, progress, meshFiles, &perShape, cancel);
-  CoSegmentation out = setWideStages(meshes, prepared, options, scorer, progress, cancel);
+  const std::vector<PreparedShape> prepared =
+      prepareShapes(meshes, options, progress, meshFiles, &perShape, cancel, true, checkpoint);
+  CoSegmentation out = setWideStages(meshes, prepared, options, scorer, progress, cancel, checkpoint);
   out.seconds.graph = perShape.graph;
   out.seconds.descriptors = perShape.descriptors;
   out.seconds.patches = perShape.patches;

@@ -3,10 +3,13 @@
 
 #include <chrono>
 #include <limits>
+#include <optional>
 #include <string>
 
+#include "coseg/checkpoint.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/random.hpp"
+#include "coseg/spread.hpp"
 
 namespace coseg {
 namespace {
@@ -51,6 +54,41 @@ Run runOnce(const std::vector<InitialShape>& initialShapes, const std::vector<Pr
   return run;
 }
 
+std::string restartFile(int k, int r) { return "restart-k" + std::to_string(k) + "-" + std::to_string(r) + ".bin"; }
+
+std::string runBytes(const Run& run) {
+  std::string out;
+  bytes::put<std::int64_t>(out, static_cast<std::int64_t>(run.labels.size()));
+  for (size_t s = 0; s < run.labels.size(); ++s) {
+    bytes::putMatrix(out, run.initialLabels[s]);
+    bytes::putMatrix(out, run.labels[s]);
+  }
+  bytes::put<std::int64_t>(out, static_cast<std::int64_t>(run.iterations.size()));
+  for (const IterationRecord& i : run.iterations) bytes::put<IterationRecord>(out, i);
+  return out;
+}
+
+/// The run a checkpoint kept, if it kept one whole.
+std::optional<Run> keptRun(const Checkpoint* checkpoint, int k, int r, size_t shapes) {
+  if (!checkpoint) return std::nullopt;
+  const std::optional<std::string> kept = checkpoint->read(restartFile(k, r));
+  if (!kept) return std::nullopt;
+  try {
+    bytes::Reader in(*kept);
+    Run run;
+    if (in.get<std::int64_t>() != static_cast<std::int64_t>(shapes)) return std::nullopt;
+    for (size_t s = 0; s < shapes; ++s) {
+      run.initialLabels.push_back(in.getMatrix<Eigen::VectorXi>());
+      run.labels.push_back(in.getMatrix<Eigen::VectorXi>());
+    }
+    const auto iterations = in.get<std::int64_t>();
+    for (std::int64_t i = 0; i < iterations; ++i) run.iterations.push_back(in.get<IterationRecord>());
+    return run;
+  } catch (const InvalidInput&) {
+    return std::nullopt;  // cut short: run again
+  }
+}
+
 }  // namespace
 
 std::uint64_t restartSeed(std::uint64_t seed, int r) {
@@ -59,7 +97,8 @@ std::uint64_t restartSeed(std::uint64_t seed, int r) {
 
 CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
                            const RunOptions& options, const SetScorer& scorer, const ProgressCallback& progress,
-                           const CancelFlag* cancel, std::vector<std::vector<Eigen::VectorXi>>* every) {
+                           const CancelFlag* cancel, std::vector<std::vector<Eigen::VectorXi>>* every,
+                           const Checkpoint* checkpoint) {
   const int n = static_cast<int>(meshes.size());
   if (static_cast<int>(prepared.size()) != n)
     throw InvalidInput("coSegmentPrepared: " + std::to_string(prepared.size()) + " prepared shapes for " +
@@ -93,7 +132,10 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
     const std::uint64_t seed = restartSeed(options.seed, r);
     const std::string suffix = runs > 1 ? " " + std::to_string(r + 1) + "/" + std::to_string(runs) : "";
     for (int i = 0; i < n && r > 0; ++i) initialShapes[i].patches = &prepared[i].restartPatches[r - 1];
-    Run run = runOnce(initialShapes, prepared, options, seed, scorer, progress, suffix, out.seconds, cancel);
+    std::optional<Run> kept = keptRun(checkpoint, options.clusters, r, prepared.size());
+    Run run = kept ? std::move(*kept)
+                   : runOnce(initialShapes, prepared, options, seed, scorer, progress, suffix, out.seconds, cancel);
+    if (checkpoint && !kept && shapeSpread().rank() == 0) checkpoint->write(restartFile(options.clusters, r), runBytes(run));
     CoSegmentation::Restart record;
     record.seed = seed;
     record.crease = creaseScore(graphs, run.labels);

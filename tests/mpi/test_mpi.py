@@ -3,10 +3,13 @@
 plain coseg, byte for byte, at 1, 2 and 4 ranks; the other subcommands and
 bad input refused with one line. Needs COSEG_EXE, COSEG_MPI_EXE and MPIRUN
 (set by ctest); the PSB test needs COSEG_PSB_DIR and skips without it."""
+import json
 import os
 import pathlib
 import shutil
+import signal
 import subprocess
+import time
 
 import pytest
 
@@ -121,3 +124,76 @@ def test_psb_category_writes_the_plain_tools_labels(tmp_path):
     mpi(2, "-q", "run", meshes, "-k", 3, "-o", tmp_path / "mpi", "--cache", "")
     assert len(seg_files(tmp_path / "plain")) == 6
     assert seg_files(tmp_path / "mpi") == seg_files(tmp_path / "plain")
+
+
+def test_automatic_k_writes_the_plain_tools_labels(family, tmp_path):
+    coseg("-q", "run", family, "-k", "auto", "-o", tmp_path / "plain", "--cache", "")
+    mpi(3, "-q", "run", family, "-k", "auto", "-o", tmp_path / "mpi", "--cache", "")
+    assert seg_files(tmp_path / "mpi") == seg_files(tmp_path / "plain")
+
+
+def test_rank_stats_name_every_rank_and_what_it_received(family, tmp_path):
+    stats = tmp_path / "ranks.json"
+    mpi(2, "-q", "--rank-stats", stats, "run", family, "-k", 4, "-o", tmp_path / "out", "--cache", "")
+    ranks = json.loads(stats.read_text())["ranks"]
+    assert [r["rank"] for r in ranks] == [0, 1]
+    for r in ranks:
+        assert r["peak_rss_mib"] > 0
+        # Each refinement pass shares the labels the other rank computed.
+        assert r["shares"]["labels"]["calls"] > 0 and r["shares"]["labels"]["bytes_in"] > 0
+
+
+def children(pid):
+    """The processes whose parent is `pid`."""
+    out = []
+    for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return sorted(out)
+
+
+def test_a_killed_rank_ends_the_run_soon_and_nothing_is_written(tmp_path):
+    family = tmp_path / "family"
+    coseg("-q", "demo", "--kind", "animal", "-n", 16, "--seed", 4, "--faces", 6000, "-o", family)
+    out = tmp_path / "out"
+    job = subprocess.Popen([env("MPIRUN"), "--allow-run-as-root", "--oversubscribe", "--mca", "btl_tcp_if_include", "lo",
+                            "-np", "2", env("COSEG_MPI_EXE"), "-q", "--threads", "1", "run", family, "-k", "4",
+                            "-o", out, "--cache", ""], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    ranks = []
+    while len(ranks) < 2 and time.monotonic() < deadline:
+        ranks = [p for p in children(job.pid) if "coseg-mpi" in pathlib.Path(f"/proc/{p}/cmdline").read_text()]
+        time.sleep(0.1)
+    assert len(ranks) == 2, "the ranks did not start"
+    time.sleep(2)  # into the per-shape stages
+    os.kill(ranks[1], signal.SIGKILL)
+    killed = time.monotonic()
+    _, stderr = job.communicate(timeout=60)
+    assert time.monotonic() - killed <= 10
+    assert job.returncode != 0
+    assert "signal 9" in stderr or "killed" in stderr.lower(), stderr
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".out")] == []
+
+
+def test_a_stopped_run_resumes_at_another_rank_count(family, tmp_path):
+    coseg("-q", "run", family, "-k", 4, "--restarts", 12, "-o", tmp_path / "plain", "--cache", "")
+    out, state = tmp_path / "out", tmp_path / "out.coseg-checkpoint"
+    job = subprocess.Popen([env("MPIRUN"), "--allow-run-as-root", "--oversubscribe", "--mca", "btl_tcp_if_include", "lo",
+                            "-np", "2", env("COSEG_MPI_EXE"), "-q", "run", family, "-k", "4", "--restarts", "12",
+                            "--resume", "-o", out, "--cache", ""], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (state / "restart-k4-1.bin").exists() and time.monotonic() < deadline and job.poll() is None:
+        time.sleep(0.05)
+    job.send_signal(signal.SIGTERM)
+    _, stderr = job.communicate(timeout=60)
+    assert job.returncode != 0, "the run ended before the signal"
+    assert not out.exists()
+    assert (state / "restart-k4-0.bin").is_file() and (state / "shape-0.bin").is_file(), stderr
+    mpi(3, "-q", "run", family, "-k", 4, "--restarts", 12, "--resume", "-o", out, "--cache", "")
+    assert seg_files(out) == seg_files(tmp_path / "plain")
+    assert not state.exists()

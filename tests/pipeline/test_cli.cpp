@@ -597,6 +597,43 @@ TEST_F(Cli, SigintAndSigtermStopARunAndWriteNothing) {
   }
 }
 
+// --resume: a run stopped by SIGTERM keeps the shapes and restarts it
+// finished beside the output folder; the same command takes them up (their
+// restarts do not run again), writes the labels of a run never stopped and
+// removes the state. A state of other options is refused by name.
+TEST_F(Cli, ResumeContinuesAStoppedRunWithTheLabelsOfAnUnstoppedOne) {
+  const fs::path out = dir / "out", err = dir / "err", state = dir / "out.coseg-checkpoint";
+  const std::string run = std::string(COSEG_BINARY_DIR) + "/coseg run " + (dir / "family").string() +
+                          " -k 3 --restarts 12 --no-cache --resume -o " + out.string();
+  const std::string script = run + " 2>" + err.string() + " & pid=$!; i=0; " + "while ! grep -q \"initial 4/12 1/1\" " +
+                             err.string() + " && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; " +
+                             "kill -TERM $pid; wait $pid; echo $? >" + (dir / "rc").string();
+  ASSERT_EQ(std::system(("sh -c " + shellQuote(script)).c_str()), 0);
+  EXPECT_EQ(std::stoi(slurp(dir / "rc")), 143) << slurp(err);
+  EXPECT_FALSE(fs::exists(out));
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(fs::exists(state / ("shape-" + std::to_string(i) + ".bin"))) << i;
+  for (int r = 0; r < 3; ++r) EXPECT_TRUE(fs::exists(state / ("restart-k3-" + std::to_string(r) + ".bin"))) << r;
+
+  Result r = runCoseg("-q run " + (dir / "family").string() + " -k 4 --restarts 12 --no-cache --resume -o " + out.string(), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(state.string() + ": the state of an interrupted run of other inputs or options"), std::string::npos)
+      << r.err;
+  EXPECT_TRUE(fs::exists(state)) << "a refused state is left as it was";
+
+  r = runCoseg(run.substr(run.find(" run ") + 1), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err.find("initial 1/12"), std::string::npos) << "a kept restart ran again:\n" << r.err;
+  EXPECT_NE(r.err.find("initial 12/12"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(state)) << "a finished run removes its state";
+  r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --restarts 12 --no-cache -o " + (dir / "fresh").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (int i = 0; i < 4; ++i) {
+    const std::string seg = "goblet_0" + std::to_string(i) + ".seg";
+    EXPECT_EQ(slurp(out / seg), slurp(dir / "fresh" / seg)) << seg;
+  }
+}
+
 TEST_F(Cli, ObjExportAndMeshLabReadsThePlyColours) {
   Result r = runCoseg("-q run " + (dir / "family").string() + " -k 3 --restarts 1 --obj -o " + (dir / "out").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
