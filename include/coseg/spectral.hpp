@@ -22,6 +22,8 @@
 
 namespace coseg {
 
+class ShapeSpread;
+
 /// Options of `normalizedLaplacianEigenpairs`.
 struct SpectralEigenOptions {
   /// Graphs with at most this many nodes are solved densely (Eigen's
@@ -126,9 +128,12 @@ Eigen::VectorXi clusterSpectralEmbedding(const Eigen::MatrixXd& eigenvectors, in
 /// neighbourhood in the order of the first pivot's distance and skips the
 /// candidates that the pivots' triangle inequalities rule out, so far fewer
 /// than n^2 distances are taken where the points cluster. Deterministic.
+/// With `spread` (spread.hpp; every process calling with the same points),
+/// each process searches the rows i with i mod ranks its rank, and every
+/// process gets every row: the same lists as one process finds.
 /// \throw InvalidInput if m < 1, m >= n or pivots < 1.
 std::vector<std::vector<std::pair<double, int>>> nearestNeighbors(int n, int m,
                                                                   const std::function<double(int, int)>& squared,
-                                                                  int pivots = 16);
+                                                                  int pivots = 16, const ShapeSpread* spread = nullptr);
 
 }  // namespace coseg

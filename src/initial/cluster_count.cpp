@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "coseg/errors.hpp"
+#include "coseg/spread.hpp"
 #include "coseg/random.hpp"
 #include "coseg/spectral.hpp"
 #include "initial/patch_space.hpp"
@@ -169,7 +170,7 @@ ClusterCountChoice chooseClusterCount(const std::vector<InitialShape>& shapes, c
     throw InvalidInput("-k auto: the set has " + std::to_string(n) + " patches in all, fewer than k = " +
                        std::to_string(options.minClusters));
   const int lo = options.minClusters, hi = std::min(options.maxClusters, n);
-  const SpectralEigenpairs eig = initial_detail::patchSpectrum(space.distance, std::min(n, hi + 1), o);
+  const SpectralEigenpairs eig = initial_detail::patchSpectrum(space.distance, std::min(n, hi + 1), o, &shapeSpread());
   const int K = hi - lo + 1;
   std::vector<Eigen::VectorXi> whole(K);
   tbb::parallel_for(0, K, [&](int i) { whole[i] = clusterAt(eig, lo + i, common.seed, o); });

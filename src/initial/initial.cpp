@@ -9,6 +9,7 @@
 
 #include "coseg/common_options.hpp"
 #include "coseg/errors.hpp"
+#include "coseg/spread.hpp"
 #include "coseg/spectral.hpp"
 #include "initial/patch_space.hpp"
 
@@ -57,7 +58,7 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
     throw InvalidInput("initialCoSegmentation: " + std::to_string(K) + " clusters asked for " + std::to_string(n) +
                        " patches in all");
   const int wanted = K > 0 ? K : std::min(n, 11);
-  const SpectralEigenpairs eig = initial_detail::patchSpectrum(space.distance, wanted, o);
+  const SpectralEigenpairs eig = initial_detail::patchSpectrum(space.distance, wanted, o, &shapeSpread());
   const int k = K > 0 ? K : eigengapClusters(eig, n);
   KMeansOptions km;
   km.restarts = o.kmeansRestarts;

@@ -219,7 +219,7 @@ SpectralEigenpairs denseSpectrum(const PatchDistance& distance, int scaleK, int 
 // Eq. 3 on the `neighbors` nearest patches of each patch (symmetrized by
 // union), locally scaled, and its smallest eigenpairs.
 SpectralEigenpairs sparseSpectrum(const PatchDistance& distance, int neighbors, int scaleK, int wanted,
-                                  SpectralEigenOptions eigenOptions) {
+                                  SpectralEigenOptions eigenOptions, const ShapeSpread* spread) {
   const int n = distance.patches();
   const int m = std::min(neighbors, n - 1);
   const int sk = std::min(std::max(scaleK, 1), m);
@@ -227,7 +227,7 @@ SpectralEigenpairs sparseSpectrum(const PatchDistance& distance, int neighbors, 
   // the pivots' triangle inequalities find the exact neighbours without
   // measuring all n^2 pairs.
   const std::vector<std::vector<std::pair<double, int>>> nearest =
-      nearestNeighbors(n, m, [&](int i, int j) { return distance(i, j); });
+      nearestNeighbors(n, m, [&](int i, int j) { return distance(i, j); }, 16, spread);
   Eigen::VectorXd sigma(n);
   for (int i = 0; i < n; ++i) sigma[i] = std::sqrt(nearest[i][sk - 1].first);
   floorScales(sigma);
@@ -341,13 +341,15 @@ PatchSpace buildPatchSpace(const std::vector<InitialShape>& shapes, const Initia
                     std::move(histograms.shapeShare)};
 }
 
-SpectralEigenpairs patchSpectrum(const PatchDistance& distance, int wanted, const InitialOptions& o) {
+SpectralEigenpairs patchSpectrum(const PatchDistance& distance, int wanted, const InitialOptions& o,
+                                 const ShapeSpread* spread) {
+  const ShareTopic topic("initial");
   const int n = distance.patches();
   const int scaleK = std::min(o.scaleNeighbor, n - 1);
   SpectralEigenOptions eigenOptions;
   eigenOptions.denseSolveLimit = 1000;
   return n <= o.denseLimit ? denseSpectrum(distance, scaleK, wanted, eigenOptions)
-                           : sparseSpectrum(distance, o.neighbors, scaleK, wanted, eigenOptions);
+                           : sparseSpectrum(distance, o.neighbors, scaleK, wanted, eigenOptions, spread);
 }
 
 }  // namespace coseg::initial_detail

@@ -51,6 +51,9 @@ PatchSpace buildPatchSpace(const std::vector<InitialShape>& shapes, const Initia
 /// Eq. 3's affinity on the patches of `distance` (dense up to
 /// options.denseLimit, else the options.neighbors nearest), locally scaled,
 /// and its `wanted` smallest normalized-Laplacian eigenpairs.
-SpectralEigenpairs patchSpectrum(const PatchDistance& distance, int wanted, const InitialOptions& options);
+/// `spread`, when given (the whole set's patches, every process calling):
+/// the nearest-neighbour rows are searched a share a process.
+SpectralEigenpairs patchSpectrum(const PatchDistance& distance, int wanted, const InitialOptions& options,
+                                 const ShapeSpread* spread = nullptr);
 
 }  // namespace coseg::initial_detail

@@ -3,13 +3,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <cstdint>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "coseg/errors.hpp"
+#include "coseg/outputs.hpp"
 
 namespace coseg::mpi {
 namespace {
@@ -83,23 +83,10 @@ void MpiSpread::share(const std::vector<int>& owners, std::vector<std::string>& 
   traffic.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-namespace {
-
-/// This process's peak resident memory (VmHWM), in MiB.
-double peakMib() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  return 0;
-}
-
-}  // namespace
-
 std::string rankStatsJson(const MpiSpread& spread) {
   nlohmann::json mine;
   mine["rank"] = spread.rank();
-  mine["peak_rss_mib"] = peakMib();
+  mine["peak_rss_mib"] = peakRssMib();
   for (const auto& [topic, t] : spread.traffic())
     mine["shares"][topic] = {{"bytes_in", t.bytesIn}, {"bytes_out", t.bytesOut}, {"calls", t.calls}, {"seconds", t.seconds}};
   const std::string text = mine.dump();

@@ -11,12 +11,13 @@
 
 #include "coseg/errors.hpp"
 #include "coseg/spectral.hpp"
+#include "coseg/spread.hpp"
 
 namespace coseg {
 
 std::vector<std::vector<std::pair<double, int>>> nearestNeighbors(int n, int m,
                                                                   const std::function<double(int, int)>& squared,
-                                                                  int pivots) {
+                                                                  int pivots, const ShapeSpread* spread) {
   if (m < 1 || m >= n || pivots < 1)
     throw InvalidInput("nearestNeighbors: need 1 <= m < n and pivots >= 1 (m = " + std::to_string(m) +
                        ", n = " + std::to_string(n) + ", pivots = " + std::to_string(pivots) + ")");
@@ -44,7 +45,9 @@ std::vector<std::vector<std::pair<double, int>>> nearestNeighbors(int n, int m,
   // skipped only when its bound clears the current m-th distance by more.
   const auto beyond = [](double bound, double radius) { return bound > radius * (1 + 1e-9) + 1e-300; };
   std::vector<std::vector<std::pair<double, int>>> out(n);
-  tbb::parallel_for(0, n, [&](int i) {
+  const ShapeSpread& processes = spread ? *spread : singleProcess();
+  runOwned(processes, itemOwners(n, processes.ranks()), [&](size_t row) {
+    const int i = static_cast<int>(row);
     std::priority_queue<std::pair<double, int>> best;  // the m smallest (d, j) so far; top = the largest
     const auto radius = [&] { return best.size() < static_cast<size_t>(m) ? std::numeric_limits<double>::infinity()
                                                                           : std::sqrt(std::max(0.0, best.top().first)); };
@@ -71,10 +74,16 @@ std::vector<std::vector<std::pair<double, int>>> nearestNeighbors(int n, int m,
       if (gapDown <= gapUp) consider(order[down--]);
       else consider(order[up++]);
     }
-    std::vector<std::pair<double, int>>& row = out[i];
-    row.reserve(m);
-    while (!best.empty()) row.push_back(best.top()), best.pop();
-    std::reverse(row.begin(), row.end());
+    std::vector<std::pair<double, int>>& list = out[i];
+    list.reserve(m);
+    while (!best.empty()) list.push_back(best.top()), best.pop();
+    std::reverse(list.begin(), list.end());
+  }, [&](size_t i, std::string& bytes) {
+    bytes::put<std::int64_t>(bytes, static_cast<std::int64_t>(out[i].size()));
+    for (const auto& [d, j] : out[i]) bytes::put<double>(bytes, d), bytes::put<int>(bytes, j);
+  }, [&](size_t i, bytes::Reader& in) {
+    out[i].resize(static_cast<size_t>(in.get<std::int64_t>()));
+    for (auto& [d, j] : out[i]) d = in.get<double>(), j = in.get<int>();
   });
   return out;
 }
