@@ -85,8 +85,10 @@ struct AppliedShape {
 /// Labels each of `meshes` with `model`, one shape at a time, in parallel
 /// (deterministic at any thread count): descriptors (through the cache
 /// folder `cacheDir`, "" = none; `files` as for prepareShapes), then
-/// labelWithModel. \throw InvalidInput if a mesh has fewer triangles than 1;
-/// Cancelled when `cancel` is set.
+/// labelWithModel. With several processes (spread.hpp), each labels the
+/// shapes it owns and every process gets every result.
+/// \throw InvalidInput if a mesh has fewer triangles than 1; Cancelled when
+/// `cancel` is set.
 std::vector<AppliedShape> applyModel(const CosegModel& model, const std::vector<Mesh>& meshes,
                                      const std::vector<std::string>& files = {}, const std::string& cacheDir = "",
                                      const ProgressCallback& progress = {}, const CancelFlag* cancel = nullptr);

@@ -2,6 +2,7 @@
 // model.coseg: a solved set's model (model.hpp), its file, and labeling new
 // shapes with it.
 #include "coseg/model.hpp"
+#include "coseg/spread.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -291,7 +292,13 @@ std::vector<AppliedShape> applyModel(const CosegModel& model, const std::vector<
   std::vector<AppliedShape> out(n);
   std::atomic<int> done{0};
   if (progress) progress("shapes", 0, n);
+  // With several processes (spread.hpp) each labels the shapes it owns.
+  const ShapeSpread& spread = shapeSpread();
+  std::vector<std::int64_t> faces;
+  for (const Mesh& m : meshes) faces.push_back(m.triangleCount());
+  const std::vector<int> owners = shapeOwners(faces, spread.ranks());
   forEachShape(n, [&](int i) {
+    if (owners[i] != spread.rank()) return;
     throwIfCancelled(cancel);
     if (meshes[i].triangleCount() < 1) throw InvalidInput(meshes[i].source + ": has no triangle");
     const DualGraph graph = buildDualGraph(meshes[i]);
@@ -304,6 +311,25 @@ std::vector<AppliedShape> applyModel(const CosegModel& model, const std::vector<
     out[i].fits = out[i].result.fit >= 0.5 * lowestFit;
     if (progress) progress("shapes", ++done, n);
   });
+  if (spread.ranks() == 1) return out;
+  const ShareTopic topic("apply");
+  std::vector<std::string> shared(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    if (owners[i] != spread.rank()) continue;
+    bytes::putMatrix(shared[i], out[i].result.labels);
+    bytes::putMatrix(shared[i], out[i].result.confidence);
+    bytes::put<double>(shared[i], out[i].result.fit);
+    bytes::put<char>(shared[i], out[i].fits);
+  }
+  spread.share(owners, shared);
+  for (int i = 0; i < n; ++i) {
+    if (owners[i] == spread.rank()) continue;
+    bytes::Reader in(shared[i]);
+    out[i].result.labels = in.getMatrix<Eigen::VectorXi>();
+    out[i].result.confidence = in.getMatrix<Eigen::VectorXd>();
+    out[i].result.fit = in.get<double>();
+    out[i].fits = in.get<char>() != 0;
+  }
   return out;
 }
 
