@@ -41,12 +41,15 @@ std::string refusedSubcommand(int argc, char** argv) {
 }
 
 /// A rank other than 0 prints nothing: its output would repeat rank 0's.
-/// Its stderr is kept for a failure of its own (`failureStream`).
+/// Returns where a failure of the rank's own goes: its stderr as it was.
 FILE* silenceOtherRanks(int rank) {
   if (rank == 0) return stderr;
-  FILE* kept = fdopen(dup(fileno(stderr)), "w");
-  if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) return kept;
-  return kept;
+  const int copy = dup(fileno(stderr));
+  FILE* kept = copy >= 0 ? fdopen(copy, "w") : nullptr;
+  // A rank that cannot silence itself prints twice; it runs on.
+  (void)std::freopen("/dev/null", "w", stdout);
+  (void)std::freopen("/dev/null", "w", stderr);
+  return kept ? kept : stderr;
 }
 
 /// The output folder must be on a filesystem every rank shares (the
