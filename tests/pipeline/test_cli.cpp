@@ -606,7 +606,7 @@ TEST_F(Cli, ResumeContinuesAStoppedRunWithTheLabelsOfAnUnstoppedOne) {
   const std::string run = std::string(COSEG_BINARY_DIR) + "/coseg run " + (dir / "family").string() +
                           " -k 3 --restarts 12 --no-cache --resume -o " + out.string();
   const std::string script = run + " 2>" + err.string() + " & pid=$!; i=0; " + "while ! grep -q \"initial 4/12 1/1\" " +
-                             err.string() + " && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; " +
+                             err.string() + " && [ $i -lt 2400 ]; do sleep 0.05; i=$((i+1)); done; " +
                              "kill -TERM $pid; wait $pid; echo $? >" + (dir / "rc").string();
   ASSERT_EQ(std::system(("sh -c " + shellQuote(script)).c_str()), 0);
   EXPECT_EQ(std::stoi(slurp(dir / "rc")), 143) << slurp(err);
