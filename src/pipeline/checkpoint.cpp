@@ -10,23 +10,10 @@
 
 #include "coseg/errors.hpp"
 #include "coseg/spread.hpp"
+#include "pipeline/fnv.hpp"
 
 namespace coseg {
 namespace fs = std::filesystem;
-
-namespace {
-
-constexpr std::uint64_t kFnvOffset = 1469598103934665603ull;
-
-std::uint64_t fnv1a(const char* data, size_t size, std::uint64_t h) {
-  for (size_t i = 0; i < size; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
-}  // namespace
 
 Checkpoint::Checkpoint(std::string folder, std::string key) : folder_(std::move(folder)) {
   const fs::path keyFile = fs::path(folder_) / "run.key";
@@ -85,10 +72,10 @@ std::string checkpointFolder(const std::string& outDir) {
 }
 
 std::string checkpointKey(const std::vector<std::string>& parts, const std::vector<std::string>& files) {
-  std::uint64_t h = kFnvOffset;
+  std::uint64_t h = fnv::kOffset;
   for (const std::string& p : parts) {
-    h = fnv1a(p.data(), p.size(), h);
-    h = fnv1a("\n", 1, h);
+    h = fnv::hash(p.data(), p.size(), h);
+    h = fnv::hash("\n", 1, h);
   }
   std::vector<char> buffer(1 << 16);
   for (const std::string& f : files) {
@@ -96,9 +83,9 @@ std::string checkpointKey(const std::vector<std::string>& parts, const std::vect
     if (!in) throw IoError(f + ": cannot read it to check the run's state");
     while (in) {
       in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-      h = fnv1a(buffer.data(), static_cast<size_t>(in.gcount()), h);
+      h = fnv::hash(buffer.data(), static_cast<size_t>(in.gcount()), h);
     }
-    h = fnv1a("\n", 1, h);
+    h = fnv::hash("\n", 1, h);
   }
   std::ostringstream s;
   s << std::hex << std::setw(16) << std::setfill('0') << h;

@@ -18,6 +18,7 @@
 #include "coseg/model.hpp"
 #include "coseg/spread.hpp"
 #include "pipeline/each_shape.hpp"
+#include "pipeline/fnv.hpp"
 #include "pipeline/restarts.hpp"
 
 namespace coseg {
@@ -27,14 +28,6 @@ namespace {
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-uint64_t fnv1a(const std::string& bytes, uint64_t h = 1469598103934665603ull) {
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
 }
 
 std::string lowerExtension(const fs::path& p) {
@@ -169,7 +162,7 @@ FaceDescriptors cachedDescriptors(const Mesh& mesh, const DualGraph& graph, cons
   std::ostringstream bytes;
   bytes << in.rdbuf();
   const std::string optionsText = descriptorOptionsText(options);
-  const uint64_t key = fnv1a(optionsText, fnv1a(bytes.str()));
+  const uint64_t key = fnv::hash(optionsText, fnv::hash(bytes.str()));
   std::ostringstream name;
   name << fs::path(meshFile).stem().string() << "-" << std::hex << std::setw(16) << std::setfill('0') << key << ".desc";
   const fs::path file = fs::path(cacheDir) / name.str();
