@@ -15,6 +15,7 @@
 
 #include <fmt/format.h>
 
+#include "coseg/guided.hpp"
 #include "coseg/outputs.hpp"
 #include "coseg/version.hpp"
 
@@ -171,6 +172,11 @@ void addMethodOptions(CLI::App* cmd, RunOptions& o) {
                   "with --labeled: clusters beyond k in the unsupervised start (-1: no such start)")
       ->capture_default_str()
       ->check(CLI::Range(-1, 64));
+  cmd->add_option("--transfer-samples", o.guided.transferSamples,
+                  "with --labeled: geodesic samples per shape for the second start, the labeled parts carried over by "
+                  "correspondence (0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxTransferSamples) & !CLI::IsMember({1}));
   cmd->add_option("--cache", o.descriptorCache, "folder to cache per-mesh descriptors in")->capture_default_str();
   cmd->add_flag_callback("--no-cache", [&o] { o.descriptorCache.clear(); }, "compute descriptors without the cache");
 }

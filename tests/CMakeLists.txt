@@ -33,6 +33,9 @@ foreach(stage ${_stages})
   endif()
 endforeach()
 
+# The guided stage's correspondence tests run on planted families.
+target_link_libraries(guided_test_transfer PRIVATE coseg_synthetic)
+
 # The inputs that once crashed a fuzz target (docs/robustness.md), loaded by
 # tests/mesh/test_fuzz_regressions.cpp; new files are found at run time.
 target_compile_definitions(mesh_test_fuzz_regressions PRIVATE

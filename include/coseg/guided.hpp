@@ -19,6 +19,10 @@
 ///   3. the refinement's label-context pass, in which each part also learns
 ///      which parts it borders.
 /// No split-and-merge move runs: a part is the one the user named.
+/// With GuidedOptions::transferSamples, steps 2-3 also run from a second
+/// start, the labeled shapes' parts carried over by correspondence
+/// (transferParts), and the run whose labels carry back to the labeled
+/// shapes better (carryBack) is kept.
 ///
 /// Then each face's confidence: how typical its features are of its part
 /// over the set (as `coseg apply` gives it). The unsupervised start also
@@ -32,6 +36,7 @@
 #include <vector>
 
 #include "coseg/common_options.hpp"
+#include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
 #include "coseg/labels.hpp"
 #include "coseg/mesh.hpp"
@@ -97,6 +102,18 @@ struct GuidedOptions {
   /// extraClusters clusters, each named by clusterParts; < 0: no such start,
   /// the models of the labeled faces alone label the other shapes first.
   int extraClusters = 2;
+  /// A second start, by correspondence: the labeled shapes' parts carried
+  /// to every other shape by matching this many geodesic farthest-point
+  /// samples of each shape to theirs (transferParts); the guided refinement
+  /// runs from both starts, and the one whose labels carry back to the
+  /// labeled shapes better (carryBack) is kept. 0: the clusters' start
+  /// alone. Needs the unsupervised start (extraClusters >= 0).
+  int transferSamples = 64;
+  /// The transferred start's run is kept only when it carries back better
+  /// by at least this share of the labeled area: where the two are
+  /// about as good, the clusters' start, which follows the set's own
+  /// segments, stays. In [0, 1].
+  double transferMargin = 0.01;
   /// How many times a labeled face counts in the parts' models, relative
   /// to a face the run labeled (RefineOptions::fixedWeight): the labeled
   /// shapes keep the models near the user's parts while the other shapes
@@ -145,6 +162,44 @@ struct ClusterParts {
 ClusterParts clusterParts(const std::vector<Eigen::VectorXi>& clusters, int clusterCount,
                           const std::vector<Eigen::VectorXi>& fixed, const std::vector<Eigen::VectorXd>& area,
                           int parts);
+
+constexpr int kMaxTransferSamples = 96;
+
+/// The labeled shapes' parts carried to the other shapes by correspondence.
+/// Each shape gets `samples` geodesic farthest-point samples (geodesic.hpp);
+/// the samples of each other shape are matched softly to those of each
+/// labeled shape (those with a face of `fixed` >= 0) by graduated
+/// assignment: a doubly stochastic coupling between the two sets, weighted
+/// by the samples' Voronoi areas, that keeps the pairwise geodesic
+/// distances (over the square root of the area) and the profile of each
+/// sample's distances to the others. A sample takes the part that most of
+/// its coupling to the labeled samples carries (each labeled sample: the
+/// part of most labeled area in its cell), and each face the part of its
+/// nearest sample. Intrinsic, so a rotated, posed or mirrored shape is
+/// matched alike.
+/// Returns per shape, per triangle, a part in [0, parts), -1 on the labeled
+/// shapes. Deterministic at any thread count.
+/// \pre graphs[i] = buildDualGraph(*meshes[i]).
+/// Memory: each match holds a table of (n m)^2 floats for n and m samples
+/// (64 samples: 67 MB per thread), so samples are at most
+/// kMaxTransferSamples; a shape with more components than samples allow
+/// gets a sample in each, and past 8 more than `samples` it gets no part.
+/// \throw InvalidInput on sizes that do not match, samples outside [2,
+/// kMaxTransferSamples], or no labeled shape.
+std::vector<Eigen::VectorXi> transferParts(const std::vector<const Mesh*>& meshes,
+                                           const std::vector<const DualGraph*>& graphs,
+                                           const std::vector<Eigen::VectorXi>& fixed, int parts, int samples);
+
+/// How well a labeling of the set carries back to its labeled shapes: the
+/// parts' models (fitSetModel, features and label context, no cues) fitted
+/// on the other shapes' `labels` alone label each labeled shape afresh
+/// (labelWithModel); the share of the labeled area (`fixed` >= 0) that gets
+/// its own part. A labeling whose parts the features and the context tell
+/// apart as the user's labels do scores high; one that mixes them, low.
+/// \throw InvalidInput as fitSetModel, or when no shape is labeled.
+double carryBack(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
+                 const std::vector<Eigen::VectorXi>& fixed, const CommonOptions& common,
+                 const RefineOptions& options);
 
 /// The guided co-segmentation of `shapes` (features as the refinement takes
 /// them) with the labels `fixed` (per shape, per triangle, -1 free; at least

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <functional>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -124,6 +125,14 @@ struct CoSegmentation {
   std::vector<Eigen::VectorXd> confidence;
   std::vector<double> fit, unlabeledShare;
   std::vector<int> warned;
+  /// A guided run's start ("clusters": the unsupervised start's named
+  /// clusters, or the labeled faces' models where there is no such start;
+  /// "transfer": the parts carried over by correspondence) and how well
+  /// each start's labels carry back to the labeled shapes (carryBack,
+  /// guided.hpp; NaN where that start did not run, and outside guided runs).
+  std::string guidedStart = "clusters";
+  double carryBackClusters = std::numeric_limits<double>::quiet_NaN();
+  double carryBackTransfer = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Reports progress: a stage name, items done, items in all.

@@ -59,6 +59,36 @@ ClusterParts clusterParts(const std::vector<Eigen::VectorXi>& clusters, int clus
   return out;
 }
 
+double carryBack(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
+                 const std::vector<Eigen::VectorXi>& fixed, const CommonOptions& common,
+                 const RefineOptions& options) {
+  if (labels.size() != shapes.size() || fixed.size() != shapes.size())
+    throw InvalidInput("carryBack: " + std::to_string(shapes.size()) + " shapes, " + std::to_string(labels.size()) +
+                       " labelings, " + std::to_string(fixed.size()) + " fixed");
+  const auto labeled = [&](size_t s) { return fixed[s].size() > 0 && fixed[s].maxCoeff() >= 0; };
+  std::vector<Eigen::VectorXi> others = labels;
+  std::vector<RefineShape> plain = shapes;
+  for (size_t s = 0; s < shapes.size(); ++s) {
+    plain[s].cues = nullptr;
+    plain[s].fixed = nullptr;
+    if (labeled(s)) others[s].setConstant(-1);
+  }
+  const SetModel model = fitSetModel(plain, others, common, options);
+  double agreeing = 0, total = 0;
+  for (size_t s = 0; s < shapes.size(); ++s) {
+    if (!labeled(s)) continue;
+    const Eigen::VectorXi back = labelWithModel(model, plain[s], common, options).labels;
+    for (Eigen::Index t = 0; t < fixed[s].size(); ++t) {
+      if (fixed[s][t] < 0) continue;
+      const double a = std::max(0.0, shapes[s].graph->area[t]);
+      total += a;
+      agreeing += back[t] == fixed[s][t] ? a : 0.0;
+    }
+  }
+  if (!(total > 0)) throw InvalidInput("carryBack: no shape has a labeled face");
+  return agreeing / total;
+}
+
 GuidedResult guidedCoSegment(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& fixed,
                              const std::vector<Eigen::VectorXi>& start, const CommonOptions& common, const RefineOptions& refineOptions,
                              const GuidedOptions& options,

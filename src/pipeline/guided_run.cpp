@@ -129,6 +129,39 @@ void markUnlabeledParts(const std::vector<PreparedShape>& prepared, const std::v
   }
 }
 
+/// The second start (GuidedOptions::transferSamples): the labeled shapes'
+/// parts carried to the others by correspondence (transferParts), also a
+/// cue column of every face. The guided refinement from it replaces
+/// `result` when its labels carry back to the labeled shapes better
+/// (carryBack) than out.carryBackClusters by GuidedOptions::transferMargin.
+void keepTheBetterStart(const std::vector<Mesh>& meshes, const std::vector<PreparedShape>& prepared,
+                        const std::vector<RefineShape>& shapes, const std::vector<Eigen::MatrixXi>& cues,
+                        const std::vector<Eigen::VectorXi>& start, const std::vector<Eigen::VectorXi>& fixed,
+                        const RunOptions& o, const RefineOptions& ro, const SetScorer& scorer,
+                        const CancelFlag* cancel, GuidedResult& result, CoSegmentation& out) {
+  std::vector<const Mesh*> meshList;
+  std::vector<const DualGraph*> graphs;
+  for (size_t i = 0; i < prepared.size(); ++i) meshList.push_back(&meshes[i]), graphs.push_back(&prepared[i].graph);
+  const std::vector<Eigen::VectorXi> moved = transferParts(meshList, graphs, fixed, o.clusters, o.guided.transferSamples);
+  throwIfCancelled(cancel);
+  std::vector<Eigen::MatrixXi> movedCues = cues;
+  std::vector<Eigen::VectorXi> movedStart = start;
+  std::vector<RefineShape> movedShapes = shapes;
+  for (size_t i = 0; i < shapes.size(); ++i) {
+    Eigen::MatrixXi& c = movedCues[i];
+    c.conservativeResize(moved[i].size(), c.cols() + 1);
+    c.col(c.cols() - 1) = moved[i];
+    if (moved[i].maxCoeff() >= 0) movedStart[i] = moved[i];
+    movedShapes[i].cues = &movedCues[i];
+  }
+  GuidedResult transferred = guidedCoSegment(movedShapes, fixed, movedStart, o, ro, o.guided, scorer, cancel);
+  out.carryBackTransfer = carryBack(shapes, transferred.labels, fixed, o, ro);
+  if (out.carryBackTransfer >= out.carryBackClusters + o.guided.transferMargin) {
+    result = std::move(transferred);
+    out.guidedStart = "transfer";
+  }
+}
+
 }  // namespace
 
 CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& guide, const RunOptions& options,
@@ -143,6 +176,11 @@ CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& gui
   o.clusters = guide.parts();
   validateCommonOptions(o, 1, "guided run");
   if (meshes.size() < 2) throw InvalidInput("co-segmentation needs at least 2 shapes, got " + std::to_string(meshes.size()));
+  if (o.guided.transferSamples != 0 && (o.guided.transferSamples < 2 || o.guided.transferSamples > kMaxTransferSamples))
+    throw InvalidInput("guided transfer samples must be 0 (none) or in [2, " + std::to_string(kMaxTransferSamples) +
+                       "], got " + std::to_string(o.guided.transferSamples));
+  if (!(o.guided.transferMargin >= 0 && o.guided.transferMargin <= 1))
+    throw InvalidInput("guided transfer margin must be in [0, 1], got " + std::to_string(o.guided.transferMargin));
   const std::vector<Eigen::VectorXi> fixed = fixedTriangles(meshes, guide);
   // The guided refinement sees the descriptors at the guided weights; the
   // unsupervised start, the run's own.
@@ -159,12 +197,15 @@ CoSegmentation coSegmentGuided(const std::vector<Mesh>& meshes, const Guide& gui
   const std::vector<Eigen::VectorXi> start =
       withStart ? unsupervisedStart(meshes, prepared, o, fixed, progress, cancel, reuse, out, unlabeled, cues, checkpoint)
                 : std::vector<Eigen::VectorXi>{};
-  for (size_t i = 0; i < cues.size(); ++i) shapes[i].cues = &cues[i];
   RefineOptions ro = g.refine;
   ro.columnKinds = prepared[0].descriptors.kinds;
   const auto t1 = std::chrono::steady_clock::now();
   if (progress) progress("guided", 0, 1);
+  for (size_t i = 0; i < cues.size(); ++i) shapes[i].cues = &cues[i];
   GuidedResult result = guidedCoSegment(shapes, fixed, start, o, ro, o.guided, scorer, cancel);
+  out.carryBackClusters = carryBack(shapes, result.labels, fixed, o, ro);
+  if (withStart && o.guided.transferSamples > 0)
+    keepTheBetterStart(meshes, prepared, shapes, cues, start, fixed, o, ro, scorer, cancel, result, out);
   if (progress) progress("guided", 1, 1);
   out.seconds.refine += secondsSince(t1);
   out.clusters = o.clusters;

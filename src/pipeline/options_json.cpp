@@ -151,7 +151,9 @@ nlohmann::json runOptionsJson(const RunOptions& o) {
             {"labeled_weight", o.guided.labeledWeight},
             {"weights", weightsJson(o.guided.weights)},
             {"warn_share", o.guided.warnShare},
-            {"low_confidence", o.guided.lowConfidence}}}};
+            {"low_confidence", o.guided.lowConfidence},
+            {"transfer_samples", o.guided.transferSamples},
+            {"transfer_margin", o.guided.transferMargin}}}};
 }
 
 namespace {
@@ -365,6 +367,9 @@ RunOptions readRunOptions(const nlohmann::json& j) {
     o.guided.weights = readWeights(guided.child("weights"));
     guided.get("warn_share", o.guided.warnShare);
     guided.get("low_confidence", o.guided.lowConfidence);
+    // Absent: written before the second start, which such runs did not have.
+    guided.getOptional("transfer_samples", o.guided.transferSamples, 0);
+    guided.getOptional("transfer_margin", o.guided.transferMargin, GuidedOptions{}.transferMargin);
   }
   return o;
 }

@@ -133,6 +133,9 @@ nlohmann::json runReportJson(const std::vector<std::string>& names, const std::v
 nlohmann::json guidedReportJson(const Guide& guide, const std::vector<std::string>& names, const CoSegmentation& result) {
   nlohmann::json j;
   j["parts"] = guide.partNames;
+  const auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j["start"] = result.guidedStart;
+  j["carry_back"] = {{"clusters", number(result.carryBackClusters)}, {"transfer", number(result.carryBackTransfer)}};
   j["shapes"] = nlohmann::json::array();
   for (size_t i = 0; i < names.size(); ++i) {
     const bool warned = std::find(result.warned.begin(), result.warned.end(), static_cast<int>(i)) != result.warned.end();

@@ -8,6 +8,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -164,6 +165,29 @@ TEST(GuidedRun, LabeledFacesKeepTheirLabelsAndRunsAreDeterministic) {
   for (size_t i = 0; i < f.meshes.size(); ++i) EXPECT_TRUE(serial.labels[i] == r.labels[i]) << "shape " << i;
 }
 
+TEST(GuidedRun, TheStartKeptIsTheOneWhoseLabelsCarryBackBetter) {
+  const Family f = family(coseg::SyntheticKind::Animal, 6, 11);
+  const Guide g = guideOf(f, {0});
+  const coseg::CoSegmentation both = coseg::coSegmentGuided(f.meshes, g, runOptions());
+  coseg::RunOptions clustersOnly = runOptions();
+  clustersOnly.guided.transferSamples = 0;
+  const coseg::CoSegmentation alone = coseg::coSegmentGuided(f.meshes, g, clustersOnly);
+  EXPECT_EQ(alone.guidedStart, "clusters");
+  EXPECT_TRUE(std::isnan(alone.carryBackTransfer));
+  ASSERT_TRUE(std::isfinite(both.carryBackClusters) && std::isfinite(both.carryBackTransfer));
+  EXPECT_GE(both.carryBackClusters, 0.0);
+  EXPECT_LE(both.carryBackTransfer, 1.0);
+  // The clusters' run is the same with or without the second start.
+  EXPECT_DOUBLE_EQ(both.carryBackClusters, alone.carryBackClusters);
+  const bool transfer = both.carryBackTransfer >= both.carryBackClusters + runOptions().guided.transferMargin;
+  EXPECT_EQ(both.guidedStart, transfer ? "transfer" : "clusters");
+  if (!transfer)
+    for (size_t i = 0; i < f.meshes.size(); ++i) EXPECT_TRUE(both.labels[i] == alone.labels[i]) << "shape " << i;
+  coseg::RunOptions bad = runOptions();
+  bad.guided.transferSamples = 1;
+  EXPECT_THROW(coseg::coSegmentGuided(f.meshes, g, bad), coseg::InvalidInput);
+}
+
 TEST(GuidedRun, KThatDisagreesWithTheLabelsIsRefused) {
   const Family f = family(coseg::SyntheticKind::Table, 3, 7);
   try {
@@ -288,6 +312,9 @@ TEST(GuidedCli, BadLabelFilesAreRefusedWithOneLineAndNothingWritten) {
   const nlohmann::json j = nlohmann::json::parse(coseg::testing::slurp(fs::path(out) / "coseg.json"));
   EXPECT_EQ(j.at("part_names"), nlohmann::json(f.partNames));
   EXPECT_EQ(j.at("guided").at("shapes").size(), 3u);
+  const std::string start = j.at("guided").at("start");
+  EXPECT_TRUE(start == "clusters" || start == "transfer") << start;
+  EXPECT_TRUE(j.at("guided").at("carry_back").at("clusters").is_number());
   // Its model labels new shapes with the labels' parts.
   const std::string applied = (dir / "applied").string();
   const coseg::testing::CliResult a = coseg::testing::runCoseg(
