@@ -4,7 +4,10 @@
 #include "coseg/guided.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <string>
+
+#include "coseg/spread.hpp"
 
 namespace coseg {
 
@@ -74,19 +77,28 @@ double carryBack(const std::vector<RefineShape>& shapes, const std::vector<Eigen
     if (labeled(s)) others[s].setConstant(-1);
   }
   const SetModel model = fitSetModel(plain, others, common, options);
-  double agreeing = 0, total = 0;
-  for (size_t s = 0; s < shapes.size(); ++s) {
-    if (!labeled(s)) continue;
-    const Eigen::VectorXi back = labelWithModel(model, plain[s], common, options).labels;
-    for (Eigen::Index t = 0; t < fixed[s].size(); ++t) {
-      if (fixed[s][t] < 0) continue;
-      const double a = std::max(0.0, shapes[s].graph->area[t]);
-      total += a;
-      agreeing += back[t] == fixed[s][t] ? a : 0.0;
-    }
-  }
-  if (!(total > 0)) throw InvalidInput("carryBack: no shape has a labeled face");
-  return agreeing / total;
+  // Each labeled shape on the process that owns its features (spread.hpp).
+  std::vector<std::int64_t> faces;
+  for (const RefineShape& s : shapes) faces.push_back(s.graph->nodeCount());
+  const ShapeSpread& spread = shapeSpread();
+  std::vector<Eigen::Vector2d> areas(shapes.size(), Eigen::Vector2d::Zero());  // agreeing, labeled
+  runOwned(
+      spread, shapeOwners(faces, spread.ranks()),
+      [&](size_t s) {
+        if (!labeled(s)) return;
+        const Eigen::VectorXi back = labelWithModel(model, plain[s], common, options).labels;
+        for (Eigen::Index t = 0; t < fixed[s].size(); ++t) {
+          if (fixed[s][t] < 0) continue;
+          const double a = std::max(0.0, shapes[s].graph->area[t]);
+          areas[s] += Eigen::Vector2d(back[t] == fixed[s][t] ? a : 0.0, a);
+        }
+      },
+      [&](size_t s, std::string& out) { bytes::putMatrix(out, areas[s]); },
+      [&](size_t s, bytes::Reader& in) { areas[s] = in.getMatrix<Eigen::Vector2d>(); });
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& a : areas) sum += a;
+  if (!(sum[1] > 0)) throw InvalidInput("carryBack: no shape has a labeled face");
+  return sum[0] / sum[1];
 }
 
 GuidedResult guidedCoSegment(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& fixed,
