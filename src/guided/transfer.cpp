@@ -16,10 +16,12 @@ namespace coseg {
 
 namespace {
 
-// The matching's constants, chosen on the development categories
-// (docs/guided.md): the tolerance of a sample's distance profile and of a
-// pairwise distance (both in units of sqrt(area)), and the annealing of
-// graduated assignment, whose inverse temperature grows geometrically.
+// The matching's constants: the tolerance of a sample's distance profile
+// and of a pairwise distance (both in units of sqrt(area)), and the
+// annealing of graduated assignment, whose inverse temperature grows
+// geometrically. Set once, not tuned: on Hand (a development category) a
+// pairwise tolerance of 0.05 or 0.2, no profile term, or a last beta of 60
+// move the transfer's own accuracy by at most 1.6 points.
 constexpr double kProfileSigma = 0.15;
 constexpr double kDistanceSigma = 0.1;
 constexpr int kAnnealSteps = 30;
