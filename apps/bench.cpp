@@ -58,6 +58,13 @@ int benchUnsupervised(const std::string& dataDir, const BenchOptions& options, c
                                      r.shapes - r.heldOut.shapes, 100 * r.heldOut.solvedAccuracy,
                                      r.heldOut.applySecondsPerShape, r.heldOut.descriptorSecondsPerShape)
                       << std::endl;
+          if (r.objective.measured)
+            std::cout << fmt::format("  objective per face: truth {:.4f}, run {:.4f} ({}); from the truth it ends at "
+                                     "{:.4f} and {:.1f}%",
+                                     r.objective.truth / r.objective.faces, r.objective.run / r.objective.faces,
+                                     r.objective.truthBetter() ? "the truth is better" : "the run's labels are better",
+                                     r.objective.fromTruth / r.objective.faces, 100 * r.objective.fromTruthAccuracy)
+                      << std::endl;
           jsonLines.add(benchJsonLine(r));
         },
         std::ref(progress));
@@ -66,6 +73,15 @@ int benchUnsupervised(const std::string& dataDir, const BenchOptions& options, c
     throw;
   }
   std::cout << benchTableMean(results, withPaper, withHuman) << std::endl;
+  if (options.objective) {
+    int better = 0;
+    double fromTruth = 0;
+    for (const BenchResult& r : results) better += r.objective.truthBetter(), fromTruth += r.objective.fromTruthAccuracy;
+    std::cout << fmt::format("objective: the truth is better on {} of {} categories; runs from the truth end at "
+                             "{:.1f}% on average",
+                             better, results.size(), 100 * fromTruth / std::max<size_t>(results.size(), 1))
+              << std::endl;
+  }
   return 0;
 }
 
@@ -133,6 +149,9 @@ CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
   bench->add_option("--held-out", a.options.heldOut,
                     "also label the last N shapes of each category with the model of the others (coseg apply)")
       ->check(CLI::Range(0, 1000000));
+  bench->add_flag("--objective", a.options.objective,
+                  "also measure the objective the refinement lowers: the truth's against the run's, and a run "
+                  "started from the truth (docs/defaults.md)");
   bench->add_option("--labeled", a.labeled,
                     "guided protocols instead, comma-separated: 1 (each of the first 5 shapes labeled in turn), 3 "
                     "(shapes 1-3, ..., 13-15), strokes (5% of each part of the shapes of 1); docs/guided.md")
@@ -145,6 +164,8 @@ CLI::App* addBenchCommand(CLI::App& app, BenchArgs& a) {
 }
 
 int runBench(const BenchArgs& a, const Globals& globals) {
+  if (!a.labeled.empty() && a.options.objective)
+    throw InvalidInput("--objective measures the unsupervised run: not with --labeled");
   if (!a.labeled.empty())
     return benchGuided(a.dir, a.options, a.labeled, a.json, globals.chatter.quiet);
   return benchUnsupervised(a.dir, a.options, a.json, globals.chatter.quiet);

@@ -2,6 +2,7 @@
 """Writes BENCHMARKS.md from the JSON Lines of `coseg bench --json`.
 
 usage: benchmarks-md.py --guided GUIDED.jsonl COMMAND --into BENCHMARKS.md
+       benchmarks-md.py --objective NAMES FILES COMMAND --into BENCHMARKS.md
        benchmarks-md.py --label LABEL.jsonl COMMAND --into BENCHMARKS.md
        benchmarks-md.py --mpi MPI.jsonl COMMAND --into BENCHMARKS.md
        benchmarks-md.py [--commit REV] [--scale SCALE.jsonl] [--held-out A.jsonl,B.jsonl,... COMMAND]
@@ -39,6 +40,12 @@ BENCH.jsonl and Kalogerakis et al.'s 93.8%. With --into FILE instead of
 BENCH.jsonl and the rest, only that section of FILE (an earlier output of
 this script, whose first table gives the unsupervised accuracies) is
 written anew, in place.
+
+--objective NAMES FILES COMMAND takes runs of `coseg bench --objective`
+(comma-separated names and JSON Lines files, today's defaults first, e.g.
+defaults,paper): per category the objective of the truth and of our
+labels, which is lower, and the accuracy of a run from the truth. Only
+with --into: that section of FILE is written anew, in place.
 
 --label takes the JSON Lines of scripts/bench-label.py (`make
 bench-label`), one line per family: the labeling page's load and stroke
@@ -404,6 +411,49 @@ def mpi_table(path, command):
     return out
 
 
+OBJECTIVE_SECTION = "## The objective: the truth against our labels"
+
+
+def objective_table(paths, command):
+    """Per category, for each run of `coseg bench --objective` (today's
+    defaults first, then e.g. --preset paper): the objective per face of the
+    truth and of the run's labels, which is lower, and where a run from the
+    truth ends."""
+    runs = [(name, {r["category"]: r for r in (json.loads(line) for line in open(path) if line.strip())
+                    if r.get("objective")}) for name, path in paths]
+    categories = list(runs[0][1]) if runs else []
+    out = ["", OBJECTIVE_SECTION, "",
+           "Does the objective the refinement lowers prefer the truth? `coseg bench --objective` fits the",
+           "refinement's cluster models to a labeling and sums Eq. 5 of it (with the label context where the",
+           "options use it, as the last pass does), per face: for the truth, mapped one to one to the run's",
+           "clusters, and for the run's final labels (lower is better). 'from truth' is a refinement started",
+           "from the mapped truth: its accuracy where it ends. 'ours' is the run's accuracy.", "",
+           "- command: `" + command + "`", ""]
+    out.append("| category | " + " | ".join(f"{n}: truth | {n}: ours | {n}: truth better | {n}: from truth % | {n}: ours %"
+                                          for n, _ in runs) + " |")
+    out.append("|---|" + "---:|---:|---:|---:|---:|" * len(runs))
+    for c in categories:
+        cells = []
+        for _, run in runs:
+            r = run.get(c)
+            if not r:
+                cells += ["-"] * 5
+                continue
+            o = r["objective"]
+            cells += [f"{o['truth'] / o['faces']:.4f}", f"{o['run'] / o['faces']:.4f}", "yes" if o["truth_better"] else "no",
+                      pct(o["from_truth_accuracy"]), pct(r["accuracy"])]
+        out.append(f"| {c} | " + " | ".join(cells) + " |")
+    cells = []
+    for _, run in runs:
+        rs = list(run.values())
+        n = max(1, len(rs))
+        cells += ["", "", f"**{sum(r['objective']['truth_better'] for r in rs)} of {len(rs)}**",
+                  f"**{pct(sum(r['objective']['from_truth_accuracy'] for r in rs) / n)}**",
+                  f"{pct(sum(r['accuracy'] for r in rs) / n)}"]
+    out.append("| **all** | " + " | ".join(cells) + " |")
+    return out
+
+
 def splice_section(path, heading, lines):
     text = open(path).read()
     section = "\n".join(lines[1:]) + "\n"
@@ -472,7 +522,8 @@ def main():
     seeds = preset_paper = held_out_commit = None
     guided = None
     while len(sys.argv) > 2 and sys.argv[1] in ("--scale", "--held-out", "--levels", "--commit", "--seeds",
-                                                "--preset-paper", "--held-out-commit", "--guided", "--label", "--mpi"):
+                                                "--preset-paper", "--held-out-commit", "--guided", "--label", "--mpi",
+                                                "--objective"):
         if sys.argv[1] == "--commit":  # the commit BENCH.jsonl was measured at, when not HEAD
             commit = sys.argv[2]
             del sys.argv[1:3]
@@ -505,6 +556,14 @@ def main():
             if len(sys.argv) == 3 and sys.argv[1] == "--into":
                 return splice_section(sys.argv[2], MPI_SECTION, mpi_table(*mpi))
             sys.exit("--mpi goes with --into BENCHMARKS.md")
+        elif sys.argv[1] == "--objective":
+            names = sys.argv[2].split(",")
+            files = sys.argv[3].split(",")
+            command = sys.argv[4]
+            del sys.argv[1:5]
+            if len(sys.argv) == 3 and sys.argv[1] == "--into" and len(names) == len(files):
+                return splice_section(sys.argv[2], OBJECTIVE_SECTION, objective_table(list(zip(names, files)), command))
+            sys.exit("--objective NAMES FILES COMMAND goes with --into BENCHMARKS.md (as many names as files)")
         elif sys.argv[1] == "--held-out":
             held_out = (sys.argv[2].split(","), sys.argv[3])
             del sys.argv[1:4]

@@ -50,9 +50,46 @@ struct BenchOptions {
   /// others' set mapping, beside their score in the run of all shapes
   /// (BenchResult::heldOut). 0 = not.
   int heldOut = 0;
+  /// Also measure the objective (`coseg bench --objective`,
+  /// BenchResult::objective): the truth's against the run's, and a run
+  /// started from the truth. Not with autoClusters.
+  bool objective = false;
   /// The method's options; clusters is set per category (0 with autoClusters).
   RunOptions run;
 };
+
+/// With BenchOptions::objective: whether the objective the refinement
+/// lowers (refineObjective, refine.hpp) prefers the truth to the run's
+/// labels. The truth is mapped one to one to the run's clusters by the
+/// set mapping (SetScore::mapping); a face the truth leaves unlabeled takes
+/// the run's label. NaN where not measured.
+struct ObjectiveScore {
+  bool measured = false;
+  /// The objective of the mapped truth, and of the run's final labels
+  /// (lower is better).
+  double truth = std::numeric_limits<double>::quiet_NaN();
+  double run = std::numeric_limits<double>::quiet_NaN();
+  /// A refinement (refinePrepared: the iterations, moves and context pass
+  /// of the run's options) started from the mapped truth: the objective
+  /// where it ends and its accuracy (Eq. 8 under its own set mapping).
+  double fromTruth = std::numeric_limits<double>::quiet_NaN();
+  double fromTruthAccuracy = std::numeric_limits<double>::quiet_NaN();
+  /// Faces of the set, for objectives per face.
+  double faces = 0;
+  /// Seconds of the measure (descriptors from the cache, the objectives and
+  /// the run from the truth).
+  double seconds = std::numeric_limits<double>::quiet_NaN();
+  /// truth < run: no search of this objective ends at the run's labels
+  /// rather than the truth's for want of a better minimum.
+  bool truthBetter() const { return truth < run; }
+};
+
+/// The objective measure of one category (BenchOptions::objective): `set`
+/// the category, `run` its options (k set), `result` the run's labels and
+/// `final` their score. \throw InvalidInput when the set mapping leaves a
+/// truth label without a cluster.
+ObjectiveScore scoreObjective(const LabeledSet& set, const RunOptions& run, const CoSegmentation& result,
+                              const SetScore& final);
 
 /// With BenchOptions::heldOut: how the held-out shapes fare labeled by the
 /// model of the others, against co-segmented with them. Accuracies are the
@@ -111,6 +148,8 @@ struct BenchResult {
   double paperAccuracy = 0;
   /// BenchOptions::heldOut's measure (shapes 0: not measured).
   HeldOutScore heldOut;
+  /// BenchOptions::objective's measure.
+  ObjectiveScore objective;
   /// BenchOptions::levelsScheme's coarser level: its k (0: not measured),
   /// and its accuracies against the merged truth.
   struct Coarse {
@@ -245,11 +284,13 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
 /// peak_rss_mib, human_segmentations, human_rand_index_error,
 /// human_rand_index_error_area, human_rand_index_error_labels,
 /// human_cut_discrepancy, human_hamming_rm, human_hamming_rf, human_hamming,
-/// human_gce, human_lce, held_out, coarse (accuracies and errors as fractions in
+/// human_gce, human_lce, held_out, coarse, objective (accuracies and errors as fractions in
 /// [0, 1]; the human measures null without human segmentations; held_out
 /// null, or {shapes, solved_accuracy, together_accuracy, applied_accuracy,
 /// apply_seconds_per_shape, descriptor_seconds_per_shape}; coarse null, or
-/// {clusters, accuracy, accuracy_per_shape, seconds}).
+/// {clusters, accuracy, accuracy_per_shape, seconds}; objective null, or
+/// {truth, run, truth_better, from_truth, from_truth_accuracy, faces,
+/// seconds}).
 std::string benchJsonLine(const BenchResult& r);
 
 /// The table header, one row, and the mean row; `withHuman` adds the main

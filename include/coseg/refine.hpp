@@ -230,6 +230,18 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
                     const std::function<double(const std::vector<Eigen::VectorXi>&)>& scorer = {},
                     const CancelFlag* cancel = nullptr);
 
+/// The objective the refinement lowers, of `labels` (per shape, per
+/// triangle, every face in [0, common.clusters)): the cluster models fitted
+/// to them as an iteration fits them (with the label context of `labels`
+/// when options.contextWeight > 0, as the last pass fits them), then E(L)
+/// (Eq. 5: the data term of Eq. 6 and the smoothness) of each shape's
+/// labels under those models, summed over the shapes; lower is better.
+/// `coseg bench --objective` compares the truth's with the run's. Fixed
+/// faces (RefineShape::fixed) cost nothing in their label.
+/// \throw InvalidInput as refine, or for an unlabeled face.
+double refineObjective(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
+                       const CommonOptions& common, const RefineOptions& options = {});
+
 /// How the refinement turns a shape's descriptor columns into the features
 /// its models see (refineFeatures): each column standardized on the shape,
 /// times a per-column weight, and only the columns `kept`.

@@ -138,6 +138,8 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
   if (!options.levelsScheme.empty() && !options.labelScheme.empty())
     throw InvalidInput("--levels-scheme and --label-scheme are two uses of a scheme: give one");
   if (!options.levelsScheme.empty()) levels = readLabelScheme(options.levelsScheme);
+  if (options.objective && options.autoClusters)
+    throw InvalidInput("--objective measures the objective at the truth's k: not with --auto-k");
   for (const auto& entry : levels)
     if (!fs::is_directory(fs::path(dataDir) / entry.first))
       throw IoError(options.levelsScheme + ": category " + entry.first + " is not a folder of " + dataDir);
@@ -201,6 +203,7 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
     }
     if (options.heldOut > 0) r.heldOut = scoreHeldOut(set, run, final, options.heldOut, progress);
     if (coarser != levels.end()) r.coarse = scoreCoarseLevel(set, coarser->second, model, result.labels);
+    if (options.objective) r.objective = scoreObjective(set, run, result, final);
     auto p = paper.find(category);
     r.paperAccuracy = p == paper.end() ? std::numeric_limits<double>::quiet_NaN() : p->second;
     results.push_back(r);
@@ -257,6 +260,15 @@ std::string benchJsonLine(const BenchResult& r) {
                                                          {"applied_accuracy", number(h.appliedAccuracy)},
                                                          {"apply_seconds_per_shape", number(h.applySecondsPerShape)},
                                                          {"descriptor_seconds_per_shape", number(h.descriptorSecondsPerShape)}};
+  const ObjectiveScore& o = r.objective;
+  j["objective"] = !o.measured ? nlohmann::ordered_json(nullptr)
+                               : nlohmann::ordered_json{{"truth", number(o.truth)},
+                                                        {"run", number(o.run)},
+                                                        {"truth_better", o.truthBetter()},
+                                                        {"from_truth", number(o.fromTruth)},
+                                                        {"from_truth_accuracy", number(o.fromTruthAccuracy)},
+                                                        {"faces", o.faces},
+                                                        {"seconds", number(o.seconds)}};
   return j.dump();
 }
 

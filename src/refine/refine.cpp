@@ -403,8 +403,9 @@ ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, c
   return out;
 }
 
-ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::VectorXi& current,
-                         const ClusterModels& cm, const std::vector<int>& indexOf, const Context& context) {
+LabelingProblem shapeProblem(const RefineState& state, size_t s, const Eigen::VectorXi& current,
+                             const ClusterModels& cm, const std::vector<int>& indexOf, const Context& context,
+                             Eigen::VectorXi& from) {
   const int k = static_cast<int>(cm.active.size());
   const Eigen::Index n = state.features[s].rows();
   Eigen::MatrixXd logPosterior(n, k);
@@ -420,7 +421,7 @@ ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::Vector
   problem.nodes = static_cast<int>(n);
   problem.labels = k;
   problem.dataCost.resize(n, k);
-  Eigen::VectorXi from(n);
+  from.resize(n);
   const Eigen::VectorXi* fixed = state.fixed[s];
   for (Eigen::Index t = 0; t < n; ++t) {
     // A fixed face costs nothing in its label and more than any cut
@@ -445,6 +446,14 @@ ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::Vector
     }
   }
   problem.edges = state.edges[s];
+  return problem;
+}
+
+ShapeLabels relabelShape(const RefineState& state, size_t s, const Eigen::VectorXi& current,
+                         const ClusterModels& cm, const std::vector<int>& indexOf, const Context& context) {
+  const Eigen::Index n = state.features[s].rows();
+  Eigen::VectorXi from;
+  const LabelingProblem problem = shapeProblem(state, s, current, cm, indexOf, context, from);
   const AlphaExpansionResult cut = alphaExpansion(problem, from, state.options.expansion);
   ShapeLabels out;
   out.labels.resize(n);
@@ -572,6 +581,37 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
   }
   result.labels = std::move(current.labels);
   return result;
+}
+
+double refineObjective(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
+                       const CommonOptions& common, const RefineOptions& options) {
+  validateCommonOptions(common, 1, "refine objective");
+  validateOptions(options);
+  validateShapes(shapes, options);
+  validateLabels(shapes, labels, common.clusters);
+  for (size_t s = 0; s < labels.size(); ++s)
+    if (labels[s].size() > 0 && labels[s].minCoeff() < 0)
+      throw InvalidInput("refine objective: shape " + std::to_string(s) + " has an unlabeled face");
+  RefineState state(shapes, common, options, {});
+  const Context context = state.context.enabled ? refine_parts::labelContext(state, labels) : Context{};
+  std::vector<bool> dropped(state.clusters, false);
+  const ClusterModels models = refine_parts::fitClusterModels(state, labels, context, state.seed, 0, dropped);
+  std::vector<int> indexOf(state.clusters, -1);
+  for (size_t j = 0; j < models.active.size(); ++j) indexOf[models.active[j]] = static_cast<int>(j);
+  std::vector<double> energy(state.shapeCount, 0.0);
+  const ShareTopic topic("objective");
+  runOwned(
+      *state.spread, state.owners,
+      [&](size_t s) {
+        Eigen::VectorXi at;
+        const LabelingProblem problem = refine_parts::shapeProblem(state, s, labels[s], models, indexOf, context, at);
+        energy[s] = labelingEnergy(problem, at);
+      },
+      [&](size_t s, std::string& out) { bytes::put<double>(out, energy[s]); },
+      [&](size_t s, bytes::Reader& in) { energy[s] = in.get<double>(); });
+  double total = 0;
+  for (double e : energy) total += e;
+  return total;
 }
 
 }  // namespace coseg

@@ -146,6 +146,14 @@ void validateInputs(const std::vector<RefineShape>& shapes, const RefineOptions&
 ClusterModels fitClusterModels(const RefineState& state, const Labels& labels, const Context& context,
                                std::uint64_t base, int iteration, std::vector<bool>& dropped);
 
+/// Step 2 for shape s alone: p(c | v) under `cm` (with the context q, or
+/// without: empty) and the data term (Eq. 6) beside the smoothness edges;
+/// `from` receives each face's index in cm.active under `current` (a face
+/// labeled -1, or with a cluster `cm` lacks, its most probable cluster's).
+LabelingProblem shapeProblem(const RefineState& state, size_t s, const Eigen::VectorXi& current,
+                             const ClusterModels& cm, const std::vector<int>& indexOf, const Context& context,
+                             Eigen::VectorXi& from);
+
 /// Steps 2-3 for shape s alone: p(c | v) under `cm` (with the context q, or
 /// without: empty), the data term (Eq. 6) and alpha-expansion from
 /// `current` (a face labeled -1, or with a cluster `cm` lacks, starts from

@@ -155,6 +155,35 @@ TEST_F(Cli, BenchMergesPartsByALabelingScheme) {
   EXPECT_EQ(lines(r.err), 1) << r.err;
 }
 
+TEST_F(Cli, BenchObjectiveComparesTheTruthWithTheRunsLabels) {
+  // --objective: the objective of the truth and of the run's labels, and a
+  // run from the truth, per category; on the planted family the run from
+  // the truth keeps it.
+  Result r = runCoseg("-q bench " + dir.string() + " --categories family --iterations 2 --objective --json " +
+                          (dir / "bench.jsonl").string(),
+                      dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("objective: the truth is better on "), std::string::npos) << r.out;
+  const nlohmann::json o = nlohmann::json::parse(slurp(dir / "bench.jsonl"))["objective"];
+  ASSERT_TRUE(o.is_object()) << o.dump();
+  for (const char* key : {"truth", "run", "from_truth", "from_truth_accuracy", "faces", "seconds"})
+    EXPECT_TRUE(o[key].is_number()) << key << " " << o.dump();
+  EXPECT_GT(o["faces"].get<double>(), 0);
+  EXPECT_EQ(o["truth_better"].get<bool>(), o["truth"].get<double>() < o["run"].get<double>());
+  EXPECT_GE(o["from_truth_accuracy"].get<double>(), 0.9) << o.dump();
+  // Without --objective the key is null; with --auto-k or --labeled, refused.
+  r = runCoseg("-q bench " + dir.string() + " --categories family --iterations 1 --json " + (dir / "b2.jsonl").string(),
+               dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(slurp(dir / "b2.jsonl"))["objective"].is_null());
+  for (const std::string extra : {" --auto-k auto", " --labeled 1"}) {
+    r = runCoseg("-q bench " + dir.string() + " --categories family --objective" + extra, dir);
+    EXPECT_NE(r.status, 0) << extra;
+    EXPECT_NE(r.err.find("--objective"), std::string::npos) << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+  }
+}
+
 TEST_F(Cli, SplitMergeOptionIsRecordedAndChecked) {
   // --split-merge 0 --context 0 is the paper's iteration alone: at most
   // --iterations records; the options are written to coseg.json; a negative

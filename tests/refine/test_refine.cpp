@@ -799,3 +799,38 @@ TEST(ClusterHierarchy, AClusterThatEndedEmptyGoesWithItsNeighbour) {
   EXPECT_EQ(h.parent.front(), (std::vector<int>{0, 0, 0, 1}));
 }
 
+
+namespace {
+
+// refineObjective: the objective the refinement lowers, of given labels.
+TEST(RefineObjective, TheTruthScoresBelowNoisyLabelsAndTheFirstCutLowersIt) {
+  const PlantedSet set = plantedSet({40, 32, 36}, 2, 3, 2.0);
+  RefineOptions options = flatGridOptions();
+  options.contextWeight = 0;
+  const double truth = coseg::refineObjective(set.shapes(), set.truth, common(2), options);
+  const double noisy = coseg::refineObjective(set.shapes(), set.initial, common(2), options);
+  EXPECT_LT(truth, noisy);
+  // One iteration fits the same models to the noisy labels (same seeds) and
+  // cuts from them: its energy is at most the noisy labels' objective.
+  const coseg::RefineResult one = coseg::refine(set.shapes(), set.initial, common(2, 1), options);
+  ASSERT_EQ(one.iterations.size(), 1u);
+  EXPECT_LE(one.iterations[0].energy, noisy * (1 + 1e-12));
+  EXPECT_LT(one.iterations[0].energy, 0.9 * noisy);
+  // With the label context on, the truth still scores below the noise, and
+  // the refinement's result below where it started.
+  options.contextWeight = 0.5;
+  const coseg::RefineResult all = coseg::refine(set.shapes(), set.initial, common(2), options);
+  const double end = coseg::refineObjective(set.shapes(), all.labels, common(2), options);
+  EXPECT_LT(end, coseg::refineObjective(set.shapes(), set.initial, common(2), options));
+  EXPECT_LT(coseg::refineObjective(set.shapes(), set.truth, common(2), options),
+            coseg::refineObjective(set.shapes(), set.initial, common(2), options));
+}
+
+TEST(RefineObjective, RefusesUnlabeledFaces) {
+  const PlantedSet set = plantedSet({20, 20}, 2, 1, 2.0);
+  std::vector<Eigen::VectorXi> labels = set.truth;
+  labels[1][5] = -1;
+  EXPECT_THROW(coseg::refineObjective(set.shapes(), labels, common(2), flatGridOptions()), coseg::InvalidInput);
+}
+
+}  // namespace
