@@ -427,27 +427,31 @@ def objective_table(paths, command):
            "refinement's cluster models to a labeling and sums Eq. 5 of it (with the label context where the",
            "options use it, as the last pass does), per face: for the truth, mapped one to one to the run's",
            "clusters, and for the run's final labels (lower is better). 'from truth' is a refinement started",
-           "from the mapped truth: its accuracy where it ends. 'ours' is the run's accuracy.", "",
+           "from the mapped truth: the objective where it ends, and its accuracy. 'ours' is the run's. Where",
+           "'truth better' is no, the objective prefers our labels to the truth; where 'basin better' is yes,",
+           "the run from the truth ends lower than ours: a better minimum that our search does not find.", "",
            "- command: `" + command + "`", ""]
-    out.append("| category | " + " | ".join(f"{n}: truth | {n}: ours | {n}: truth better | {n}: from truth % | {n}: ours %"
-                                          for n, _ in runs) + " |")
-    out.append("|---|" + "---:|---:|---:|---:|---:|" * len(runs))
+    out.append("| category | " + " | ".join(f"{n}: truth | {n}: ours | {n}: from truth | {n}: truth better | "
+                                          f"{n}: basin better | {n}: from truth % | {n}: ours %" for n, _ in runs) + " |")
+    out.append("|---|" + "---:|" * 7 * len(runs))
     for c in categories:
         cells = []
         for _, run in runs:
             r = run.get(c)
             if not r:
-                cells += ["-"] * 5
+                cells += ["-"] * 7
                 continue
             o = r["objective"]
-            cells += [f"{o['truth'] / o['faces']:.4f}", f"{o['run'] / o['faces']:.4f}", "yes" if o["truth_better"] else "no",
+            cells += [f"{o['truth'] / o['faces']:.4f}", f"{o['run'] / o['faces']:.4f}", f"{o['from_truth'] / o['faces']:.4f}",
+                      "yes" if o["truth_better"] else "no", "yes" if o["from_truth"] < o["run"] else "no",
                       pct(o["from_truth_accuracy"]), pct(r["accuracy"])]
         out.append(f"| {c} | " + " | ".join(cells) + " |")
     cells = []
     for _, run in runs:
         rs = list(run.values())
         n = max(1, len(rs))
-        cells += ["", "", f"**{sum(r['objective']['truth_better'] for r in rs)} of {len(rs)}**",
+        cells += ["", "", "", f"**{sum(r['objective']['truth_better'] for r in rs)} of {len(rs)}**",
+                  f"**{sum(r['objective']['from_truth'] < r['objective']['run'] for r in rs)} of {len(rs)}**",
                   f"**{pct(sum(r['objective']['from_truth_accuracy'] for r in rs) / n)}**",
                   f"{pct(sum(r['accuracy'] for r in rs) / n)}"]
     out.append("| **all** | " + " | ".join(cells) + " |")

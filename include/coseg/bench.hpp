@@ -61,8 +61,9 @@ struct BenchOptions {
 /// With BenchOptions::objective: whether the objective the refinement
 /// lowers (refineObjective, refine.hpp) prefers the truth to the run's
 /// labels. The truth is mapped one to one to the run's clusters by the
-/// set mapping (SetScore::mapping); a face the truth leaves unlabeled takes
-/// the run's label. NaN where not measured.
+/// set mapping (SetScore::mapping), a truth label it leaves out (the run
+/// emptied a cluster) to the lowest cluster left; a face the truth leaves
+/// unlabeled takes the run's label. NaN where not measured.
 struct ObjectiveScore {
   bool measured = false;
   /// The objective of the mapped truth, and of the run's final labels
@@ -86,8 +87,8 @@ struct ObjectiveScore {
 
 /// The objective measure of one category (BenchOptions::objective): `set`
 /// the category, `run` its options (k set), `result` the run's labels and
-/// `final` their score. \throw InvalidInput when the set mapping leaves a
-/// truth label without a cluster.
+/// `final` their score. \throw InvalidInput when there are more truth
+/// labels than clusters.
 ObjectiveScore scoreObjective(const LabeledSet& set, const RunOptions& run, const CoSegmentation& result,
                               const SetScore& final);
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `coseg bench --objective`: does the objective the refinement lowers prefer
 // the truth to the run's labels, and where does a run from the truth end?
+#include <algorithm>
 #include <chrono>
 #include <string>
 
@@ -17,9 +18,20 @@ ObjectiveScore scoreObjective(const LabeledSet& set, const RunOptions& run, cons
   std::vector<int> clusterOf(static_cast<size_t>(std::max(set.labelCount, 0)), -1);
   for (size_t l = 0; l < final.mapping.size(); ++l)
     if (final.mapping[l] >= 0 && final.mapping[l] < set.labelCount) clusterOf[final.mapping[l]] = static_cast<int>(l);
-  for (int t = 0; t < set.labelCount; ++t)
-    if (clusterOf[t] < 0)
-      throw InvalidInput("--objective: the set mapping leaves truth label " + std::to_string(t) + " without a cluster");
+  // A truth label the mapping leaves out (the run emptied a cluster) takes
+  // the lowest cluster no truth label has.
+  std::vector<bool> taken(static_cast<size_t>(run.clusters), false);
+  for (int c : clusterOf)
+    if (c >= 0) taken[static_cast<size_t>(c)] = true;
+  for (int t = 0; t < set.labelCount; ++t) {
+    if (clusterOf[t] >= 0) continue;
+    const auto free = std::find(taken.begin(), taken.end(), false);
+    if (free == taken.end())
+      throw InvalidInput("--objective: " + std::to_string(set.labelCount) + " truth labels for " +
+                         std::to_string(run.clusters) + " clusters");
+    clusterOf[t] = static_cast<int>(free - taken.begin());
+    *free = true;
+  }
   std::vector<Eigen::VectorXi> truth(set.meshes.size());
   ObjectiveScore out;
   for (size_t s = 0; s < set.meshes.size(); ++s) {
