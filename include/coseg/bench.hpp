@@ -80,8 +80,7 @@ struct ObjectiveScore {
   /// Seconds of the measure (descriptors from the cache, the objectives and
   /// the run from the truth).
   double seconds = std::numeric_limits<double>::quiet_NaN();
-  /// truth < run: no search of this objective ends at the run's labels
-  /// rather than the truth's for want of a better minimum.
+  /// truth < run: the objective prefers the truth to the run's labels.
   bool truthBetter() const { return truth < run; }
 };
 
