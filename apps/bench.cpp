@@ -60,10 +60,11 @@ int benchUnsupervised(const std::string& dataDir, const BenchOptions& options, c
                       << std::endl;
           if (r.objective.measured)
             std::cout << fmt::format("  objective per face: truth {:.4f}, run {:.4f} ({}); from the truth it ends at "
-                                     "{:.4f} and {:.1f}%",
+                                     "{:.4f} and {:.1f}%; part-level: truth {:.2f}, run {:.2f}",
                                      r.objective.truth / r.objective.faces, r.objective.run / r.objective.faces,
                                      r.objective.truthBetter() ? "the truth is better" : "the run's labels are better",
-                                     r.objective.fromTruth / r.objective.faces, 100 * r.objective.fromTruthAccuracy)
+                                     r.objective.fromTruth / r.objective.faces, 100 * r.objective.fromTruthAccuracy,
+                                     r.objective.partTruth, r.objective.partRun)
                       << std::endl;
           jsonLines.add(benchJsonLine(r));
         },

@@ -429,22 +429,26 @@ def objective_table(paths, command):
            "clusters, and for the run's final labels (lower is better). 'from truth' is a refinement started",
            "from the mapped truth: the objective where it ends, and its accuracy. 'ours' is the run's. Where",
            "'truth better' is no, the objective prefers our labels to the truth; where 'basin better' is yes,",
-           "the run from the truth ends lower than ours: a better minimum that our search does not find.", "",
+           "the run from the truth ends lower than ours: a better minimum that our search does not find.",
+           "'part' is partLevelObjective (refine.hpp), a term the refinement does not have yet: the parts' place",
+           "and size in their shapes, one Gaussian per cluster across the set, cross-fitted; 'yes' where it",
+           "scores the truth lower than our labels.", "",
            "- command: `" + command + "`", ""]
     out.append("| category | " + " | ".join(f"{n}: truth | {n}: ours | {n}: from truth | {n}: truth better | "
-                                          f"{n}: basin better | {n}: from truth % | {n}: ours %" for n, _ in runs) + " |")
-    out.append("|---|" + "---:|" * 7 * len(runs))
+                                          f"{n}: basin better | {n}: from truth % | {n}: ours % | {n}: part: truth better" for n, _ in runs) + " |")
+    out.append("|---|" + "---:|" * 8 * len(runs))
     for c in categories:
         cells = []
         for _, run in runs:
             r = run.get(c)
             if not r:
-                cells += ["-"] * 7
+                cells += ["-"] * 8
                 continue
             o = r["objective"]
             cells += [f"{o['truth'] / o['faces']:.4f}", f"{o['run'] / o['faces']:.4f}", f"{o['from_truth'] / o['faces']:.4f}",
                       "yes" if o["truth_better"] else "no", "yes" if o["from_truth"] < o["run"] else "no",
-                      pct(o["from_truth_accuracy"]), pct(r["accuracy"])]
+                      pct(o["from_truth_accuracy"]), pct(r["accuracy"]),
+                      ("yes" if o["part_truth"] < o["part_run"] else "no") if o.get("part_truth") is not None else "-"]
         out.append(f"| {c} | " + " | ".join(cells) + " |")
     cells = []
     for _, run in runs:
@@ -453,7 +457,8 @@ def objective_table(paths, command):
         cells += ["", "", "", f"**{sum(r['objective']['truth_better'] for r in rs)} of {len(rs)}**",
                   f"**{sum(r['objective']['from_truth'] < r['objective']['run'] for r in rs)} of {len(rs)}**",
                   f"**{pct(sum(r['objective']['from_truth_accuracy'] for r in rs) / n)}**",
-                  f"{pct(sum(r['accuracy'] for r in rs) / n)}"]
+                  f"{pct(sum(r['accuracy'] for r in rs) / n)}",
+                  f"**{sum(r['objective'].get('part_truth') is not None and r['objective']['part_truth'] < r['objective']['part_run'] for r in rs)} of {len(rs)}**"]
     out.append("| **all** | " + " | ".join(cells) + " |")
     return out
 

@@ -75,6 +75,10 @@ struct ObjectiveScore {
   /// where it ends and its accuracy (Eq. 8 under its own set mapping).
   double fromTruth = std::numeric_limits<double>::quiet_NaN();
   double fromTruthAccuracy = std::numeric_limits<double>::quiet_NaN();
+  /// partLevelObjective (refine.hpp) of the mapped truth and of the run's
+  /// labels: a term the refinement does not have yet (lower is better).
+  double partTruth = std::numeric_limits<double>::quiet_NaN();
+  double partRun = std::numeric_limits<double>::quiet_NaN();
   /// Faces of the set, for objectives per face.
   double faces = 0;
   /// Seconds of the measure (descriptors from the cache, the objectives and
@@ -289,8 +293,8 @@ std::vector<BenchResult> runBench(const std::string& dataDir, const BenchOptions
 /// null, or {shapes, solved_accuracy, together_accuracy, applied_accuracy,
 /// apply_seconds_per_shape, descriptor_seconds_per_shape}; coarse null, or
 /// {clusters, accuracy, accuracy_per_shape, seconds}; objective null, or
-/// {truth, run, truth_better, from_truth, from_truth_accuracy, faces,
-/// seconds}).
+/// {truth, run, truth_better, from_truth, from_truth_accuracy, part_truth,
+/// part_run, faces, seconds}).
 std::string benchJsonLine(const BenchResult& r);
 
 /// The table header, one row, and the mean row; `withHuman` adds the main

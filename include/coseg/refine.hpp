@@ -242,6 +242,20 @@ RefineResult refine(const std::vector<RefineShape>& shapes, const std::vector<Ei
 double refineObjective(const std::vector<RefineShape>& shapes, const std::vector<Eigen::VectorXi>& labels,
                        const CommonOptions& common, const RefineOptions& options = {});
 
+/// A part-level objective of `labels` (per shape, per triangle, in [0,
+/// clusters)), not yet in the refinement: each shape's parts described by
+/// their area share, the absolute coordinates of their centroid in the
+/// shape's principal frame (over its RMS radius) and their three extents;
+/// one diagonal Gaussian per cluster over the shapes at odd positions
+/// scores the parts of those at even positions, and the other way round;
+/// the mean negative log-likelihood per part present (a cluster absent
+/// from a shape is not scored). Lower: the clusters are parts of the same
+/// place and size in every shape. `coseg bench --objective` reports it
+/// for the truth and the run's labels (docs/defaults.md).
+/// \throw InvalidInput for fewer than 2 shapes or labels of another size.
+double partLevelObjective(const std::vector<const DualGraph*>& graphs, const std::vector<Eigen::VectorXi>& labels,
+                          int clusters);
+
 /// How the refinement turns a shape's descriptor columns into the features
 /// its models see (refineFeatures): each column standardized on the shape,
 /// times a per-column weight, and only the columns `kept`.

@@ -267,6 +267,8 @@ std::string benchJsonLine(const BenchResult& r) {
                                                         {"truth_better", o.truthBetter()},
                                                         {"from_truth", number(o.fromTruth)},
                                                         {"from_truth_accuracy", number(o.fromTruthAccuracy)},
+                                                        {"part_truth", number(o.partTruth)},
+                                                        {"part_run", number(o.partRun)},
                                                         {"faces", o.faces},
                                                         {"seconds", number(o.seconds)}};
   return j.dump();

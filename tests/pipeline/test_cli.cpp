@@ -166,7 +166,7 @@ TEST_F(Cli, BenchObjectiveComparesTheTruthWithTheRunsLabels) {
   EXPECT_NE(r.out.find("objective: the truth is better on "), std::string::npos) << r.out;
   const nlohmann::json o = nlohmann::json::parse(slurp(dir / "bench.jsonl"))["objective"];
   ASSERT_TRUE(o.is_object()) << o.dump();
-  for (const char* key : {"truth", "run", "from_truth", "from_truth_accuracy", "faces", "seconds"})
+  for (const char* key : {"truth", "run", "from_truth", "from_truth_accuracy", "part_truth", "part_run", "faces", "seconds"})
     EXPECT_TRUE(o[key].is_number()) << key << " " << o.dump();
   EXPECT_GT(o["faces"].get<double>(), 0);
   EXPECT_EQ(o["truth_better"].get<bool>(), o["truth"].get<double>() < o["run"].get<double>());

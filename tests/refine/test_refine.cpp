@@ -834,3 +834,35 @@ TEST(RefineObjective, RefusesUnlabeledFaces) {
 }
 
 }  // namespace
+
+namespace {
+
+// partLevelObjective: parts at one place in every shape score lower than
+// the same parts with their labels swapped on half the shapes.
+TEST(PartLevelObjective, PartsAtOnePlaceAcrossTheSetScoreBelowSwappedLabels) {
+  // Grids of varied sides; part 0 left of x = 0.3 side, part 1 right of it.
+  std::vector<DualGraph> graphs;
+  std::vector<Eigen::VectorXi> truth, swapped;
+  for (int s = 0; s < 8; ++s) {
+    const int side = 20 + 2 * s;
+    graphs.push_back(gridDualGraph(side));
+    Eigen::VectorXi l(graphs.back().nodeCount());
+    for (int t = 0; t < l.size(); ++t) l[t] = graphs.back().centroid(t, 0) < 0.3 * side ? 0 : 1;
+    truth.push_back(l);
+    swapped.push_back(s % 4 < 2 ? l : (1 - l.array()).matrix());
+  }
+  std::vector<const DualGraph*> g;
+  for (const DualGraph& d : graphs) g.push_back(&d);
+  const double t = coseg::partLevelObjective(g, truth, 2);
+  const double w = coseg::partLevelObjective(g, swapped, 2);
+  EXPECT_TRUE(std::isfinite(t));
+  EXPECT_LT(t, w - 1.0);
+  // A cluster absent from every shape is not scored: k = 3 changes nothing.
+  EXPECT_DOUBLE_EQ(coseg::partLevelObjective(g, truth, 3), t);
+  EXPECT_THROW(coseg::partLevelObjective({g[0]}, {truth[0]}, 2), coseg::InvalidInput);
+  std::vector<Eigen::VectorXi> shortLabels = truth;
+  shortLabels[2].conservativeResize(10);
+  EXPECT_THROW(coseg::partLevelObjective(g, shortLabels, 2), coseg::InvalidInput);
+}
+
+}  // namespace
