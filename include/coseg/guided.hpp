@@ -41,6 +41,7 @@
 #include "coseg/labels.hpp"
 #include "coseg/mesh.hpp"
 #include "coseg/refine.hpp"
+#include "coseg/spread.hpp"
 
 namespace coseg {
 
@@ -178,8 +179,11 @@ constexpr int kMaxTransferSamples = 96;
 /// nearest sample. Intrinsic, so a rotated, posed or mirrored shape is
 /// matched alike.
 /// Returns per shape, per triangle, a part in [0, parts), -1 on the labeled
-/// shapes. Deterministic at any thread count.
-/// \pre graphs[i] = buildDualGraph(*meshes[i]).
+/// shapes. Deterministic at any thread count. With several processes
+/// (`spread`, spread.hpp), each shape is sampled and matched on its owner,
+/// which alone reads its mesh and graph beyond the areas; the labeled
+/// shapes' samples and every shape's parts reach every process.
+/// \pre graphs[i] = buildDualGraph(*meshes[i]) where this process owns shape i.
 /// Memory: each match holds a table of (n m)^2 floats for n and m samples
 /// (64 samples: 67 MB per thread), so samples are at most
 /// kMaxTransferSamples; a shape with more components than samples allow
@@ -188,7 +192,8 @@ constexpr int kMaxTransferSamples = 96;
 /// kMaxTransferSamples], or no labeled shape.
 std::vector<Eigen::VectorXi> transferParts(const std::vector<const Mesh*>& meshes,
                                            const std::vector<const DualGraph*>& graphs,
-                                           const std::vector<Eigen::VectorXi>& fixed, int parts, int samples);
+                                           const std::vector<Eigen::VectorXi>& fixed, int parts, int samples,
+                                           const ShapeSpread& spread = singleProcess());
 
 /// How well a labeling of the set carries back to its labeled shapes: the
 /// parts' models (fitSetModel, features and label context, no cues) fitted

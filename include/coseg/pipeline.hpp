@@ -153,7 +153,9 @@ struct PreparedShape {
   /// In the set frame: the mesh's unit frame scaled by its unit over the
   /// set's largest, so that shapes keep their files' relative sizes for the
   /// set-wide stages (descriptors and patches are computed before, in the
-  /// unit frame).
+  /// unit frame). With several processes (spread.hpp), a shape another
+  /// process owns keeps only its areas (`area`, `totalArea`), as its
+  /// descriptors keep only their column names.
   DualGraph graph;
   FaceDescriptors descriptors;
   /// The first run's patches (RunOptions::restarts), drawn with the run's

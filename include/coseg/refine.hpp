@@ -45,6 +45,7 @@
 #include "coseg/errors.hpp"
 #include "coseg/gmm.hpp"
 #include "coseg/graph_cut.hpp"
+#include "coseg/spread.hpp"
 
 namespace coseg {
 
@@ -125,8 +126,10 @@ struct RefineOptions {
   /// below the current one, it loses no cluster and the presence guard
   /// (`splitMergeMinShare`) holds. Of the passing moves, the one whose
   /// boundaries follow concave creases best (creaseScore) is kept, if it
-  /// beats the current labeling's score: the energy alone favours labelings
-  /// whose clusters are groups of whole shapes. Up to `splitMergeRounds`
+  /// scores at least the current labeling's (to within 1e-9 of it, where
+  /// two scores are the same creases summed in another order): the energy
+  /// alone favours labelings whose clusters are groups of whole shapes. Up
+  /// to `splitMergeRounds`
   /// rounds; their iterations are appended to the records (so a run may
   /// record more iterations than CommonOptions::iterations).
   /// 0 candidates = the paper's method alone.
@@ -251,10 +254,11 @@ double refineObjective(const std::vector<RefineShape>& shapes, const std::vector
 /// the mean negative log-likelihood per part present (a cluster absent
 /// from a shape is not scored). Lower: the clusters are parts of the same
 /// place and size in every shape. `coseg bench --objective` reports it
-/// for the truth and the run's labels (docs/defaults.md).
+/// for the truth and the run's labels (docs/defaults.md). With several
+/// processes (`spread`), each shape's parts are described on its owner.
 /// \throw InvalidInput for fewer than 2 shapes or labels of another size.
 double partLevelObjective(const std::vector<const DualGraph*>& graphs, const std::vector<Eigen::VectorXi>& labels,
-                          int clusters);
+                          int clusters, const ShapeSpread& spread = singleProcess());
 
 /// How the refinement turns a shape's descriptor columns into the features
 /// its models see (refineFeatures): each column standardized on the shape,
@@ -394,7 +398,11 @@ std::vector<Eigen::MatrixXd> refineFeatures(const std::vector<RefineShape>& shap
 /// without boundaries. Picks among split-and-merge moves
 /// (RefineOptions::splitMergeCandidates) and among restarts
 /// (RunOptions::restarts).
+/// With several processes (`spread`, spread.hpp), each shape's sums are
+/// taken on its owner, the only one that needs its edges, and added in
+/// shape order.
 /// \throw InvalidInput if a labeling's size differs from its graph's node count.
-double creaseScore(const std::vector<const DualGraph*>& graphs, const std::vector<Eigen::VectorXi>& labels);
+double creaseScore(const std::vector<const DualGraph*>& graphs, const std::vector<Eigen::VectorXi>& labels,
+                   const ShapeSpread& spread = singleProcess());
 
 }  // namespace coseg

@@ -4,6 +4,7 @@
 // samples' pairwise geodesic distances).
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -11,6 +12,7 @@
 
 #include "coseg/geodesic.hpp"
 #include "coseg/guided.hpp"
+#include "coseg/spread.hpp"
 
 namespace coseg {
 
@@ -135,7 +137,8 @@ Eigen::MatrixXd matchSamples(const Samples& t, const Samples& s) {
 
 std::vector<Eigen::VectorXi> transferParts(const std::vector<const Mesh*>& meshes,
                                            const std::vector<const DualGraph*>& graphs,
-                                           const std::vector<Eigen::VectorXi>& fixed, int parts, int samples) {
+                                           const std::vector<Eigen::VectorXi>& fixed, int parts, int samples,
+                                           const ShapeSpread& spread) {
   const size_t n = meshes.size();
   if (graphs.size() != n || fixed.size() != n)
     throw InvalidInput("transferParts: " + std::to_string(n) + " meshes, " + std::to_string(graphs.size()) +
@@ -152,39 +155,68 @@ std::vector<Eigen::VectorXi> transferParts(const std::vector<const Mesh*>& meshe
     if (fixed[i].size() > 0 && fixed[i].maxCoeff() >= 0) sources.push_back(i);
   }
   if (sources.empty()) throw InvalidInput("transferParts: no shape has a labeled face");
+  // Each shape's samples on its owner (its mesh's geodesics); a labeled
+  // shape's samples and their parts then reach every process, and each
+  // other shape is matched on its owner, which shares its parts.
+  std::vector<std::int64_t> faces(n);
+  for (size_t i = 0; i < n; ++i) faces[i] = graphs[i]->nodeCount();
+  const std::vector<int> owners = shapeOwners(faces, spread.ranks());
+  const auto isSource = [&](size_t i) { return std::find(sources.begin(), sources.end(), i) != sources.end(); };
   std::vector<Samples> shape(n);
-  tbb::parallel_for(size_t(0), n, [&](size_t i) { shape[i] = sampleShape(*meshes[i], *graphs[i], samples); });
-  const auto matchable = [&](size_t i) { return shape[i].distance.rows() <= samples + kExtraSamples; };
   // The labeled samples' parts: the part of most labeled area in the cell.
   std::vector<std::vector<int>> samplePart(n);
-  for (size_t i : sources) {
-    Eigen::MatrixXd area = Eigen::MatrixXd::Zero(shape[i].distance.rows(), parts);
-    for (Eigen::Index f = 0; f < fixed[i].size(); ++f)
-      if (fixed[i][f] >= 0 && fixed[i][f] < parts)
-        area(shape[i].nearest[static_cast<size_t>(f)], fixed[i][f]) += std::max(0.0, graphs[i]->area[f]);
-    for (Eigen::Index a = 0; a < area.rows(); ++a) {
-      Eigen::Index p = 0;
-      const double top = area.row(a).maxCoeff(&p);
-      samplePart[i].push_back(top > 0 ? static_cast<int>(p) : -1);
-    }
-  }
+  const ShareTopic topic("transfer");
+  runOwned(
+      spread, owners,
+      [&](size_t i) {
+        shape[i] = sampleShape(*meshes[i], *graphs[i], samples);
+        if (!isSource(i)) return;
+        Eigen::MatrixXd area = Eigen::MatrixXd::Zero(shape[i].distance.rows(), parts);
+        for (Eigen::Index f = 0; f < fixed[i].size(); ++f)
+          if (fixed[i][f] >= 0 && fixed[i][f] < parts)
+            area(shape[i].nearest[static_cast<size_t>(f)], fixed[i][f]) += std::max(0.0, graphs[i]->area[f]);
+        for (Eigen::Index a = 0; a < area.rows(); ++a) {
+          Eigen::Index p = 0;
+          const double top = area.row(a).maxCoeff(&p);
+          samplePart[i].push_back(top > 0 ? static_cast<int>(p) : -1);
+        }
+      },
+      [&](size_t i, std::string& out) {
+        if (!isSource(i)) return;
+        bytes::putMatrix(out, shape[i].distance), bytes::putMatrix(out, shape[i].weight);
+        bytes::putMatrix(out, shape[i].profile);
+        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXi>(samplePart[i].data(), static_cast<Eigen::Index>(samplePart[i].size())).eval());
+      },
+      [&](size_t i, bytes::Reader& in) {
+        if (!isSource(i)) return;
+        shape[i].distance = in.getMatrix<Eigen::MatrixXd>(), shape[i].weight = in.getMatrix<Eigen::VectorXd>();
+        shape[i].profile = in.getMatrix<Eigen::MatrixXd>();
+        const Eigen::VectorXi part = in.getMatrix<Eigen::VectorXi>();
+        samplePart[i].assign(part.data(), part.data() + part.size());
+      });
+  const auto matchable = [&](size_t i) { return shape[i].distance.rows() <= samples + kExtraSamples; };
   std::vector<Eigen::VectorXi> out(n);
-  tbb::parallel_for(size_t(0), n, [&](size_t t) {
-    out[t] = Eigen::VectorXi::Constant(graphs[t]->nodeCount(), -1);
-    if (std::find(sources.begin(), sources.end(), t) != sources.end() || !matchable(t)) return;
-    Eigen::MatrixXd vote = Eigen::MatrixXd::Zero(shape[t].distance.rows(), parts);
-    for (size_t s : sources) {
-      if (!matchable(s)) continue;
-      const Eigen::MatrixXd x = matchSamples(shape[t], shape[s]);
-      for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index a = 0; a < x.cols(); ++a)
-          if (samplePart[s][static_cast<size_t>(a)] >= 0) vote(i, samplePart[s][static_cast<size_t>(a)]) += x(i, a);
-    }
-    for (Eigen::Index f = 0; f < out[t].size(); ++f) {
-      Eigen::Index p = 0;
-      if (vote.row(shape[t].nearest[static_cast<size_t>(f)]).maxCoeff(&p) > 0) out[t][f] = static_cast<int>(p);
-    }
-  });
+  runOwned(
+      spread, owners,
+      [&](size_t t) {
+        out[t] = Eigen::VectorXi::Constant(graphs[t]->nodeCount(), -1);
+        if (isSource(t) || !matchable(t)) return;
+        Eigen::MatrixXd vote = Eigen::MatrixXd::Zero(shape[t].distance.rows(), parts);
+        for (size_t s : sources) {
+          if (!matchable(s)) continue;
+          const Eigen::MatrixXd x = matchSamples(shape[t], shape[s]);
+          for (Eigen::Index i = 0; i < x.rows(); ++i)
+            for (Eigen::Index a = 0; a < x.cols(); ++a)
+              if (samplePart[s][static_cast<size_t>(a)] >= 0) vote(i, samplePart[s][static_cast<size_t>(a)]) += x(i, a);
+        }
+        for (Eigen::Index f = 0; f < out[t].size(); ++f) {
+          Eigen::Index p = 0;
+          if (vote.row(shape[t].nearest[static_cast<size_t>(f)]).maxCoeff(&p) > 0) out[t][f] = static_cast<int>(p);
+        }
+        shape[t] = Samples{};  // its samples are needed no more
+      },
+      [&](size_t t, std::string& bytes) { bytes::putMatrix(bytes, out[t]); },
+      [&](size_t t, bytes::Reader& in) { out[t] = in.getMatrix<Eigen::VectorXi>(); });
   return out;
 }
 

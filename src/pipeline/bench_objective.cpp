@@ -53,8 +53,8 @@ ObjectiveScore scoreObjective(const LabeledSet& set, const RunOptions& run, cons
   out.run = refineObjective(shapes, result.labels, run, ro);
   std::vector<const DualGraph*> graphs;
   for (const PreparedShape& p : prepared) graphs.push_back(&p.graph);
-  out.partTruth = partLevelObjective(graphs, truth, run.clusters);
-  out.partRun = partLevelObjective(graphs, result.labels, run.clusters);
+  out.partTruth = partLevelObjective(graphs, truth, run.clusters, shapeSpread());
+  out.partRun = partLevelObjective(graphs, result.labels, run.clusters, shapeSpread());
   const RefineResult from = refinePrepared(prepared, truth, run);
   out.fromTruth = refineObjective(shapes, from.labels, run, ro);
   out.fromTruthAccuracy = scoreTriangleLabels(set.meshes, set.truth, from.labels, set.names).accuracy;

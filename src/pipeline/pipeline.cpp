@@ -275,19 +275,31 @@ void getPrepared(bytes::Reader& in, PreparedShape& s, bool values) {
   for (std::int64_t r = 0; r < restarts; ++r) s.restartPatches.push_back(getPatches());
 }
 
-/// Every process receives the patches of the shapes the others own, and
-/// their descriptors' columns: the values stay on the owner (no rows
+/// Every process receives the patches of the shapes the others own, their
+/// descriptors' columns and their faces' areas (in the set frame): the
+/// values, and the rest of the graph, stay on the owner (no rows
 /// elsewhere), which computes what the set-wide stages need of them.
 void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std::vector<PreparedShape>& shapes) {
   const ShareTopic topic("shapes");
   std::vector<std::string> bytes(shapes.size());
   for (size_t i = 0; i < shapes.size(); ++i)
-    if (owners[i] == spread.rank()) putPrepared(bytes[i], shapes[i], false);
+    if (owners[i] == spread.rank()) {
+      putPrepared(bytes[i], shapes[i], false);
+      bytes::putMatrix(bytes[i], shapes[i].graph.area);
+      bytes::put<double>(bytes[i], shapes[i].graph.totalArea);
+      bytes::put<int>(bytes[i], shapes[i].graph.componentCount);
+    }
   spread.share(owners, bytes);
   for (size_t i = 0; i < shapes.size(); ++i) {
     if (owners[i] == spread.rank()) continue;
     bytes::Reader in(bytes[i]);
     getPrepared(in, shapes[i], false);
+    // A shape another process owns keeps of its graph only what the
+    // set-wide stages read: its faces' areas. Its edges, centroids and
+    // normals (most of a graph's bytes) are read by its owner's stages.
+    shapes[i].graph.area = in.getMatrix<Eigen::VectorXd>();
+    shapes[i].graph.totalArea = in.get<double>();
+    shapes[i].graph.componentCount = in.get<int>();
   }
 }
 
@@ -332,12 +344,13 @@ std::vector<PreparedShape> prepareShapes(const std::vector<Mesh>& meshes, const 
   // Shapes run in parallel; each stage is deterministic, so order does not matter.
   forEachShape(n, [&](int i) {
     throwIfCancelled(cancel);
+    if (owners[i] != spread.rank()) return;  // received from its owner (shareShapes)
     auto a = std::chrono::steady_clock::now();
     shapes[i].graph = buildDualGraph(meshes[i]);
     tg[i] = secondsSince(a);
-    if (owners[i] != spread.rank() || resumeShape(checkpoint, i, shapes[i])) {
+    if (resumeShape(checkpoint, i, shapes[i])) {
       toSetFrame(shapes[i].graph, meshes[i].unit / largestUnit);
-      if (progress && owners[i] == spread.rank()) progress("shapes", ++done, n);
+      if (progress) progress("shapes", ++done, n);
       return;
     }
     throwIfCancelled(cancel);

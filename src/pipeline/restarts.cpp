@@ -138,7 +138,7 @@ CoSegmentation runRestarts(const std::vector<Mesh>& meshes, const std::vector<Pr
     if (checkpoint && !kept && shapeSpread().rank() == 0) checkpoint->write(restartFile(options.clusters, r), runBytes(run));
     CoSegmentation::Restart record;
     record.seed = seed;
-    record.crease = creaseScore(graphs, run.labels);
+    record.crease = creaseScore(graphs, run.labels, shapeSpread());
     record.energy = run.iterations.empty() ? std::numeric_limits<double>::quiet_NaN() : run.iterations.back().energy;
     out.restarts.push_back(record);
     if (every) every->push_back(run.labels);

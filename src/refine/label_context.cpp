@@ -61,14 +61,15 @@ Eigen::MatrixXd shapeContext(const RefineState& state, size_t s, const Eigen::Ve
 
 }  // namespace
 
-ContextSetup contextSetup(const std::vector<const DualGraph*>& graphs, const RefineOptions& options, int clusters,
-                          Eigen::Index d) {
+ContextSetup contextSetup(const RefineState& state, const RefineOptions& options, int clusters, Eigen::Index d) {
   ContextSetup setup;
   setup.enabled = options.contextWeight > 0;
   if (!setup.enabled) return setup;
   setup.columns = clusters - 1;
-  setup.centroidStep.resize(graphs.size());
-  tbb::parallel_for(size_t(0), graphs.size(), [&](size_t s) { setup.centroidStep[s] = centroidDistances(*graphs[s]); });
+  setup.centroidStep.resize(state.shapeCount);
+  tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
+    if (state.owns(s)) setup.centroidStep[s] = centroidDistances(*state.graphs[s]);
+  });
   setup.floor = Eigen::VectorXd::Zero(d + setup.columns);
   setup.floor.tail(setup.columns).setConstant(std::pow(options.contextFloor * options.contextWeight, 2));
   return setup;
@@ -76,8 +77,12 @@ ContextSetup contextSetup(const std::vector<const DualGraph*>& graphs, const Ref
 
 Context labelContext(const RefineState& state, const Labels& labels) {
   if (!state.context.enabled) return {};
+  // Each shape's on its owner, which alone reads it (its graph cuts, its
+  // samples' rows); empty elsewhere.
   Context q(state.shapeCount);
-  tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) { q[s] = shapeContext(state, s, labels[s]); });
+  tbb::parallel_for(size_t(0), state.shapeCount, [&](size_t s) {
+    if (state.owns(s)) q[s] = shapeContext(state, s, labels[s]);
+  });
   return q;
 }
 

@@ -490,10 +490,11 @@ RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOpt
   area = faceAreas(shapes);
   edges.resize(shapeCount);
   for (size_t s = 0; s < shapeCount; ++s) {
-    edges[s] = edgeWeights(*shapes[s].graph, options);
+    // Only the owner cuts a shape's graph: the others keep no edges.
+    if (owns(s)) edges[s] = edgeWeights(*shapes[s].graph, options);
     totalArea += area[s].sum();
   }
-  context = contextSetup(graphs, options, clusters, d);
+  context = contextSetup(*this, options, clusters, d);
 }
 
 Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64_t salt, bool withContext) {

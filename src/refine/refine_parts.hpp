@@ -34,7 +34,8 @@ struct ContextSetup {
   bool enabled = false;
   /// The columns a model gains with the context: one per other cluster.
   Eigen::Index columns = 0;
-  /// Per shape, the centroid distance across each dual edge (the Dijkstra's steps).
+  /// Per shape, the centroid distance across each dual edge (the Dijkstra's
+  /// steps); on its owner only.
   std::vector<Eigen::VectorXd> centroidStep;
   /// GmmOptions::columnFloor of the context pass's models (d + columns entries).
   Eigen::VectorXd floor;
@@ -70,7 +71,7 @@ struct RefineState {
   /// Per shape, per face: the area (>= 0), the weight of every sum.
   std::vector<Eigen::VectorXd> area;
   double totalArea = 0;
-  /// Per shape, the smoothness edges (smoothnessEdges).
+  /// Per shape, the smoothness edges (smoothnessEdges); on its owner only.
   std::vector<std::vector<WeightedEdge>> edges;
   ContextSetup context;
   /// The processes the shapes are spread over (spread.hpp), and per shape
@@ -171,12 +172,13 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
 
 // label_context.cpp
 
-/// The label context's setup for `graphs` (empty unless contextWeight > 0).
-ContextSetup contextSetup(const std::vector<const DualGraph*>& graphs, const RefineOptions& options, int clusters,
-                          Eigen::Index d);
+/// The label context's setup for the state's shapes (empty unless
+/// contextWeight > 0): the centroid steps of the shapes this process owns.
+ContextSetup contextSetup(const RefineState& state, const RefineOptions& options, int clusters, Eigen::Index d);
 
 /// Per shape, #T x clusters proximities exp(-g / sigma) of every face to
-/// the nearest face of each cluster (RefineOptions::contextWeight); empty
+/// the nearest face of each cluster (RefineOptions::contextWeight), for
+/// the shapes this process owns (empty matrices for the others); empty
 /// when the context is off.
 Context labelContext(const RefineState& state, const Labels& labels);
 

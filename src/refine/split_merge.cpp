@@ -392,7 +392,12 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
     // wins over the others: a refill that brings back a lost cluster
     // (refillShare), or the merge of a role split that raises the presence.
     const double required = energyNow - std::max(1e-6, o.splitMergeMinGain) * std::abs(energyNow);
-    double bestCrease = creaseScore(state.graphs, current.labels);
+    // A move whose score equals the current labeling's passes: two scores
+    // within 1e-9 of each other are the same creases, summed in another
+    // order (creaseScore adds each shape's sums), and the move's energy is
+    // lower.
+    const double creaseNow = creaseScore(state.graphs, current.labels, *state.spread);
+    double bestCrease = creaseNow - 1e-9 * std::abs(creaseNow);
     std::optional<Pass> winner;
     bool winnerRepairs = false;
     const int presentNow = presentClusters(state, current.labels);
@@ -406,7 +411,7 @@ void runSplitMerge(const RefineState& state, Pass& current, std::vector<Iteratio
       const IterationRecord& last = trial.records.back();
       const int presenceTrial = cappedPresence(state, trial.labels, cap);
       if (last.activeClusters < activeNow || presenceTrial < presenceNow) continue;
-      const double trialCrease = creaseScore(state.graphs, trial.labels);
+      const double trialCrease = creaseScore(state.graphs, trial.labels, *state.spread);
       // Repairs: a refill that brings back a lost cluster, and a merge of a
       // role split that raises the presence.
       const bool repairs = (o.refillShare > 0 && moves[m].into < 0 && presentClusters(state, trial.labels) > presentNow) ||
