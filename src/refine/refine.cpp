@@ -497,6 +497,35 @@ RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOpt
   context = contextSetup(*this, options, clusters, d);
 }
 
+namespace {
+
+/// A shape's new labels for the processes that hold its old ones
+/// (`before`): the faces that changed, as (face, label) pairs, or the
+/// whole labeling where that takes fewer bytes: 8 bytes a changed face
+/// against 4 a face. After the first passes few faces change.
+void putLabelChanges(std::string& out, const Eigen::VectorXi& before, const Eigen::VectorXi& after) {
+  std::vector<int> changed;
+  const bool comparable = before.size() == after.size();
+  for (Eigen::Index t = 0; comparable && t < after.size() && changed.size() < static_cast<size_t>(after.size()); ++t)
+    if (after[t] != before[t]) changed.push_back(static_cast<int>(t)), changed.push_back(after[t]);
+  const bool whole = !comparable || changed.size() >= static_cast<size_t>(after.size());
+  bytes::put<std::uint8_t>(out, whole ? 1 : 0);
+  if (whole)
+    bytes::putMatrix(out, after);
+  else
+    bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXi>(changed.data(), static_cast<Eigen::Index>(changed.size())).eval());
+}
+
+Eigen::VectorXi getLabelChanges(bytes::Reader& in, const Eigen::VectorXi& before) {
+  if (in.get<std::uint8_t>() != 0) return in.getMatrix<Eigen::VectorXi>();
+  const Eigen::VectorXi changed = in.getMatrix<Eigen::VectorXi>();
+  Eigen::VectorXi after = before;
+  for (Eigen::Index i = 0; i + 1 < changed.size(); i += 2) after[changed[i]] = changed[i + 1];
+  return after;
+}
+
+}  // namespace
+
 Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64_t salt, bool withContext) {
   Pass pass;
   pass.labels = std::move(start);
@@ -520,12 +549,12 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
           next[s] = relabelShape(state, s, pass.labels[s], models, indexOf, context);
         },
         [&](size_t s, std::string& out) {
-          bytes::putMatrix(out, next[s].labels);
+          putLabelChanges(out, pass.labels[s], next[s].labels);
           bytes::put<double>(out, next[s].energy);
           bytes::put<double>(out, next[s].changedArea);
         },
         [&](size_t s, bytes::Reader& in) {
-          next[s].labels = in.getMatrix<Eigen::VectorXi>();
+          next[s].labels = getLabelChanges(in, pass.labels[s]);
           next[s].energy = in.get<double>();
           next[s].changedArea = in.get<double>();
         });
