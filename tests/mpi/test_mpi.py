@@ -137,10 +137,15 @@ def test_rank_stats_name_every_rank_and_what_it_received(family, tmp_path):
     mpi(2, "-q", "--rank-stats", stats, "run", family, "-k", 4, "-o", tmp_path / "out", "--cache", "")
     ranks = json.loads(stats.read_text())["ranks"]
     assert [r["rank"] for r in ranks] == [0, 1]
+    faces = sum(int(f.read_text().split("\n")[1].split()[1]) for f in pathlib.Path(family).glob("*.off"))
     for r in ranks:
         assert r["peak_rss_mib"] > 0
-        # Each refinement pass shares the labels the other rank computed.
-        assert r["shares"]["labels"]["calls"] > 0 and r["shares"]["labels"]["bytes_in"] > 0
+        # Each refinement pass shares the labels the other rank computed:
+        # the faces that changed, far fewer bytes than its shapes' whole
+        # labels (4 bytes a face, about half the set's faces a pass).
+        labels = r["shares"]["labels"]
+        assert labels["calls"] > 0 and labels["bytes_in"] > 0
+        assert labels["bytes_in"] < 0.35 * labels["calls"] * 4 * faces / 2
 
 
 def children(pid):
