@@ -129,9 +129,9 @@ struct RefineOptions {
   /// scores at least the current labeling's (to within 1e-9 of it, where
   /// two scores are the same creases summed in another order): the energy
   /// alone favours labelings whose clusters are groups of whole shapes. Up
-  /// to `splitMergeRounds`
-  /// rounds; their iterations are appended to the records (so a run may
-  /// record more iterations than CommonOptions::iterations).
+  /// to `splitMergeRounds` rounds; their iterations are appended to the
+  /// records (so a run may record more iterations than
+  /// CommonOptions::iterations).
   /// 0 candidates = the paper's method alone.
   int splitMergeCandidates = 2;
   /// The presence guard of a move. > 0: the sum over clusters of

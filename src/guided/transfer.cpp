@@ -185,7 +185,8 @@ std::vector<Eigen::VectorXi> transferParts(const std::vector<const Mesh*>& meshe
         if (!isSource(i)) return;
         bytes::putMatrix(out, shape[i].distance), bytes::putMatrix(out, shape[i].weight);
         bytes::putMatrix(out, shape[i].profile);
-        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXi>(samplePart[i].data(), static_cast<Eigen::Index>(samplePart[i].size())).eval());
+        const auto size = static_cast<Eigen::Index>(samplePart[i].size());
+        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXi>(samplePart[i].data(), size).eval());
       },
       [&](size_t i, bytes::Reader& in) {
         if (!isSource(i)) return;

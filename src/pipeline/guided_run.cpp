@@ -143,7 +143,8 @@ void keepTheBetterStart(const std::vector<Mesh>& meshes, const std::vector<Prepa
   std::vector<const Mesh*> meshList;
   std::vector<const DualGraph*> graphs;
   for (size_t i = 0; i < prepared.size(); ++i) meshList.push_back(&meshes[i]), graphs.push_back(&prepared[i].graph);
-  const std::vector<Eigen::VectorXi> moved = transferParts(meshList, graphs, fixed, o.clusters, o.guided.transferSamples, shapeSpread());
+  const std::vector<Eigen::VectorXi> moved =
+      transferParts(meshList, graphs, fixed, o.clusters, o.guided.transferSamples, shapeSpread());
   throwIfCancelled(cancel);
   std::vector<Eigen::MatrixXi> movedCues = cues;
   std::vector<Eigen::VectorXi> movedStart = start;

@@ -513,7 +513,7 @@ void putLabelChanges(std::string& out, const Eigen::VectorXi& before, const Eige
   if (whole)
     bytes::putMatrix(out, after);
   else
-    bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXi>(changed.data(), static_cast<Eigen::Index>(changed.size())).eval());
+    bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXi>(changed.data(), static_cast<Eigen::Index>(changed.size())));
 }
 
 Eigen::VectorXi getLabelChanges(bytes::Reader& in, const Eigen::VectorXi& before) {
