@@ -21,6 +21,8 @@
 
 namespace coseg {
 
+struct DualGraph;
+
 class ShapeSpread {
  public:
   virtual ~ShapeSpread() = default;
@@ -64,6 +66,9 @@ void installShapeSpread(const ShapeSpread* spread);
 /// shapes by face count, largest first (ties by index), each to the process
 /// with the fewest faces so far (ties: the lowest rank). Deterministic.
 std::vector<int> shapeOwners(const std::vector<std::int64_t>& faces, int ranks);
+/// shapeOwners of the shapes whose (non-null) dual graphs these are, by
+/// their node counts: the owners every stage gives the same shapes.
+std::vector<int> graphOwners(const std::vector<const DualGraph*>& graphs, int ranks);
 
 /// Per item of `count` (a cluster, a candidate), its owner among `ranks`
 /// processes: item i to rank i mod ranks.

@@ -4,7 +4,6 @@
 // samples' pairwise geodesic distances).
 #include <Eigen/Dense>
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -158,9 +157,7 @@ std::vector<Eigen::VectorXi> transferParts(const std::vector<const Mesh*>& meshe
   // Each shape's samples on its owner (its mesh's geodesics); a labeled
   // shape's samples and their parts then reach every process, and each
   // other shape is matched on its owner, which shares its parts.
-  std::vector<std::int64_t> faces(n);
-  for (size_t i = 0; i < n; ++i) faces[i] = graphs[i]->nodeCount();
-  const std::vector<int> owners = shapeOwners(faces, spread.ranks());
+  const std::vector<int> owners = graphOwners(graphs, spread.ranks());
   const auto isSource = [&](size_t i) { return std::find(sources.begin(), sources.end(), i) != sources.end(); };
   std::vector<Samples> shape(n);
   // The labeled samples' parts: the part of most labeled area in the cell.

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <numeric>
 
+#include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
 
 namespace coseg {
@@ -41,6 +42,12 @@ std::vector<int> shapeOwners(const std::vector<std::int64_t>& faces, int ranks) 
     load[static_cast<size_t>(least)] += std::max<std::int64_t>(1, faces[s]);
   }
   return owner;
+}
+
+std::vector<int> graphOwners(const std::vector<const DualGraph*>& graphs, int ranks) {
+  std::vector<std::int64_t> faces;
+  for (const DualGraph* g : graphs) faces.push_back(g->nodeCount());
+  return shapeOwners(faces, ranks);
 }
 
 std::vector<int> itemOwners(int count, int ranks) {

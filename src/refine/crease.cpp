@@ -2,7 +2,6 @@
 // creaseScore: how well a labeling's boundaries follow concave creases; the
 // referee of the split-and-merge moves and of the pipeline's restarts.
 #include <array>
-#include <cstdint>
 #include <string>
 
 #include "coseg/errors.hpp"
@@ -16,20 +15,17 @@ double creaseScore(const std::vector<const DualGraph*>& graphs, const std::vecto
   if (graphs.size() != labels.size())
     throw InvalidInput("creaseScore: " + std::to_string(labels.size()) + " labelings for " +
                        std::to_string(graphs.size()) + " graphs");
-  std::vector<std::int64_t> faces(graphs.size());
-  for (size_t s = 0; s < graphs.size(); ++s) {
+  for (size_t s = 0; s < graphs.size(); ++s)
     if (!graphs[s] || labels[s].size() != graphs[s]->nodeCount())
       throw InvalidInput("creaseScore: shape " + std::to_string(s) + " has " + std::to_string(labels[s].size()) +
                          " labels for " + (graphs[s] ? std::to_string(graphs[s]->nodeCount()) : std::string("no")) +
                          " triangles");
-    faces[s] = graphs[s]->nodeCount();
-  }
   // Per shape, on its owner (which alone holds its edges): the length of
   // its boundaries and their concave bend; summed in shape order.
   std::vector<std::array<double, 2>> sums(graphs.size(), {0.0, 0.0});
   const ShareTopic topic("crease");
   runOwned(
-      spread, shapeOwners(faces, spread.ranks()),
+      spread, graphOwners(graphs, spread.ranks()),
       [&](size_t s) {
         for (const DualEdge& e : graphs[s]->edges)
           if (labels[s][e.a] != labels[s][e.b]) {

@@ -3,7 +3,6 @@
 // their place and size in their shapes (refine.hpp).
 #include <Eigen/Eigenvalues>
 #include <cmath>
-#include <cstdint>
 #include <string>
 
 #include "coseg/errors.hpp"
@@ -61,16 +60,13 @@ double partLevelObjective(const std::vector<const DualGraph*>& graphs, const std
     throw InvalidInput("part-level objective: " + std::to_string(graphs.size()) + " shapes and " +
                        std::to_string(labels.size()) + " labelings (at least 2 each)");
   std::vector<Eigen::MatrixXd> features(graphs.size());
-  std::vector<std::int64_t> faces(graphs.size());
-  for (size_t s = 0; s < graphs.size(); ++s) {
+  for (size_t s = 0; s < graphs.size(); ++s)
     if (!graphs[s] || labels[s].size() != graphs[s]->nodeCount())
       throw InvalidInput("part-level objective: shape " + std::to_string(s) + " has labels of another size");
-    faces[s] = graphs[s]->nodeCount();
-  }
   // Each shape's parts on its owner (which alone holds its centroids).
   const ShareTopic topic("objective");
   runOwned(
-      spread, shapeOwners(faces, spread.ranks()),
+      spread, graphOwners(graphs, spread.ranks()),
       [&](size_t s) { features[s] = partFeatures(*graphs[s], labels[s], clusters); },
       [&](size_t s, std::string& out) { bytes::putMatrix(out, features[s]); },
       [&](size_t s, bytes::Reader& in) { features[s] = in.getMatrix<Eigen::MatrixXd>(); });
