@@ -33,6 +33,12 @@ class ShapeSpread {
   /// `perShape[s]` holds shape s's bytes where `owners[s]` is this process;
   /// on return every entry holds the bytes its owner gave.
   virtual void share(const std::vector<int>& owners, std::vector<std::string>& perShape) const;
+  /// Collective (every process calls it with the same `owners` and
+  /// `readers`): on entry `items[i]` holds item i's bytes where `owners[i]`
+  /// is this process; on return so does every item whose reader
+  /// (`readers[i]`) is this process. The others' entries are unspecified.
+  virtual void deliver(const std::vector<int>& owners, const std::vector<int>& readers,
+                       std::vector<std::string>& items) const;
   /// Collective: returns once every process has called it.
   virtual void barrier() const {}
 };
@@ -95,6 +101,12 @@ inline void putString(std::string& out, const std::string& s) {
   out += s;
 }
 
+/// An unsigned value in 7-bit groups, low first (1 byte below 128).
+void putVarint(std::string& out, std::uint64_t value);
+/// Small integers (labels, components) as runs of equal values: the size,
+/// then each run's value (zigzag) and length, as varints.
+void putRuns(std::string& out, const Eigen::VectorXi& values);
+
 /// Reads back what `put*` wrote, in the same order. \throw InvalidInput
 /// when the bytes run out.
 class Reader {
@@ -120,6 +132,8 @@ class Reader {
     const auto size = static_cast<size_t>(get<std::int64_t>());
     return std::string(take(size), size);
   }
+  std::uint64_t getVarint();
+  Eigen::VectorXi getRuns();
 
  private:
   const char* take(size_t size);

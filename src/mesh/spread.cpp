@@ -22,6 +22,8 @@ const char* ShareTopic::current() { return topic; }
 
 void ShapeSpread::share(const std::vector<int>&, std::vector<std::string>&) const {}
 
+void ShapeSpread::deliver(const std::vector<int>&, const std::vector<int>&, std::vector<std::string>&) const {}
+
 const ShapeSpread& shapeSpread() { return installed ? *installed : kSingleProcess; }
 
 const ShapeSpread& singleProcess() { return kSingleProcess; }
@@ -58,6 +60,46 @@ std::vector<int> itemOwners(int count, int ranks) {
 }
 
 namespace bytes {
+
+void putVarint(std::string& out, std::uint64_t value) {
+  for (; value >= 0x80; value >>= 7) out.push_back(static_cast<char>(0x80 | (value & 0x7f)));
+  out.push_back(static_cast<char>(value));
+}
+
+void putRuns(std::string& out, const Eigen::VectorXi& values) {
+  putVarint(out, static_cast<std::uint64_t>(values.size()));
+  for (Eigen::Index t = 0; t < values.size();) {
+    Eigen::Index end = t + 1;
+    while (end < values.size() && values[end] == values[t]) ++end;
+    const auto v = static_cast<std::int64_t>(values[t]);
+    putVarint(out, (static_cast<std::uint64_t>(v) << 1) ^ static_cast<std::uint64_t>(v >> 63));
+    putVarint(out, static_cast<std::uint64_t>(end - t));
+    t = end;
+  }
+}
+
+std::uint64_t Reader::getVarint() {
+  std::uint64_t value = 0;
+  for (int shift = 0; shift < 64; shift += 7) {
+    const auto byte = static_cast<std::uint8_t>(*take(1));
+    value |= static_cast<std::uint64_t>(byte & 0x7f) << shift;
+    if ((byte & 0x80) == 0) return value;
+  }
+  throw InvalidInput("shared bytes: a varint longer than 64 bits");
+}
+
+Eigen::VectorXi Reader::getRuns() {
+  const std::uint64_t size = getVarint();
+  Eigen::VectorXi values(static_cast<Eigen::Index>(size));
+  for (std::uint64_t t = 0; t < size;) {
+    const std::uint64_t z = getVarint(), length = getVarint();
+    if (length == 0 || length > size - t) throw InvalidInput("shared bytes: a run past the values' end");
+    const auto v = static_cast<int>(static_cast<std::int64_t>(z >> 1) ^ -static_cast<std::int64_t>(z & 1));
+    values.segment(static_cast<Eigen::Index>(t), static_cast<Eigen::Index>(length)).setConstant(v);
+    t += length;
+  }
+  return values;
+}
 
 const char* Reader::take(size_t size) {
   if (size > in_.size() - at_) throw InvalidInput("shared bytes: " + std::to_string(size) + " more bytes wanted, " +

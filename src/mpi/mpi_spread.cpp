@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <cstring>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -12,10 +13,6 @@
 #include "coseg/outputs.hpp"
 
 namespace coseg::mpi {
-namespace {
-
-}  // namespace
-
 MpiSpread::MpiSpread() {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks_);
@@ -80,6 +77,63 @@ void MpiSpread::share(const std::vector<int>& owners, std::vector<std::string>& 
     if (owners[s] != rank_) perShape[s] = all[r].substr(static_cast<size_t>(read[r]), static_cast<size_t>(size[s]));
     read[r] += size[s];
   }
+  traffic.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void MpiSpread::deliver(const std::vector<int>& owners, const std::vector<int>& readers,
+                        std::vector<std::string>& items) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const size_t n = items.size();
+  if (owners.size() != n || readers.size() != n)
+    throw InvalidInput("deliver: " + std::to_string(owners.size()) + " owners and " + std::to_string(readers.size()) +
+                       " readers for " + std::to_string(n) + " items");
+  const auto R = static_cast<size_t>(ranks_);
+  // To each reader, its items from this rank in item order, each as its
+  // size and its bytes.
+  std::vector<std::string> out(R);
+  for (size_t i = 0; i < n; ++i)
+    if (owners[i] == rank_ && readers[i] != rank_) {
+      std::string& to = out[static_cast<size_t>(readers[i])];
+      bytes::put<std::int64_t>(to, static_cast<std::int64_t>(items[i].size()));
+      to += items[i];
+    }
+  std::vector<std::int64_t> sendSize(R), recvSize(R);
+  for (size_t r = 0; r < R; ++r) sendSize[r] = static_cast<std::int64_t>(out[r].size());
+  MPI_Alltoall(sendSize.data(), 1, MPI_INT64_T, recvSize.data(), 1, MPI_INT64_T, MPI_COMM_WORLD);
+  std::vector<std::string> in(R);
+  for (size_t r = 0; r < R; ++r) in[r].resize(static_cast<size_t>(recvSize[r]));
+  constexpr std::int64_t kChunk = std::int64_t(1) << 30;
+  std::vector<MPI_Request> requests;
+  auto post = [&](std::string& buffer, int peer, bool send) {
+    const auto size = static_cast<std::int64_t>(buffer.size());
+    for (std::int64_t at = 0, tag = 0; at < size; at += kChunk, ++tag) {
+      const int count = static_cast<int>(std::min(kChunk, size - at));
+      requests.emplace_back();
+      if (send)
+        MPI_Isend(buffer.data() + at, count, MPI_BYTE, peer, static_cast<int>(tag), MPI_COMM_WORLD, &requests.back());
+      else
+        MPI_Irecv(buffer.data() + at, count, MPI_BYTE, peer, static_cast<int>(tag), MPI_COMM_WORLD, &requests.back());
+    }
+  };
+  for (size_t r = 0; r < R; ++r)
+    if (static_cast<int>(r) != rank_) post(in[r], static_cast<int>(r), false), post(out[r], static_cast<int>(r), true);
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  std::vector<size_t> read(R, 0);
+  for (size_t i = 0; i < n; ++i)
+    if (readers[i] == rank_ && owners[i] != rank_) {
+      const auto r = static_cast<size_t>(owners[i]);
+      std::int64_t size = 0;
+      if (read[r] + sizeof size > in[r].size()) throw InvalidInput("deliver: rank " + std::to_string(r) + " sent too few bytes");
+      std::memcpy(&size, in[r].data() + read[r], sizeof size);
+      read[r] += sizeof size;
+      if (size < 0 || read[r] + static_cast<size_t>(size) > in[r].size())
+        throw InvalidInput("deliver: rank " + std::to_string(r) + " sent too few bytes");
+      items[i] = in[r].substr(read[r], static_cast<size_t>(size));
+      read[r] += static_cast<size_t>(size);
+    }
+  Traffic& traffic = traffic_[ShareTopic::current()];
+  ++traffic.calls;
+  for (size_t r = 0; r < R; ++r) traffic.bytesIn += recvSize[r], traffic.bytesOut += sendSize[r];
   traffic.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 

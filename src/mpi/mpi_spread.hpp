@@ -22,6 +22,10 @@ class MpiSpread final : public ShapeSpread {
   /// Allgather of every rank's entries, in chunks that keep each count
   /// within MPI's int.
   void share(const std::vector<int>& owners, std::vector<std::string>& perShape) const override;
+  /// Each rank's items to their readers, point to point, in messages of
+  /// at most 1 GiB.
+  void deliver(const std::vector<int>& owners, const std::vector<int>& readers,
+               std::vector<std::string>& items) const override;
   void barrier() const override;
 
   /// What this rank's shares moved and how long they took (waiting for the

@@ -318,9 +318,13 @@ std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& l
     chosen[j] = GaussianMixture::chooseSamples(Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<Eigen::Index>(w.size())),
                                                options[j]);
   });
+  // Fit j's rows go to the process that fits it alone (itemOwners).
+  const int rank = state.spread->rank();
+  const std::vector<int> fitter = itemOwners(static_cast<int>(fits), state.spread->ranks());
   std::vector<ClusterRows> out(fits);
   for (size_t j = 0; j < fits; ++j)
-    out[j] = ClusterRows{Eigen::MatrixXd(static_cast<Eigen::Index>(chosen[j].rows.size()), columns), chosen[j].weights};
+    out[j] = ClusterRows{Eigen::MatrixXd(fitter[j] == rank ? static_cast<Eigen::Index>(chosen[j].rows.size()) : 0, columns),
+                         chosen[j].weights};
   // The samples of shape s for fit j: [first, last) of chosen[j].rows.
   auto range = [&](size_t j, size_t s) {
     const auto& rows = chosen[j].rows;
@@ -328,30 +332,37 @@ std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& l
     const auto last = std::lower_bound(rows.begin(), rows.end(), start[j][s + 1]) - rows.begin();
     return std::make_pair(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(last));
   };
-  runOwned(
-      *state.spread, state.owners,
-      [&](size_t s) {
-        for (size_t j = 0; j < fits; ++j) {
-          const auto [first, last] = range(j, s);
-          std::vector<Eigen::Index> faces;
-          Eigen::Index index = start[j][s], next = first;
-          for (Eigen::Index t = 0; t < labels[s].size() && next < last; ++t)
-            if (member(j, s, t) && index++ == chosen[j].rows[static_cast<size_t>(next)]) faces.push_back(t), ++next;
-          rowsOf(static_cast<int>(j), s, faces, out[j].X.middleRows(first, last - first));
-        }
-      },
-      [&](size_t s, std::string& bytes) {
-        for (size_t j = 0; j < fits; ++j) {
-          const auto [first, last] = range(j, s);
-          bytes::putMatrix(bytes, Eigen::MatrixXd(out[j].X.middleRows(first, last - first)));
-        }
-      },
-      [&](size_t s, bytes::Reader& in) {
-        for (size_t j = 0; j < fits; ++j) {
-          const auto [first, last] = range(j, s);
-          out[j].X.middleRows(first, last - first) = in.getMatrix<Eigen::MatrixXd>();
-        }
-      });
+  // Item j * n + s: shape s's rows of fit j, made by the shape's owner.
+  std::vector<std::string> items(fits * n);
+  std::vector<int> owners(fits * n), readers(fits * n);
+  for (size_t j = 0; j < fits; ++j)
+    for (size_t s = 0; s < n; ++s) owners[j * n + s] = state.owners[s], readers[j * n + s] = fitter[j];
+  tbb::parallel_for(size_t(0), n, [&](size_t s) {
+    if (state.owners[s] != rank) return;
+    for (size_t j = 0; j < fits; ++j) {
+      const auto [first, last] = range(j, s);
+      std::vector<Eigen::Index> faces;
+      Eigen::Index index = start[j][s], next = first;
+      for (Eigen::Index t = 0; t < labels[s].size() && next < last; ++t)
+        if (member(j, s, t) && index++ == chosen[j].rows[static_cast<size_t>(next)]) faces.push_back(t), ++next;
+      if (fitter[j] == rank) {
+        rowsOf(static_cast<int>(j), s, faces, out[j].X.middleRows(first, last - first));
+      } else {
+        Eigen::MatrixXd rows(last - first, columns);
+        rowsOf(static_cast<int>(j), s, faces, rows);
+        bytes::putMatrix(items[j * n + s], rows);
+      }
+    }
+  });
+  if (state.spread->ranks() == 1) return out;
+  state.spread->deliver(owners, readers, items);
+  for (size_t j = 0; j < fits; ++j)
+    for (size_t s = 0; s < n; ++s)
+      if (fitter[j] == rank && state.owners[s] != rank) {
+        const auto [first, last] = range(j, s);
+        bytes::Reader in(items[j * n + s]);
+        out[j].X.middleRows(first, last - first) = in.getMatrix<Eigen::MatrixXd>();
+      }
   return out;
 }
 
@@ -500,27 +511,41 @@ RefineState::RefineState(const std::vector<RefineShape>& shapes, const CommonOpt
 namespace {
 
 /// A shape's new labels for the processes that hold its old ones
-/// (`before`): the faces that changed, as (face, label) pairs, or the
-/// whole labeling where that takes fewer bytes: 8 bytes a changed face
-/// against 4 a face. After the first passes few faces change.
+/// (`before`): the faces that changed, as (gap since the last changed
+/// face, label) varints, about 2 bytes a changed face; or the whole
+/// labeling as runs of one label (bytes::putRuns), where that takes fewer.
+/// After the first passes few faces change.
 void putLabelChanges(std::string& out, const Eigen::VectorXi& before, const Eigen::VectorXi& after) {
-  std::vector<int> changed;
-  const bool comparable = before.size() == after.size();
-  for (Eigen::Index t = 0; comparable && t < after.size() && changed.size() < static_cast<size_t>(after.size()); ++t)
-    if (after[t] != before[t]) changed.push_back(static_cast<int>(t)), changed.push_back(after[t]);
-  const bool whole = !comparable || changed.size() >= static_cast<size_t>(after.size());
-  bytes::put<std::uint8_t>(out, whole ? 1 : 0);
-  if (whole)
-    bytes::putMatrix(out, after);
-  else
-    bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXi>(changed.data(), static_cast<Eigen::Index>(changed.size())));
+  std::string whole, changes;
+  bytes::putRuns(whole, after);
+  if (before.size() == after.size()) {
+    std::vector<std::pair<Eigen::Index, int>> changed;
+    for (Eigen::Index t = 0; t < after.size(); ++t)
+      if (after[t] != before[t]) changed.emplace_back(t, after[t]);
+    bytes::putVarint(changes, changed.size());
+    Eigen::Index last = -1;
+    for (const auto& [t, label] : changed) {
+      bytes::putVarint(changes, static_cast<std::uint64_t>(t - last - 1));
+      bytes::putVarint(changes, static_cast<std::uint64_t>(label + 1));
+      last = t;
+    }
+  }
+  const bool useWhole = changes.empty() || whole.size() <= changes.size();
+  bytes::put<std::uint8_t>(out, useWhole ? 1 : 0);
+  out += useWhole ? whole : changes;
 }
 
 Eigen::VectorXi getLabelChanges(bytes::Reader& in, const Eigen::VectorXi& before) {
-  if (in.get<std::uint8_t>() != 0) return in.getMatrix<Eigen::VectorXi>();
-  const Eigen::VectorXi changed = in.getMatrix<Eigen::VectorXi>();
+  if (in.get<std::uint8_t>() != 0) return in.getRuns();
   Eigen::VectorXi after = before;
-  for (Eigen::Index i = 0; i + 1 < changed.size(); i += 2) after[changed[i]] = changed[i + 1];
+  const std::uint64_t count = in.getVarint();
+  Eigen::Index t = -1;
+  for (std::uint64_t i = 0; i < count; ++i) {
+    t += static_cast<Eigen::Index>(in.getVarint()) + 1;
+    const int label = static_cast<int>(in.getVarint()) - 1;
+    if (t >= after.size()) throw InvalidInput("shared labels: a changed face past the shape's end");
+    after[t] = label;
+  }
   return after;
 }
 

@@ -100,8 +100,10 @@ using RowsOf = std::function<void(int j, size_t s, const std::vector<Eigen::Inde
 /// `fixedWeighs`). The samples are chosen from the weights alone
 /// (GaussianMixture::chooseSamples with options[j]), which every process
 /// has; their rows (`columns` wide) are made by `rowsOf` on the owners of
-/// their shapes and reach every process (spread.hpp). So fitSamples on
-/// them gives what GaussianMixture::fit gives on all the faces' rows.
+/// their shapes and reach only the process that fits j (itemOwners: rank j
+/// mod N); elsewhere fit j's X has no rows, and its weights are whole. So
+/// fitSamples on them there gives what GaussianMixture::fit gives on all
+/// the faces' rows.
 std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& labels, const std::vector<int>& clusterOf,
                                        const std::vector<GmmOptions>& options, Eigen::Index columns, bool fixedWeighs,
                                        const RowsOf& rowsOf);

@@ -281,10 +281,12 @@ std::vector<SplitMergeMove> rankMoves(const RefineState& state, const Pass& pass
                 q.empty() ? Eigen::MatrixXd() : pieceContext(state, pass.labels, s, move.split, q);
             const Eigen::MatrixXd& input = q.empty() ? state.features[s] : context;
             const Eigen::MatrixXd r = fits.two[split]->componentLogDensity(input.rowwise() - fits.offset[split].row(s));
-            componentOf[split][s] = (r.col(1).array() > r.col(0).array()).cast<int>();
+            // 1 on the split cluster's faces nearer the second Gaussian.
+            componentOf[split][s] = (r.col(1).array() > r.col(0).array() &&
+                                     pass.labels[s].array() == move.split).cast<int>();
           },
-          [&](size_t s, std::string& out) { bytes::putMatrix(out, componentOf[split][s]); },
-          [&](size_t s, bytes::Reader& in) { componentOf[split][s] = in.getMatrix<Eigen::VectorXi>(); });
+          [&](size_t s, std::string& out) { bytes::putRuns(out, componentOf[split][s]); },
+          [&](size_t s, bytes::Reader& in) { componentOf[split][s] = in.getRuns(); });
     }
     move.component = componentOf[split];
   };
