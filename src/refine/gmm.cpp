@@ -355,20 +355,19 @@ GaussianMixture::Samples GaussianMixture::chooseSamples(const Eigen::VectorXd& w
   // probability-proportional-to-weight subsample of them (one uniform offset,
   // equal steps through the cumulative weight in row order, so it is spread
   // over the whole input and each point is taken about w_i / step times).
-  std::vector<Eigen::Index> rows;
-  for (Eigen::Index i = 0; i < w.size(); ++i)
-    if (w[i] > 0) rows.push_back(i);
-  if (rows.empty()) throw SolverError("GMM fit: no samples with positive weight (an empty cluster?)");
+  const Eigen::Index positive = (w.array() > 0).count();
+  if (positive == 0) throw SolverError("GMM fit: no samples with positive weight (an empty cluster?)");
   std::vector<double> sampleWeight;
   std::vector<Eigen::Index> sampleRow;
   const double total = w.sum();
-  if (options.maxSamples > 0 && static_cast<Eigen::Index>(rows.size()) > options.maxSamples) {
+  if (options.maxSamples > 0 && positive > options.maxSamples) {
     random::Random random(random::mixSeed(random::deriveSeed(options.seed, random::salt::kGmmSubsample)));
     const double step = total / options.maxSamples;
     double next = random.uniform() * step;
     double acc = 0.0;
     int draws = 0;
-    for (Eigen::Index i : rows) {
+    for (Eigen::Index i = 0; i < w.size(); ++i) {
+      if (!(w[i] > 0)) continue;
       acc += w[i];
       int taken = 0;
       while (next < acc && draws < options.maxSamples) {
@@ -382,8 +381,9 @@ GaussianMixture::Samples GaussianMixture::chooseSamples(const Eigen::VectorXd& w
       }
     }
   } else {
-    sampleRow = rows;
-    for (Eigen::Index i : rows) sampleWeight.push_back(w[i]);
+    sampleRow.reserve(static_cast<size_t>(positive)), sampleWeight.reserve(static_cast<size_t>(positive));
+    for (Eigen::Index i = 0; i < w.size(); ++i)
+      if (w[i] > 0) sampleRow.push_back(i), sampleWeight.push_back(w[i]);
   }
   Samples out;
   out.rows = std::move(sampleRow);

@@ -77,6 +77,8 @@ void validateShapes(const std::vector<RefineShape>& shapes, const RefineOptions&
       throw InvalidInput(shapeName(s) + " has " + std::to_string(f.rows()) + " feature rows, its dual graph has " +
                          std::to_string(shape.graph->nodeCount()) + " faces");
     const Eigen::Index faces = shape.graph->nodeCount();
+    if (!shape.graph->area.allFinite() || (shape.graph->area.array() < 0).any())
+      throw InvalidInput(shapeName(s) + ": its dual graph has a face area that is negative or not finite");
     if (shape.fixed && shape.fixed->size() != faces)
       throw InvalidInput(shapeName(s) + " has " + std::to_string(shape.fixed->size()) + " fixed labels, its dual graph has " +
                          std::to_string(faces) + " faces");
@@ -126,9 +128,9 @@ void validateLabels(const std::vector<RefineShape>& shapes, const Labels& initia
 }
 
 /// Per shape, per face: the area (negative areas count 0).
-std::vector<Eigen::VectorXd> faceAreas(const std::vector<RefineShape>& shapes) {
-  std::vector<Eigen::VectorXd> out;
-  for (const RefineShape& s : shapes) out.push_back(s.graph->area.cwiseMax(0.0));
+std::vector<Eigen::Map<const Eigen::VectorXd>> faceAreas(const std::vector<RefineShape>& shapes) {
+  std::vector<Eigen::Map<const Eigen::VectorXd>> out;
+  for (const RefineShape& s : shapes) out.emplace_back(s.graph->area.data(), s.graph->area.size());
   return out;
 }
 
@@ -147,10 +149,10 @@ std::vector<Eigen::MatrixXd> standardizedFeatures(const std::vector<RefineShape>
   double totalArea = 0;
   for (const RefineShape& s : shapes) totalArea += s.graph->area.cwiseMax(0.0).sum();
   const bool uniform = !(totalArea > 0);  // no area at all: every face weighs 1
-  const std::vector<Eigen::VectorXd> area = faceAreas(shapes);
+  const std::vector<Eigen::Map<const Eigen::VectorXd>> area = faceAreas(shapes);
   const size_t n = shapes.size();
   auto weightOf = [&](size_t i) -> Eigen::VectorXd {
-    return uniform ? Eigen::VectorXd::Ones(shapes[i].graph->nodeCount()) : area[i];
+    return uniform ? Eigen::VectorXd::Ones(shapes[i].graph->nodeCount()) : Eigen::VectorXd(area[i]);
   };
   // Area-weighted mean and variance over the set (two passes, each shape's
   // sum added in shape order).
@@ -305,7 +307,11 @@ std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& l
   std::vector<std::vector<Eigen::Index>> start(fits, std::vector<Eigen::Index>(n + 1, 0));
   std::vector<GaussianMixture::Samples> chosen(fits);
   tbb::parallel_for(size_t(0), fits, [&](size_t j) {
+    size_t members = 0;
+    for (size_t s = 0; s < n; ++s)
+      for (Eigen::Index t = 0; t < labels[s].size(); ++t) members += member(j, s, t);
     std::vector<double> w;
+    w.reserve(members);
     for (size_t s = 0; s < n; ++s) {
       start[j][s] = static_cast<Eigen::Index>(w.size());
       for (Eigen::Index t = 0; t < labels[s].size(); ++t)

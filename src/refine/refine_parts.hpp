@@ -68,8 +68,9 @@ struct RefineState {
   /// How `features` were made from the shapes' columns.
   FeatureScaling scaling;
   Eigen::Index d;
-  /// Per shape, per face: the area (>= 0), the weight of every sum.
-  std::vector<Eigen::VectorXd> area;
+  /// Per shape, per face: the area (>= 0), the weight of every sum: the
+  /// dual graph's own (validateShapes checks it), not a copy.
+  std::vector<Eigen::Map<const Eigen::VectorXd>> area;
   double totalArea = 0;
   /// Per shape, the smoothness edges (smoothnessEdges); on its owner only.
   std::vector<std::vector<WeightedEdge>> edges;
