@@ -33,6 +33,8 @@ int runApply(const ApplyArgs& a, const Globals& globals) {
   for (const std::string& input : a.inputs) addMeshFiles(shapes, input);
   checkRunInputs(shapes, 1);
   warnOfDefects(shapes.meshes);
+  // Each process keeps the geometry of the shapes it labels (docs/mpi.md).
+  keepOwnedGeometry(shapes, shapeSpread());
   std::string cache = a.cache;
   checkCacheFolder(cache);
   Progress progress(globals.chatter.quiet);

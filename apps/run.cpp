@@ -171,6 +171,9 @@ int runRun(const RunArgs& a, const Globals& globals) {
       a.resume ? std::optional<Checkpoint>(Checkpoint(checkpointFolder(a.out), runKey(a, o, shapes, guide)))
                : std::nullopt;
   const Checkpoint* kept = checkpoint ? &*checkpoint : nullptr;
+  // Each process keeps the geometry of its own shapes only (docs/mpi.md);
+  // the scorer of --gt reads every shape's areas in every pass.
+  if (a.gt.empty()) keepOwnedGeometry(shapes, shapeSpread());
   Progress progress(chatter.quiet);
   catchInterrupts();
   CosegModel model;
@@ -190,7 +193,7 @@ int runRun(const RunArgs& a, const Globals& globals) {
     hierarchy = clusterHierarchy(model.set, a.coarser);
     written.hierarchy = &hierarchy;
   }
-  writeRunOutputs(a.out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
+  const nlohmann::json report = writeRunOutputs(a.out, shapes.names, meshes, result, optionsJson(o, threads), written, &gCancel);
   // The run has ended: its state goes (rank 0, once every rank is done).
   if (checkpoint && shapeSpread().rank() == 0) checkpoint->remove();
   if (chatter.verbose) printRunDetails(result);
@@ -216,7 +219,8 @@ int runRun(const RunArgs& a, const Globals& globals) {
     std::cerr << fmt::format("coseg run: warning: {}: {:.1f}% of its area is like no labeled part (a part the labeled "
                              "shapes lack?); those faces have confidence 0 in {}.conf\n",
                              meshes[i].source, 100 * result.unlabeledShare[i], shapes.names[i]);
-  const std::vector<int> vanished = vanishedClusters(clusterAreaShares(meshes, result.labels, result.clusters));
+  const std::vector<int> vanished =
+      report.contains("vanished_clusters") ? report["vanished_clusters"].get<std::vector<int>>() : std::vector<int>{};
   if (!vanished.empty())
     std::cerr << fmt::format("coseg run: warning: {} of the k = {} clusters hold at least {}% of the area; {} {} "
                              "ended (nearly) empty (coseg.json: cluster_share)\n",

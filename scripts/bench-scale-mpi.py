@@ -24,6 +24,7 @@ on 2 cores, and four times that for 4000x5000 (`make bench-scale-mpi`).
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import time
@@ -40,6 +41,25 @@ def mesh_bytes(family):
             v, t = (int(x) for x in fh.readline().split()[:2])
         total += v * 24 + t * 12
     return total
+
+
+def make_family(coseg, family, n, f):
+    """n demo animals of about f faces: `coseg demo` writes at most 1,000 a
+    family, so larger ones are blocks of 1,000 at seeds 1, 2, ..., each
+    block's files named with its seed (s2_animal_0001.off)."""
+    if n <= 1000:
+        subprocess.run([coseg, "-q", "demo", "--kind", "animal", "-n", str(n), "--faces", str(f), "--seed", "1",
+                        "-o", family], check=True)
+        return
+    staging = family + ".blocks"
+    for seed, first in enumerate(range(0, n, 1000), start=1):
+        block = os.path.join(staging, str(seed))
+        subprocess.run([coseg, "-q", "demo", "--kind", "animal", "-n", str(min(1000, n - first)), "--faces", str(f),
+                        "--seed", str(seed), "-o", block], check=True)
+        for p in pathlib.Path(block).iterdir():
+            os.renames(p, os.path.join(staging, "all", f"s{seed}_{p.name}"))
+    os.rename(os.path.join(staging, "all"), family)
+    shutil.rmtree(staging)
 
 
 def seg_files(folder):
@@ -66,8 +86,7 @@ def main():
     for n, f in sizes:
         family = os.path.join(work, f"animal-{n}x{f}")
         if not os.path.isdir(family):
-            subprocess.run([coseg, "-q", "demo", "--kind", "animal", "-n", str(n), "--faces", str(f), "--seed", "1",
-                            "-o", family], check=True)
+            make_family(coseg, family, n, f)
         inputs = mesh_bytes(family)
         plain = os.path.join(work, f"plain-{n}x{f}")
         wall, peak = peak_mib_of([coseg, "-q", "--threads", "2", "run", family, "-k", "4", "--no-cache", "-o", plain])

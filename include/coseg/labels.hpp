@@ -89,6 +89,11 @@ std::array<unsigned char, 3> labelColor(int label);
 /// \throw InvalidInput if the sizes do not match.
 std::vector<double> clusterAreaShares(const std::vector<Mesh>& meshes,
                                       const std::vector<Eigen::VectorXi>& triangleLabels, int count);
+/// One shape's part of clusterAreaShares: per cluster in [0, count), its
+/// share of the shape's area (all 0 for a shape of no area). The set's
+/// shares are these averaged over the shapes, added in shape order.
+/// \throw InvalidInput if the sizes do not match.
+std::vector<double> shapeClusterShares(const Mesh& mesh, const Eigen::VectorXi& triangleLabels, int count);
 
 /// The share below which a cluster counts as vanished (0.1% of the area).
 inline constexpr double kVanishedShare = 1e-3;

@@ -118,6 +118,17 @@ void cleanMesh(Mesh& mesh);
 /// Per-triangle areas (#T).
 Eigen::VectorXd triangleAreas(const Mesh& mesh);
 
+/// What a process keeps of a shape another process owns (coseg-mpi,
+/// docs/mpi.md): the counts, source, frame, defects and each triangle's
+/// input face, without the geometry. Its V has #V rows and F #T rows, and
+/// no columns, so triangleCount() and vertexCount() still tell; whatever
+/// reads positions or corners refuses it (requireGeometry).
+Mesh hollowMesh(const Mesh& mesh);
+/// False for a hollowMesh.
+bool hasGeometry(const Mesh& mesh);
+/// \throw InvalidInput naming the mesh and `what` needed it, for a hollowMesh.
+void requireGeometry(const Mesh& mesh, const char* what);
+
 /// Length of the diagonal of the axis-aligned bounding box.
 double boundingBoxDiagonal(const Mesh& mesh);
 

@@ -10,6 +10,7 @@
 
 #include "coseg/mesh.hpp"
 #include "coseg/pipeline.hpp"
+#include "coseg/spread.hpp"
 
 namespace coseg {
 
@@ -27,6 +28,13 @@ struct RunInputs {
 /// `@LIST` (collectMeshFiles, pipeline.hpp); each is named by its stem.
 /// \throw IoError naming the file at fault.
 void addMeshFiles(RunInputs& inputs, const std::string& input);
+
+/// With the shapes spread over several processes (spread.hpp), this one
+/// keeps the geometry of the shapes it owns (shapeOwners of the triangle
+/// counts, as the run spreads them) and a hollowMesh of every other: all
+/// that the run, its outputs (writeRunOutputs) and `coseg apply` read of
+/// a shape another process owns. One process: nothing changes.
+void keepOwnedGeometry(RunInputs& inputs, const ShapeSpread& spread);
 
 /// Adds a mesh given in memory under `name`.
 void addMesh(RunInputs& inputs, Mesh mesh, const std::string& name);

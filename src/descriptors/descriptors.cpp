@@ -66,6 +66,7 @@ void geodesicDescriptors(const Mesh& mesh, const DualGraph& dual, const Descript
 }  // namespace
 
 FaceDescriptors computeDescriptors(const Mesh& mesh, const DualGraph& dual, const DescriptorOptions& options) {
+  requireGeometry(mesh, "computeDescriptors");
   const int nt = mesh.triangleCount();
   if (dual.nodeCount() != nt)
     throw InvalidInput("computeDescriptors: dual graph has " + std::to_string(dual.nodeCount()) + " nodes, mesh '" +

@@ -16,6 +16,7 @@ using detail::UnionFind;
 constexpr size_t kAllPairs = 8;
 
 DualGraph buildDualGraph(const Mesh& mesh) {
+  requireGeometry(mesh, "buildDualGraph");
   const int nt = mesh.triangleCount();
   DualGraph g;
   g.area.resize(nt);

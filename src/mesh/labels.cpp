@@ -247,16 +247,23 @@ std::vector<double> clusterAreaShares(const std::vector<Mesh>& meshes,
                        std::to_string(triangleLabels.size()) + " labelings");
   std::vector<double> shares(static_cast<size_t>(std::max(count, 0)), 0.0);
   for (size_t i = 0; i < meshes.size(); ++i) {
-    if (triangleLabels[i].size() != meshes[i].triangleCount())
-      throw InvalidInput("clusterAreaShares: " + meshes[i].source + ": " + std::to_string(triangleLabels[i].size()) +
-                         " labels for " + std::to_string(meshes[i].triangleCount()) + " triangles");
-    const Eigen::VectorXd area = triangleAreas(meshes[i]);
-    const double total = area.sum();
-    if (!(total > 0)) continue;
-    for (Eigen::Index t = 0; t < area.size(); ++t) {
-      const int l = triangleLabels[i][t];
-      if (l >= 0 && l < count) shares[static_cast<size_t>(l)] += area[t] / total / static_cast<double>(meshes.size());
-    }
+    const std::vector<double> own = shapeClusterShares(meshes[i], triangleLabels[i], count);
+    for (size_t l = 0; l < shares.size(); ++l) shares[l] += own[l] / static_cast<double>(meshes.size());
+  }
+  return shares;
+}
+
+std::vector<double> shapeClusterShares(const Mesh& mesh, const Eigen::VectorXi& triangleLabels, int count) {
+  if (triangleLabels.size() != mesh.triangleCount())
+    throw InvalidInput("clusterAreaShares: " + mesh.source + ": " + std::to_string(triangleLabels.size()) +
+                       " labels for " + std::to_string(mesh.triangleCount()) + " triangles");
+  std::vector<double> shares(static_cast<size_t>(std::max(count, 0)), 0.0);
+  const Eigen::VectorXd area = triangleAreas(mesh);
+  const double total = area.sum();
+  if (!(total > 0)) return shares;
+  for (Eigen::Index t = 0; t < area.size(); ++t) {
+    const int l = triangleLabels[t];
+    if (l >= 0 && l < count) shares[static_cast<size_t>(l)] += area[t] / total;
   }
   return shares;
 }
@@ -293,6 +300,7 @@ void writeLabeledPly(const std::string& path, const Mesh& mesh, const Eigen::Vec
 }
 
 void writeLabeledObj(const std::string& path, const Mesh& mesh, const Eigen::VectorXi& inputFaceLabels) {
+  requireGeometry(mesh, "writeLabeledObj");
   if (inputFaceLabels.size() != mesh.inputFaceCount)
     throw InvalidInput(path + ": " + std::to_string(inputFaceLabels.size()) + " labels for a mesh of " +
                        std::to_string(mesh.inputFaceCount) + " faces");

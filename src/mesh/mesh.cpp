@@ -37,7 +37,28 @@ Mesh makeMesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const std::str
   return m;
 }
 
+Mesh hollowMesh(const Mesh& mesh) {
+  Mesh out;
+  out.V.resize(mesh.V.rows(), 0);
+  out.F.resize(mesh.F.rows(), 0);
+  out.inputFace = mesh.inputFace;
+  out.inputFaceCount = mesh.inputFaceCount;
+  out.source = mesh.source;
+  out.origin = mesh.origin;
+  out.unit = mesh.unit;
+  out.defects = mesh.defects;
+  return out;
+}
+
+bool hasGeometry(const Mesh& mesh) { return mesh.F.cols() == 3 && mesh.V.cols() == 3; }
+
+void requireGeometry(const Mesh& mesh, const char* what) {
+  if (!hasGeometry(mesh))
+    throw InvalidInput(mesh.source + ": " + what + " needs the mesh's geometry, which another process holds");
+}
+
 Eigen::VectorXd triangleAreas(const Mesh& mesh) {
+  requireGeometry(mesh, "triangleAreas");
   Eigen::VectorXd a(mesh.F.rows());
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     Eigen::Vector3d p0 = mesh.V.row(mesh.F(f, 0)), p1 = mesh.V.row(mesh.F(f, 1)), p2 = mesh.V.row(mesh.F(f, 2));

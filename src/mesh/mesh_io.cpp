@@ -654,6 +654,7 @@ std::string fmtDouble(double v) {
 
 void saveMesh(const Mesh& mesh, const std::string& path, MeshFormat format,
               const Eigen::Matrix<unsigned char, Eigen::Dynamic, 3>* colors) {
+  requireGeometry(mesh, "saveMesh");
   if (colors && colors->rows() != mesh.F.rows())
     throw InvalidInput(path + ": " + std::to_string(colors->rows()) + " face colours for " +
                        std::to_string(mesh.F.rows()) + " triangles");

@@ -79,34 +79,54 @@ nlohmann::json clusterCountJson(const ClusterCountChoice& choice) {
   return j;
 }
 
-nlohmann::json runReportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
-                             const CoSegmentation& result, const nlohmann::json& runOptions) {
+namespace {
+
+/// What coseg.json records of one shape's labels: its area per label, in
+/// the file's units, and its part of clusterAreaShares.
+struct ShapeAreas {
+  std::vector<double> labelArea, share;
+};
+
+ShapeAreas shapeAreas(const Mesh& mesh, const Eigen::VectorXi& labels, int k) {
+  ShapeAreas out;
+  const Eigen::VectorXd area = triangleAreas(mesh);
+  out.labelArea.assign(static_cast<size_t>(std::max(k, 1)), 0.0);
+  for (Eigen::Index t = 0; t < area.size(); ++t) {
+    const int l = labels[t];
+    if (l >= static_cast<int>(out.labelArea.size())) out.labelArea.resize(static_cast<size_t>(l) + 1, 0.0);
+    if (l >= 0) out.labelArea[static_cast<size_t>(l)] += area[t];
+  }
+  for (double& a : out.labelArea) a *= mesh.unit * mesh.unit;  // in the file's units
+  out.share = shapeClusterShares(mesh, labels, k);
+  return out;
+}
+
+int reportedClusters(const CoSegmentation& result, const nlohmann::json& runOptions) {
+  return result.clusters > 0 ? result.clusters : runOptions.value("clusters", 0);
+}
+
+nlohmann::json reportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
+                          const std::vector<ShapeAreas>& areas, const CoSegmentation& result,
+                          const nlohmann::json& runOptions) {
   const int n = static_cast<int>(meshes.size());
-  const int k = result.clusters > 0 ? result.clusters : runOptions.value("clusters", 0);
+  const int k = reportedClusters(result, runOptions);
   nlohmann::json j;
   j["options"] = runOptions;
   j["clusters"] = k;
   j["cluster_count"] = result.clusterCount.candidates.empty() ? nlohmann::json(nullptr)
                                                                : clusterCountJson(result.clusterCount);
   j["shapes"] = nlohmann::json::array();
+  std::vector<double> shares(static_cast<size_t>(std::max(k, 0)), 0.0);
   for (int i = 0; i < n; ++i) {
-    const Eigen::VectorXd area = triangleAreas(meshes[i]);
-    std::vector<double> labelArea(std::max(k, 1), 0.0);
-    for (Eigen::Index t = 0; t < area.size(); ++t) {
-      const int l = result.labels[i][t];
-      if (l >= static_cast<int>(labelArea.size())) labelArea.resize(l + 1, 0.0);
-      if (l >= 0) labelArea[l] += area[t];
-    }
-    for (double& a : labelArea) a *= meshes[i].unit * meshes[i].unit;  // in the file's units
     j["shapes"].push_back({{"name", names[i]},
                            {"source", meshes[i].source},
                            {"faces", meshes[i].inputFaceCount},
                            {"triangles", meshes[i].triangleCount()},
                            {"patches", i < static_cast<int>(result.patchCounts.size()) ? result.patchCounts[i] : 0},
-                           {"label_area", labelArea},
+                           {"label_area", areas[i].labelArea},
                            {"defects", describeDefects(meshes[i].defects)}});
+    for (size_t l = 0; l < shares.size(); ++l) shares[l] += areas[i].share[l] / static_cast<double>(n);
   }
-  const std::vector<double> shares = clusterAreaShares(meshes, result.labels, k);
   const std::vector<int> vanished = vanishedClusters(shares);
   j["cluster_share"] = shares;
   j["clusters_used"] = k - static_cast<int>(vanished.size());
@@ -128,6 +148,16 @@ nlohmann::json runReportJson(const std::vector<std::string>& names, const std::v
                   {"refine", result.seconds.refine},   {"total", result.seconds.total}};
   j["peak_rss_mib"] = peakRssMib();
   return j;
+}
+
+}  // namespace
+
+nlohmann::json runReportJson(const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
+                             const CoSegmentation& result, const nlohmann::json& runOptions) {
+  const int k = reportedClusters(result, runOptions);
+  std::vector<ShapeAreas> areas;
+  for (size_t i = 0; i < meshes.size(); ++i) areas.push_back(shapeAreas(meshes[i], result.labels[i], k));
+  return reportJson(names, meshes, areas, result, runOptions);
 }
 
 nlohmann::json guidedReportJson(const Guide& guide, const std::vector<std::string>& names, const CoSegmentation& result) {
@@ -185,30 +215,124 @@ void writeConfidence(const std::string& path, const Mesh& mesh, const Eigen::Vec
   writeFileAtomically(path, text.str());
 }
 
+// One shape's files in `dir`: its .seg, .ply, and as asked its .obj,
+// .conf and coarser levels' .seg.
+void writeShapeFiles(const fs::path& dir, const std::string& name, const Mesh& mesh, const Eigen::VectorXi& labels,
+                     const OutputOptions& options, const Eigen::VectorXd* confidence) {
+  const Eigen::VectorXi faceLabels = toInputFaces(mesh, labels);
+  writeSeg((dir / (name + ".seg")).string(), faceLabels);
+  writeLabeledPly((dir / (name + ".ply")).string(), mesh, faceLabels);
+  if (options.obj) writeLabeledObj((dir / (name + ".obj")).string(), mesh, faceLabels);
+  if (confidence) writeConfidence((dir / (name + ".conf")).string(), mesh, *confidence);
+  if (options.hierarchy)
+    for (size_t l = 0; l + 1 < options.hierarchy->levels.size(); ++l) {
+      Eigen::VectorXi coarse = faceLabels;
+      for (Eigen::Index f = 0; f < coarse.size(); ++f)
+        if (coarse[f] >= 0) coarse[f] = options.hierarchy->parent[l][coarse[f]];
+      writeSeg((dir / (name + ".k" + std::to_string(options.hierarchy->levels[l]) + ".seg")).string(), coarse);
+    }
+}
+
+void putImage(std::string& out, const Image& image) {
+  bytes::put<int>(out, image.width), bytes::put<int>(out, image.height);
+  bytes::putString(out, std::string(image.rgb.begin(), image.rgb.end()));
+}
+
+Image getImage(bytes::Reader& in) {
+  Image image;
+  image.width = in.get<int>(), image.height = in.get<int>();
+  const std::string rgb = in.getString();
+  image.rgb.assign(rgb.begin(), rgb.end());
+  return image;
+}
+
+void putMesh(std::string& out, const Mesh& mesh) {
+  bytes::putMatrix(out, mesh.V), bytes::putMatrix(out, mesh.F), bytes::putMatrix(out, mesh.inputFace);
+  bytes::put<int>(out, mesh.inputFaceCount), bytes::putString(out, mesh.source);
+  bytes::putMatrix(out, mesh.origin), bytes::put<double>(out, mesh.unit);
+}
+
+Mesh getMesh(bytes::Reader& in) {
+  Mesh mesh;
+  mesh.V = in.getMatrix<Eigen::MatrixXd>(), mesh.F = in.getMatrix<Eigen::MatrixXi>();
+  mesh.inputFace = in.getMatrix<Eigen::VectorXi>();
+  mesh.inputFaceCount = in.get<int>(), mesh.source = in.getString();
+  mesh.origin = in.getMatrix<Eigen::RowVector3d>(), mesh.unit = in.get<double>();
+  return mesh;
+}
+
+// Items owned as `owners` says, each to rank 0 (the others' entries are
+// left unspecified).
+template <class Put>
+std::vector<std::string> toRankZero(const ShapeSpread& spread, const std::vector<int>& owners, const Put& put) {
+  std::vector<std::string> items(owners.size());
+  for (size_t i = 0; i < owners.size(); ++i)
+    if (owners[i] == spread.rank()) put(i, items[i]);
+  spread.deliver(owners, std::vector<int>(owners.size(), 0), items);
+  return items;
+}
+
 // Writes every output of the run into `dir` (an empty folder) and returns
-// coseg.json's contents, without writing coseg.json.
+// coseg.json's contents, without writing coseg.json. Collective: each
+// shape's files are written by the process that owns it (shapeOwners of
+// the triangle counts, as the run spread them), which holds its geometry;
+// rank 0 receives each shape's label areas (and, for the renders and the
+// report, its tile and mesh) and writes the rest. The others return {}.
 nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>& names, const std::vector<Mesh>& meshes,
                              const CoSegmentation& result, const nlohmann::json& runOptions,
                              const OutputOptions& options, const CancelFlag* cancel) {
+  const ShapeSpread& spread = shapeSpread();
+  const ShareTopic topic("outputs");
   const int n = static_cast<int>(meshes.size());
-  const int k = result.clusters > 0 ? result.clusters : runOptions.value("clusters", 0);
-  tbb::parallel_for(0, n, [&](int i) {
-    throwIfCancelled(cancel);
-    const Eigen::VectorXi faceLabels = toInputFaces(meshes[i], result.labels[i]);
-    writeSeg((dir / (names[i] + ".seg")).string(), faceLabels);
-    writeLabeledPly((dir / (names[i] + ".ply")).string(), meshes[i], faceLabels);
-    if (options.obj) writeLabeledObj((dir / (names[i] + ".obj")).string(), meshes[i], faceLabels);
-    if (i < static_cast<int>(options.confidence.size()))
-      writeConfidence((dir / (names[i] + ".conf")).string(), meshes[i], options.confidence[i]);
-    if (options.hierarchy)
-      for (size_t l = 0; l + 1 < options.hierarchy->levels.size(); ++l) {
-        Eigen::VectorXi coarse = faceLabels;
-        for (Eigen::Index f = 0; f < coarse.size(); ++f)
-          if (coarse[f] >= 0) coarse[f] = options.hierarchy->parent[l][coarse[f]];
-        writeSeg((dir / (names[i] + ".k" + std::to_string(options.hierarchy->levels[l]) + ".seg")).string(), coarse);
+  const int k = reportedClusters(result, runOptions);
+  std::vector<std::int64_t> faces;
+  for (const Mesh& m : meshes) faces.push_back(m.triangleCount());
+  const std::vector<int> owners = shapeOwners(faces, spread.ranks());
+  const bool render = options.render || options.report;
+  std::vector<ShapeAreas> areas(static_cast<size_t>(n));
+  std::vector<Image> tiles(render ? static_cast<size_t>(n) : 0);
+  runOwned(
+      spread, owners,
+      [&](size_t i) {
+        throwIfCancelled(cancel);
+        const Eigen::VectorXd* confidence = i < options.confidence.size() ? &options.confidence[i] : nullptr;
+        writeShapeFiles(dir, names[i], meshes[i], result.labels[i], options, confidence);
+        areas[i] = shapeAreas(meshes[i], result.labels[i], k);
+        if (render) {
+          tiles[i] = renderLabeledMesh(meshes[i], result.labels[i], RenderOptions{});
+          writePng(tiles[i], (dir / (names[i] + ".png")).string());
+        }
+      },
+      [&](size_t i, std::string& out) {
+        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXd>(areas[i].labelArea.data(),
+                                                                 static_cast<Eigen::Index>(areas[i].labelArea.size())));
+        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXd>(areas[i].share.data(),
+                                                                 static_cast<Eigen::Index>(areas[i].share.size())));
+      },
+      [&](size_t i, bytes::Reader& in) {
+        const Eigen::VectorXd labelArea = in.getMatrix<Eigen::VectorXd>(), share = in.getMatrix<Eigen::VectorXd>();
+        areas[i].labelArea.assign(labelArea.data(), labelArea.data() + labelArea.size());
+        areas[i].share.assign(share.data(), share.data() + share.size());
+      });
+  // Rank 0 draws the contact sheet from every tile, and the report every
+  // mesh: those come to it from their owners.
+  std::vector<Mesh> received(static_cast<size_t>(n));
+  if (spread.ranks() > 1 && render) {
+    const auto tileBytes = toRankZero(spread, owners, [&](size_t i, std::string& out) { putImage(out, tiles[i]); });
+    const auto meshBytes = toRankZero(spread, owners, [&](size_t i, std::string& out) {
+      if (options.report) putMesh(out, meshes[i]);
+    });
+    for (int i = 0; spread.rank() == 0 && i < n; ++i)
+      if (owners[i] != 0) {
+        bytes::Reader tile(tileBytes[i]);
+        tiles[i] = getImage(tile);
+        if (!options.report) continue;
+        bytes::Reader mesh(meshBytes[i]);
+        received[i] = getMesh(mesh);
       }
-  });
-  nlohmann::json j = runReportJson(names, meshes, result, runOptions);
+  }
+  if (spread.rank() != 0) return nlohmann::json::object();
+  nlohmann::json j = reportJson(names, meshes, areas, result, runOptions);
   if (std::isfinite(options.estimatedPeakMib)) j["estimated_peak_mib"] = options.estimatedPeakMib;
   if (options.model) {
     writeModel((dir / "model.coseg").string(), *options.model);
@@ -217,13 +341,7 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
   }
   if (options.hierarchy) j["hierarchy"] = hierarchyJson(*options.hierarchy);
   if (options.extra.is_object()) j.update(options.extra);
-  if (options.render || options.report) {
-    std::vector<Image> tiles(n);
-    tbb::parallel_for(0, n, [&](int i) {
-      throwIfCancelled(cancel);
-      tiles[i] = renderLabeledMesh(meshes[i], result.labels[i], RenderOptions{});
-      writePng(tiles[i], (dir / (names[i] + ".png")).string());
-    });
+  if (render) {
     writePng(contactSheet(tiles, names, k), (dir / "contact-sheet.png").string());
     j["contact_sheet"] = "contact-sheet.png";
   }
@@ -233,7 +351,9 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
     data.title = "coseg: " + std::to_string(n) + " shapes, k = " + std::to_string(k);
     data.clusters = k;
     if (options.model) data.partNames = options.model->names;
-    for (int i = 0; i < n; ++i) data.shapes.push_back(ReportShape{names[i], &meshes[i], result.labels[i], names[i] + ".png"});
+    for (int i = 0; i < n; ++i)
+      data.shapes.push_back(ReportShape{names[i], owners[i] == 0 ? &meshes[i] : &received[i], result.labels[i],
+                                        names[i] + ".png"});
     for (const auto& it : result.iterations) data.iterations.push_back(ReportIteration{it.energy, it.changedArea, it.accuracy});
     data.contactSheetFile = "contact-sheet.png";
     data.options = runOptions;
@@ -304,25 +424,14 @@ void publishRun(const fs::path& staging, const fs::path& target, const std::vect
   fs::remove_all(staging, ec);
 }
 
-}  // namespace
-
-nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
-                               const std::vector<Mesh>& meshes, const CoSegmentation& result,
-                               const nlohmann::json& runOptions, const OutputOptions& options,
-                               const CancelFlag* cancel) {
-  // Every process has its labels before anything is written (one that
-  // failed has ended the job).
-  {
-    const ShareTopic topic("outputs");
-    shapeSpread().barrier();
-  }
-  if (shapeSpread().rank() != 0) return nlohmann::json::object();
+// A fresh staging folder for the outputs of `outDir`: beside it, or
+// inside it when its parent cannot be written.
+fs::path makeStaging(const std::string& outDir) {
   checkOutputFolder(outDir);
   std::error_code ec;
   const fs::path target = fs::absolute(fs::path(outDir)).lexically_normal();
   const fs::path folder = target.has_filename() ? target : target.parent_path();
   const std::string stagingName = "." + folder.filename().string() + ".coseg-staging-" + std::to_string(::getpid());
-  // Beside the output folder; inside it when its parent cannot be written.
   fs::path staging = folder.parent_path() / stagingName;
   fs::remove_all(staging, ec);
   if (!fs::create_directories(staging, ec)) {
@@ -331,8 +440,33 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
     fs::create_directories(staging, ec);
   }
   if (ec || !fs::is_directory(staging)) throw IoError(outDir + ": cannot create the staging folder " + staging.string());
+  return staging;
+}
+
+}  // namespace
+
+nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std::string>& names,
+                               const std::vector<Mesh>& meshes, const CoSegmentation& result,
+                               const nlohmann::json& runOptions, const OutputOptions& options,
+                               const CancelFlag* cancel) {
+  const ShapeSpread& spread = shapeSpread();
+  // Every process has its labels before anything is written (one that
+  // failed has ended the job); rank 0 makes the staging folder, and every
+  // process writes its shapes' files there.
+  std::vector<std::string> where(1);
+  {
+    const ShareTopic topic("outputs");
+    spread.barrier();
+    if (spread.rank() == 0) where[0] = makeStaging(outDir).string();
+    spread.share({0}, where);
+  }
+  const fs::path staging = where[0];
+  const fs::path target = fs::absolute(fs::path(outDir)).lexically_normal();
+  const fs::path folder = target.has_filename() ? target : target.parent_path();
+  std::error_code ec;
   try {
     nlohmann::json j = writeRunFiles(staging, names, meshes, result, runOptions, options, cancel);
+    if (spread.rank() != 0) return j;
     std::vector<std::string> files{"coseg.json"};
     for (const auto& entry : fs::directory_iterator(staging)) files.push_back(entry.path().filename().string());
     std::sort(files.begin(), files.end());
@@ -342,7 +476,7 @@ nlohmann::json writeRunOutputs(const std::string& outDir, const std::vector<std:
     publishRun(staging, folder, files);
     return j;
   } catch (...) {
-    fs::remove_all(staging, ec);
+    if (spread.rank() == 0) fs::remove_all(staging, ec);
     throw;
   }
 }

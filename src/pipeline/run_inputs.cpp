@@ -17,6 +17,15 @@ void addMeshFiles(RunInputs& inputs, const std::string& input) {
   }
 }
 
+void keepOwnedGeometry(RunInputs& inputs, const ShapeSpread& spread) {
+  if (spread.ranks() == 1) return;
+  std::vector<std::int64_t> faces;
+  for (const Mesh& m : inputs.meshes) faces.push_back(m.triangleCount());
+  const std::vector<int> owners = shapeOwners(faces, spread.ranks());
+  for (size_t i = 0; i < inputs.meshes.size(); ++i)
+    if (owners[i] != spread.rank()) inputs.meshes[i] = hollowMesh(inputs.meshes[i]);
+}
+
 void addMesh(RunInputs& inputs, Mesh mesh, const std::string& name) {
   inputs.meshes.push_back(std::move(mesh));
   inputs.names.push_back(name);

@@ -156,6 +156,7 @@ ViewFrame automaticView(const Mesh& mesh, double azimuthDegrees, double elevatio
 }  // namespace detail
 
 Image renderLabeledMesh(const Mesh& mesh, const Eigen::VectorXi& triangleLabels, const RenderOptions& options) {
+  requireGeometry(mesh, "renderLabeledMesh");
   validate(mesh, triangleLabels, options);
   const detail::ViewFrame view = detail::automaticView(mesh, options.azimuthDegrees, options.elevationDegrees);
   const int s = options.supersample;

@@ -3,7 +3,9 @@
 
 #include <string>
 
+#include "coseg/dual_graph.hpp"
 #include "coseg/errors.hpp"
+#include "coseg/mesh.hpp"
 #include "coseg/spread.hpp"
 
 using namespace coseg;
@@ -43,4 +45,29 @@ TEST(Spread, ARunPastTheEndIsRefused) {
   bytes::putVarint(out, 4);  // a run of four
   bytes::Reader in(out);
   EXPECT_THROW(in.getRuns(), InvalidInput);
+}
+
+TEST(Spread, AHollowMeshKeepsItsCountsAndRefusesGeometry) {
+  Eigen::MatrixXd V(4, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  Eigen::MatrixXi F(4, 3);
+  F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+  const Mesh mesh = makeMesh(V, F, "tet.off");
+  const Mesh hollow = hollowMesh(mesh);
+  EXPECT_TRUE(hasGeometry(mesh));
+  EXPECT_FALSE(hasGeometry(hollow));
+  EXPECT_EQ(hollow.triangleCount(), 4);
+  EXPECT_EQ(hollow.vertexCount(), 4);
+  EXPECT_EQ(hollow.inputFaceCount, 4);
+  EXPECT_EQ(hollow.source, "tet.off");
+  // Labels still map to input faces; what reads positions refuses it.
+  const Eigen::VectorXi labels = Eigen::VectorXi::LinSpaced(4, 0, 3);
+  EXPECT_EQ(toInputFaces(hollow, labels), toInputFaces(mesh, labels));
+  try {
+    triangleAreas(hollow);
+    FAIL() << "a hollow mesh has no areas";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("tet.off"), std::string::npos);
+  }
+  EXPECT_THROW(buildDualGraph(hollow), InvalidInput);
 }

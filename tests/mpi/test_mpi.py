@@ -69,6 +69,24 @@ def test_run_writes_the_plain_tools_labels_at_any_rank_count(family, plain, tmp_
     assert (out / "coseg.json").is_file() and (out / "model.coseg").is_file()
 
 
+def test_every_output_file_is_the_plain_tools_at_three_ranks(family, tmp_path):
+    # Each rank writes its own shapes' files (it alone keeps their
+    # geometry); rank 0 the contact sheet and report from the others' tiles
+    # and meshes. All of them equal the plain tool's, timings aside.
+    extra = ["--render", "--report", "--obj", "--cache", ""]
+    coseg("-q", "--threads", 1, "run", family, "-k", 4, "-o", tmp_path / "plain", *extra)
+    mpi(3, "-q", "--threads", 1, "run", family, "-k", 4, "-o", tmp_path / "mpi", *extra)
+    plain = sorted(p.name for p in (tmp_path / "plain").iterdir())
+    assert sorted(p.name for p in (tmp_path / "mpi").iterdir()) == plain
+    assert {"animal_05.ply", "animal_05.obj", "animal_05.png", "contact-sheet.png", "report.html"} <= set(plain)
+    for name in plain:
+        if name != "coseg.json":
+            assert (tmp_path / "mpi" / name).read_bytes() == (tmp_path / "plain" / name).read_bytes(), name
+    a = json.loads((tmp_path / "plain" / "coseg.json").read_text())
+    b = json.loads((tmp_path / "mpi" / "coseg.json").read_text())
+    assert a["shapes"] == b["shapes"] and a["cluster_share"] == b["cluster_share"] and a["files"] == b["files"]
+
+
 def test_cache_written_by_two_ranks_is_found_at_another_count(family, plain, tmp_path):
     cache = tmp_path / "cache"
     mpi(2, "-q", "run", family, "-k", 4, "-o", tmp_path / "a", "--cache", cache)
