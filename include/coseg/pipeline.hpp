@@ -155,7 +155,8 @@ struct PreparedShape {
   /// set-wide stages (descriptors and patches are computed before, in the
   /// unit frame). With several processes (spread.hpp), a shape another
   /// process owns keeps only its areas (`area`, `totalArea`), as its
-  /// descriptors keep only their column names.
+  /// descriptors keep only their column names and its patches only their
+  /// counts (`patchOfTriangle` empty).
   DualGraph graph;
   FaceDescriptors descriptors;
   /// The first run's patches (RunOptions::restarts), drawn with the run's

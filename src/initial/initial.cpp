@@ -69,13 +69,19 @@ InitialResult initialCoSegmentation(const std::vector<InitialShape>& shapes, con
   out.clusters = k;
   out.labels.resize(S);
   out.patchCluster.resize(S);
-  for (int s = 0; s < S; ++s) {
-    const int P = shapes[s].patches->patchCount;
-    out.patchCluster[s] = cluster.segment(space.firstPatch[s], P);
-    const Eigen::VectorXi& pot = shapes[s].patches->patchOfTriangle;
-    out.labels[s].resize(pot.size());
-    for (Eigen::Index t = 0; t < pot.size(); ++t) out.labels[s][t] = out.patchCluster[s][pot[t]];
-  }
+  for (int s = 0; s < S; ++s) out.patchCluster[s] = cluster.segment(space.firstPatch[s], shapes[s].patches->patchCount);
+  // Each shape's face labels on its owner, which alone holds its patch ids
+  // (spread.hpp); the others receive them as runs of one label.
+  const ShareTopic topic("initial");
+  runOwned(
+      shapeSpread(), initial_detail::initialOwners(shapes),
+      [&](size_t s) {
+        const Eigen::VectorXi& pot = shapes[s].patches->patchOfTriangle;
+        out.labels[s].resize(pot.size());
+        for (Eigen::Index t = 0; t < pot.size(); ++t) out.labels[s][t] = out.patchCluster[s][pot[t]];
+      },
+      [&](size_t s, std::string& bytes) { bytes::putRuns(bytes, out.labels[s]); },
+      [&](size_t s, bytes::Reader& in) { out.labels[s] = in.getRuns(); });
   return out;
 }
 

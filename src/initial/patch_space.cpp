@@ -52,13 +52,6 @@ struct ColumnRanges {
   std::vector<int> active;
 };
 
-/// Per shape, its owner among the processes (spread.hpp), which alone
-/// holds its descriptors.
-std::vector<int> initialOwners(const std::vector<InitialShape>& shapes) {
-  std::vector<std::int64_t> faces;
-  for (const auto& sh : shapes) faces.push_back(sh.area->size());
-  return shapeOwners(faces, shapeSpread().ranks());
-}
 
 ColumnRanges robustRanges(const std::vector<InitialShape>& shapes, const InitialOptions& o,
                           const std::vector<double>& columnWeight, const std::vector<int>& owners) {
@@ -251,6 +244,12 @@ SpectralEigenpairs sparseSpectrum(const PatchDistance& distance, int neighbors, 
 
 }  // namespace
 
+std::vector<int> initialOwners(const std::vector<InitialShape>& shapes) {
+  std::vector<std::int64_t> faces;
+  for (const auto& sh : shapes) faces.push_back(sh.area->size());
+  return shapeOwners(faces, shapeSpread().ranks());
+}
+
 void validateInitialInput(const std::vector<InitialShape>& shapes, const CommonOptions& common,
                           const InitialOptions& o, const std::string& where) {
   if (shapes.empty()) throw InvalidInput(where + ": no shapes");
@@ -269,9 +268,11 @@ void validateInitialInput(const std::vector<InitialShape>& shapes, const CommonO
     const InitialShape& sh = shapes[s];
     if (!sh.area || !sh.descriptors || !sh.patches) throw InvalidInput(shapeName(s) + " has a null pointer");
     const Eigen::Index nt = sh.area->size();
-    // With several processes, a shape's descriptors are on its owner alone.
+    // With several processes, a shape's descriptors and patch ids are on
+    // its owner alone.
     const bool elsewhere = sh.descriptors->values.rows() == 0 && shapeSpread().ranks() > 1;
-    if ((!elsewhere && sh.descriptors->values.rows() != nt) || sh.patches->patchOfTriangle.size() != nt)
+    const bool noIds = elsewhere && sh.patches->patchOfTriangle.size() == 0;
+    if ((!elsewhere && sh.descriptors->values.rows() != nt) || (!noIds && sh.patches->patchOfTriangle.size() != nt))
       throw InvalidInput(shapeName(s) + ": " + std::to_string(nt) + " areas, " +
                          std::to_string(sh.descriptors->values.rows()) + " descriptor rows, " +
                          std::to_string(sh.patches->patchOfTriangle.size()) + " patch ids; all must match");
@@ -281,9 +282,9 @@ void validateInitialInput(const std::vector<InitialShape>& shapes, const CommonO
         static_cast<int>(sh.descriptors->kinds.size()) != sh.descriptors->columns())
       throw InvalidInput(shapeName(s) + ": descriptor columns differ from shape 0's (or kinds missing)");
     if (sh.patches->patchCount < 1) throw InvalidInput(shapeName(s) + " has no patches");
-    std::vector<char> used(sh.patches->patchCount, 0);
+    std::vector<char> used(sh.patches->patchCount, noIds);
     for (Eigen::Index t = 0; t < nt; ++t) {
-      const int p = sh.patches->patchOfTriangle[t];
+      const int p = noIds ? 0 : sh.patches->patchOfTriangle[t];
       if (p < 0 || p >= sh.patches->patchCount)
         throw InvalidInput(shapeName(s) + ": triangle " + std::to_string(t) + " has patch " + std::to_string(p) +
                            ", outside [0, " + std::to_string(sh.patches->patchCount) + ")");

@@ -45,6 +45,10 @@ struct PatchSpace {
   Eigen::VectorXd shapeShare;
 };
 
+/// Per shape, its owner among the processes (spread.hpp), which alone
+/// holds its descriptors and its triangles' patch ids.
+std::vector<int> initialOwners(const std::vector<InitialShape>& shapes);
+
 /// The patch histograms and distances of a validated set.
 PatchSpace buildPatchSpace(const std::vector<InitialShape>& shapes, const InitialOptions& options);
 

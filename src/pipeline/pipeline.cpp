@@ -237,11 +237,13 @@ std::vector<std::int64_t> triangleCounts(const std::vector<Mesh>& meshes) {
   return faces;
 }
 
-/// A prepared shape's descriptors (their values when `values`) and patches
-/// as bytes, and back (the dual graph is rebuilt from the mesh).
+/// A prepared shape's descriptors and patches as bytes, and back (the dual
+/// graph is rebuilt from the mesh): with `values`, all of them (a
+/// checkpoint's); without, what the other processes keep of a shape they
+/// do not own: the descriptors' columns and the patch counts.
 void putPrepared(std::string& out, const PreparedShape& s, bool values) {
-  auto putPatches = [&out](const OverSegmentation& p) {
-    bytes::putMatrix(out, p.patchOfTriangle);
+  auto putPatches = [&out, values](const OverSegmentation& p) {
+    bytes::putMatrix(out, values ? p.patchOfTriangle : Eigen::VectorXi());
     bytes::put<int>(out, p.patchCount);
   };
   if (values) bytes::putMatrix(out, s.descriptors.values);
@@ -275,10 +277,11 @@ void getPrepared(bytes::Reader& in, PreparedShape& s, bool values) {
   for (std::int64_t r = 0; r < restarts; ++r) s.restartPatches.push_back(getPatches());
 }
 
-/// Every process receives the patches of the shapes the others own, their
-/// descriptors' columns and their faces' areas (in the set frame): the
-/// values, and the rest of the graph, stay on the owner (no rows
-/// elsewhere), which computes what the set-wide stages need of them.
+/// Every process receives, of the shapes the others own, their patch
+/// counts, their descriptors' columns and their faces' areas (in the set
+/// frame): the descriptor values, the triangles' patch ids and the rest of
+/// the graph stay on the owner (none elsewhere), which computes what the
+/// set-wide stages need of them.
 void shareShapes(const ShapeSpread& spread, const std::vector<int>& owners, std::vector<PreparedShape>& shapes) {
   const ShareTopic topic("shapes");
   std::vector<std::string> bytes(shapes.size());
