@@ -564,7 +564,9 @@ Pass runPass(const RefineState& state, Labels start, int iterations, std::uint64
   std::vector<bool> dropped(state.clusters, false);
   for (int iteration = 0; iteration < iterations; ++iteration) {
     throwIfCancelled(state.cancel);
-    // The label context of this iteration's start (empty outside the context pass).
+    // The label context of this iteration's start (empty outside the context
+    // pass); the last iteration's goes first, so that one is held at a time.
+    pass.context = Context{};
     Context context = withContext ? labelContext(state, pass.labels) : Context{};
     ClusterModels models = fitClusterModels(state, pass.labels, context, base, iteration, dropped);
     std::vector<int> indexOf(state.clusters, -1);

@@ -130,38 +130,60 @@ SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<E
     if (state.context.enabled) cm.withContext = context.models[j];
   }
   // Each cluster's fit quantiles over the set's faces it holds: per shape,
-  // on its owner, log p(f | c) of its faces of positive area in their
-  // clusters, in face order; then per cluster, over the shapes in order.
-  std::vector<int> indexOf(static_cast<size_t>(common.clusters), -1);
-  for (size_t j = 0; j < plain.active.size(); ++j) indexOf[static_cast<size_t>(plain.active[j])] = static_cast<int>(j);
-  std::vector<Eigen::VectorXd> logp(state.shapeCount);
-  auto counted = [&](size_t s, Eigen::Index t) {
-    return labels[s][t] >= 0 && indexOf[static_cast<size_t>(labels[s][t])] >= 0 && state.area[s][t] > 0;
-  };
-  runOwned(
-      *state.spread, state.owners,
-      [&](size_t s) {
-        std::vector<Eigen::VectorXd> byCluster(plain.active.size());
-        for (size_t j = 0; j < plain.active.size(); ++j) byCluster[j] = model.models[j].features.logDensity(state.features[s]);
-        std::vector<double> values;
-        for (Eigen::Index t = 0; t < labels[s].size(); ++t)
-          if (counted(s, t)) values.push_back(byCluster[static_cast<size_t>(indexOf[static_cast<size_t>(labels[s][t])])][t]);
-        logp[s] = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-      },
-      [&](size_t s, std::string& out) { bytes::putMatrix(out, logp[s]); },
-      [&](size_t s, bytes::Reader& in) { logp[s] = in.getMatrix<Eigen::VectorXd>(); });
-  tbb::parallel_for(size_t(0), plain.active.size(), [&](size_t j) {
-    std::vector<std::pair<double, double>> scored;
-    for (size_t s = 0; s < state.shapeCount; ++s) {
-      Eigen::Index i = 0;
+  // on its owner, log p(f | c) of its faces of positive area in c, in face
+  // order (item j * n + s), sent to the process of cluster j alone
+  // (itemOwners), which sorts them, over the shapes in order, into the
+  // quantiles; those are shared.
+  const size_t k = plain.active.size(), n = state.shapeCount;
+  const int rank = state.spread->rank();
+  const std::vector<int> quantileOwner = itemOwners(static_cast<int>(k), state.spread->ranks());
+  std::vector<Eigen::VectorXd> logp(k * n);
+  std::vector<std::string> items(k * n);
+  std::vector<int> owners(k * n), readers(k * n);
+  for (size_t j = 0; j < k; ++j)
+    for (size_t s = 0; s < n; ++s) owners[j * n + s] = state.owners[s], readers[j * n + s] = quantileOwner[j];
+  tbb::parallel_for(size_t(0), n, [&](size_t s) {
+    if (state.owners[s] != rank) return;
+    std::vector<std::vector<double>> values(k);
+    for (size_t j = 0; j < k; ++j) {
+      const Eigen::VectorXd density = model.models[j].features.logDensity(state.features[s]);
       for (Eigen::Index t = 0; t < labels[s].size(); ++t)
-        if (counted(s, t)) {
-          if (labels[s][t] == model.models[j].label) scored.emplace_back(logp[s][i], state.area[s][t]);
-          ++i;
-        }
+        if (labels[s][t] == plain.active[j] && state.area[s][t] > 0) values[j].push_back(density[t]);
     }
-    model.models[j].fitQuantiles = weightedQuantiles(scored);
+    for (size_t j = 0; j < k; ++j) {
+      const Eigen::Map<const Eigen::VectorXd> v(values[j].data(), static_cast<Eigen::Index>(values[j].size()));
+      if (quantileOwner[j] == rank) logp[j * n + s] = v;
+      else bytes::putMatrix(items[j * n + s], v);
+    }
   });
+  if (state.spread->ranks() > 1) {
+    state.spread->deliver(owners, readers, items);
+    for (size_t j = 0; j < k; ++j)
+      for (size_t s = 0; s < n; ++s)
+        if (quantileOwner[j] == rank && state.owners[s] != rank) {
+          bytes::Reader in(items[j * n + s]);
+          logp[j * n + s] = in.getMatrix<Eigen::VectorXd>();
+        }
+  }
+  runOwned(
+      *state.spread, quantileOwner,
+      [&](size_t j) {
+        std::vector<std::pair<double, double>> scored;
+        for (size_t s = 0; s < n; ++s) {
+          Eigen::Index i = 0;
+          for (Eigen::Index t = 0; t < labels[s].size(); ++t)
+            if (labels[s][t] == plain.active[j] && state.area[s][t] > 0) scored.emplace_back(logp[j * n + s][i++], state.area[s][t]);
+        }
+        model.models[j].fitQuantiles = weightedQuantiles(scored);
+      },
+      [&](size_t j, std::string& out) {
+        const std::vector<double>& q = model.models[j].fitQuantiles;
+        bytes::putMatrix(out, Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size())));
+      },
+      [&](size_t j, bytes::Reader& in) {
+        const Eigen::VectorXd q = in.getMatrix<Eigen::VectorXd>();
+        model.models[j].fitQuantiles.assign(q.data(), q.data() + q.size());
+      });
   // Each shape's fit on its owner.
   std::vector<double> fit(state.shapeCount, -1);
   runOwned(
