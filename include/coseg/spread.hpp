@@ -80,6 +80,13 @@ std::vector<int> graphOwners(const std::vector<const DualGraph*>& graphs, int ra
 /// processes: item i to rank i mod ranks.
 std::vector<int> itemOwners(int count, int ranks);
 
+/// For work per item j of `count` (a cluster: itemOwners) over the shapes:
+/// item j * n + s of `items` (n = shapeOwners.size()) holds what shape s's
+/// owner made for j, and goes to j's process alone (ShapeSpread::deliver).
+/// Collective.
+void deliverToItemOwners(const ShapeSpread& spread, const std::vector<int>& shapeOwners, int count,
+                         std::vector<std::string>& items);
+
 /// Raw bytes of plain values and Eigen arrays, for `share`.
 namespace bytes {
 

@@ -59,6 +59,19 @@ std::vector<int> itemOwners(int count, int ranks) {
   return owner;
 }
 
+void deliverToItemOwners(const ShapeSpread& spread, const std::vector<int>& shapeOwners, int count,
+                         std::vector<std::string>& items) {
+  const size_t n = shapeOwners.size();
+  const std::vector<int> itemOwner = itemOwners(count, spread.ranks());
+  if (items.size() != itemOwner.size() * n)
+    throw InvalidInput("deliverToItemOwners: " + std::to_string(items.size()) + " items for " + std::to_string(count) +
+                       " items of " + std::to_string(n) + " shapes");
+  std::vector<int> owners(items.size()), readers(items.size());
+  for (size_t j = 0; j < itemOwner.size(); ++j)
+    for (size_t s = 0; s < n; ++s) owners[j * n + s] = shapeOwners[s], readers[j * n + s] = itemOwner[j];
+  spread.deliver(owners, readers, items);
+}
+
 namespace bytes {
 
 void putVarint(std::string& out, std::uint64_t value) {

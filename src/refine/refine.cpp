@@ -340,9 +340,6 @@ std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& l
   };
   // Item j * n + s: shape s's rows of fit j, made by the shape's owner.
   std::vector<std::string> items(fits * n);
-  std::vector<int> owners(fits * n), readers(fits * n);
-  for (size_t j = 0; j < fits; ++j)
-    for (size_t s = 0; s < n; ++s) owners[j * n + s] = state.owners[s], readers[j * n + s] = fitter[j];
   tbb::parallel_for(size_t(0), n, [&](size_t s) {
     if (state.owners[s] != rank) return;
     for (size_t j = 0; j < fits; ++j) {
@@ -361,7 +358,7 @@ std::vector<ClusterRows> gatherSamples(const RefineState& state, const Labels& l
     }
   });
   if (state.spread->ranks() == 1) return out;
-  state.spread->deliver(owners, readers, items);
+  deliverToItemOwners(*state.spread, state.owners, static_cast<int>(fits), items);
   for (size_t j = 0; j < fits; ++j)
     for (size_t s = 0; s < n; ++s)
       if (fitter[j] == rank && state.owners[s] != rank) {

@@ -139,9 +139,6 @@ SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<E
   const std::vector<int> quantileOwner = itemOwners(static_cast<int>(k), state.spread->ranks());
   std::vector<Eigen::VectorXd> logp(k * n);
   std::vector<std::string> items(k * n);
-  std::vector<int> owners(k * n), readers(k * n);
-  for (size_t j = 0; j < k; ++j)
-    for (size_t s = 0; s < n; ++s) owners[j * n + s] = state.owners[s], readers[j * n + s] = quantileOwner[j];
   tbb::parallel_for(size_t(0), n, [&](size_t s) {
     if (state.owners[s] != rank) return;
     std::vector<std::vector<double>> values(k);
@@ -157,7 +154,7 @@ SetModel fitSetModel(const std::vector<RefineShape>& shapes, const std::vector<E
     }
   });
   if (state.spread->ranks() > 1) {
-    state.spread->deliver(owners, readers, items);
+    deliverToItemOwners(*state.spread, state.owners, static_cast<int>(k), items);
     for (size_t j = 0; j < k; ++j)
       for (size_t s = 0; s < n; ++s)
         if (quantileOwner[j] == rank && state.owners[s] != rank) {
