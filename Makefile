@@ -147,10 +147,11 @@ bench: build
 bench-scale: tool
 	scripts/bench-scale.py $(BUILD)/coseg $(BUILD)/scale $(BUILD)/bench-scale.jsonl
 
-# coseg-mpi at 1, 2 and 4 ranks against the plain tool on 1,000 and 4,000
-# synthetic shapes of about 5k faces: seconds by stage, each rank's peak
-# memory, the bytes the shares move (scripts/bench-scale-mpi.py,
-# docs/mpi.md; about two hours on 2 cores, so not part of `make test`).
+# coseg-mpi at 1, 2 and 4 ranks against the plain tool on 1,000 synthetic
+# shapes of about 5k faces, and at 4 ranks on 4,000 (the weak scaling):
+# seconds by stage, each rank's peak memory, the bytes the shares move
+# (scripts/bench-scale-mpi.py, docs/mpi.md; about 50 minutes on 2 cores,
+# so not part of `make test`).
 bench-scale-mpi: mpi
 	scripts/bench-scale-mpi.py $(BUILD)/coseg $(BUILD)/coseg-mpi mpirun $(BUILD)/scale $(BUILD)/bench-scale-mpi.jsonl
 

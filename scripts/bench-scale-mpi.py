@@ -4,22 +4,23 @@ coseg, on one machine.
 
 usage: bench-scale-mpi.py COSEG COSEG_MPI MPIRUN WORKDIR OUT.jsonl [SIZE ...]
 
-SIZE is SHAPESxFACES (default: 1000x5000 4000x5000). For each, `coseg demo
---kind animal` writes a family (kept in WORKDIR), and it is co-segmented
-with `-k 4`, the defaults and no descriptor cache by:
+SIZE is SHAPESxFACES (default: 1000x5000 4000x5000@4). For each, `coseg
+demo --kind animal` writes a family (kept in WORKDIR), and it is
+co-segmented with `-k 4`, the defaults and no descriptor cache by:
   - the plain coseg on 2 threads;
   - coseg-mpi under mpirun at 1 rank of 2 threads, 2 ranks of 1 thread and
     4 ranks of 1 thread (oversubscribed on 2 cores), on loopback.
 Every run's .seg files must equal the plain run's (the script stops
-otherwise). One JSON line per run goes to OUT.jsonl: wall seconds, seconds
+otherwise). A SIZE ending in @4 is run by coseg-mpi at 4 ranks alone,
+for the weak scaling's memory: its labels are not checked. One JSON line per run goes to OUT.jsonl: wall seconds, seconds
 by stage (coseg.json), each rank's peak memory and what its shares moved
 and waited, by topic (coseg-mpi --rank-stats), the shares' bytes per
 refinement pass, and the input meshes' vertex and face bytes. Then the
 issue's ratios are printed: 2 ranks against the plain run by stage, the
 largest rank's peak at 4 ranks against the plain run's, the largest at 4
 ranks on the largest size against 1 rank on the smallest, and the bytes
-per pass against the meshes' bytes. Long: about 25 minutes for 1000x5000
-on 2 cores, and four times that for 4000x5000 (`make bench-scale-mpi`).
+per pass against the meshes' bytes. Long: about 20 minutes for 1000x5000
+on 2 cores, and about 27 more for 4000x5000@4 (`make bench-scale-mpi`).
 """
 import json
 import os
@@ -76,11 +77,51 @@ def peak_mib_of(cmd):
     return time.monotonic() - t0, peak[-1] if peak else None
 
 
+def write_lines(out, lines):
+    with open(out, "w") as fh:
+        fh.write("".join(json.dumps(l) + "\n" for l in lines))
+
+
+def run_mpi(coseg_mpi, mpirun, work, family, n, f, ranks, threads, inputs, expected):
+    """One coseg-mpi run; its JSON line. With `expected` (the plain run's
+    .seg files), the run's must equal them."""
+    result = os.path.join(work, f"mpi-{n}x{f}-np{ranks}")
+    stats = result + ".ranks.json"
+    t0 = time.monotonic()
+    # --bind-to none: with 2 ranks or fewer OpenMPI binds each to one
+    # core, which would hold a rank of 2 threads to one.
+    subprocess.run([mpirun, "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
+                    "--mca", "btl_tcp_if_include", "lo", "-np", str(ranks), coseg_mpi, "-q", "--threads", str(threads),
+                    "--rank-stats", stats, "run", family, "-k", "4", "--no-cache", "-o", result], check=True)
+    wall = time.monotonic() - t0
+    if expected is not None and seg_files(result) != expected:
+        sys.exit(f"bench-scale-mpi: {result}: the labels differ from the plain run's")
+    record = json.load(open(os.path.join(result, "coseg.json")))
+    ranks_json = json.load(open(stats))["ranks"]
+    per_pass = []
+    for r in ranks_json:
+        shares = r.get("shares", {})
+        passes = shares.get("labels", {}).get("calls", 0)
+        moved = sum(shares.get(t, {}).get("bytes_in", 0) for t in REFINE_TOPICS)
+        per_pass.append(moved / passes if passes else 0)
+    line = {"shapes": n, "faces_per_shape": f, "tool": "coseg-mpi", "ranks": ranks, "threads": threads,
+            "wall_seconds": wall, "stage_seconds": record["seconds"],
+            "peak_rss_mib": [r["peak_rss_mib"] for r in ranks_json],
+            "shares": [r.get("shares", {}) for r in ranks_json],
+            "bytes_in_per_pass": per_pass, "mesh_bytes": inputs, "labels_checked": expected is not None}
+    print(f"bench-scale-mpi: {n}x{f} coseg-mpi, {ranks} ranks x {threads} threads: {wall:.1f} s, peaks "
+          f"{', '.join(f'{p:.0f}' for p in line['peak_rss_mib'])} MiB, {max(per_pass) / 1e6:.2f} MB in per pass "
+          f"({100 * max(per_pass) / inputs:.2f}% of the meshes' bytes)", flush=True)
+    return line
+
+
 def main():
     if len(sys.argv) < 6:
         sys.exit(__doc__)
     coseg, coseg_mpi, mpirun, work, out = sys.argv[1:6]
-    sizes = [tuple(int(v) for v in s.split("x")) for s in (sys.argv[6:] or ["1000x5000", "4000x5000"])]
+    specs = sys.argv[6:] or ["1000x5000", "4000x5000@4"]
+    sizes = [tuple(int(v) for v in s.split("@")[0].split("x")) for s in specs]
+    alone = {size for size, spec in zip(sizes, specs) if spec.endswith("@4")}
     os.makedirs(work, exist_ok=True)
     lines = []
     for n, f in sizes:
@@ -88,6 +129,10 @@ def main():
         if not os.path.isdir(family):
             make_family(coseg, family, n, f)
         inputs = mesh_bytes(family)
+        if (n, f) in alone:
+            lines.append(run_mpi(coseg_mpi, mpirun, work, family, n, f, 4, 1, inputs, None))
+            write_lines(out, lines)
+            continue
         plain = os.path.join(work, f"plain-{n}x{f}")
         wall, peak = peak_mib_of([coseg, "-q", "--threads", "2", "run", family, "-k", "4", "--no-cache", "-o", plain])
         record = json.load(open(os.path.join(plain, "coseg.json")))
@@ -96,43 +141,16 @@ def main():
         print(f"bench-scale-mpi: {n}x{f} coseg, 2 threads: {wall:.1f} s, {peak:.0f} MiB", flush=True)
         expected = seg_files(plain)
         for ranks, threads in [(1, 2), (2, 1), (4, 1)]:
-            result = os.path.join(work, f"mpi-{n}x{f}-np{ranks}")
-            stats = result + ".ranks.json"
-            t0 = time.monotonic()
-            # --bind-to none: with 2 ranks or fewer OpenMPI binds each to one
-            # core, which would hold a rank of 2 threads to one.
-            subprocess.run([mpirun, "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
-                            "--mca", "btl_tcp_if_include", "lo", "-np", str(ranks), coseg_mpi, "-q", "--threads", str(threads), "--rank-stats", stats,
-                            "run", family, "-k", "4", "--no-cache", "-o", result], check=True)
-            wall = time.monotonic() - t0
-            if seg_files(result) != expected:
-                sys.exit(f"bench-scale-mpi: {result}: the labels differ from the plain run's")
-            record = json.load(open(os.path.join(result, "coseg.json")))
-            ranks_json = json.load(open(stats))["ranks"]
-            per_pass = []
-            for r in ranks_json:
-                shares = r.get("shares", {})
-                passes = shares.get("labels", {}).get("calls", 0)
-                moved = sum(shares.get(t, {}).get("bytes_in", 0) for t in REFINE_TOPICS)
-                per_pass.append(moved / passes if passes else 0)
-            line = {"shapes": n, "faces_per_shape": f, "tool": "coseg-mpi", "ranks": ranks, "threads": threads,
-                    "wall_seconds": wall, "stage_seconds": record["seconds"],
-                    "peak_rss_mib": [r["peak_rss_mib"] for r in ranks_json],
-                    "shares": [r.get("shares", {}) for r in ranks_json],
-                    "bytes_in_per_pass": per_pass, "mesh_bytes": inputs}
-            lines.append(line)
-            with open(out, "w") as fh:
-                fh.write("".join(json.dumps(l) + "\n" for l in lines))
-            print(f"bench-scale-mpi: {n}x{f} coseg-mpi, {ranks} ranks x {threads} threads: {wall:.1f} s, peaks "
-                  f"{', '.join(f'{p:.0f}' for p in line['peak_rss_mib'])} MiB, {max(per_pass) / 1e6:.2f} MB in per pass "
-                  f"({100 * max(per_pass) / inputs:.2f}% of the meshes' bytes)", flush=True)
-    with open(out, "w") as fh:
-        fh.write("".join(json.dumps(l) + "\n" for l in lines))
+            lines.append(run_mpi(coseg_mpi, mpirun, work, family, n, f, ranks, threads, inputs, expected))
+            write_lines(out, lines)
+    write_lines(out, lines)
 
     def find(n, tool, ranks):
         return next((l for l in lines if l["shapes"] == n and l["tool"] == tool and l["ranks"] == ranks), None)
 
     for n, f in sizes:
+        if (n, f) in alone:
+            continue
         plain, two, four = find(n, "coseg", 1), find(n, "coseg-mpi", 2), find(n, "coseg-mpi", 4)
         ratios = {k: two["stage_seconds"][k] / plain["stage_seconds"][k]
                   for k in ("descriptors", "patches", "initial", "refine") if plain["stage_seconds"][k] > 0}

@@ -391,9 +391,10 @@ def mpi_table(path, command):
     out = ["", MPI_SECTION, "",
            "scripts/bench-scale-mpi.py: synthetic animal families, `-k 4`, the defaults, no descriptor cache, on one",
            "machine of 2 cores; the plain coseg on 2 threads, coseg-mpi under mpirun on loopback (4 ranks",
-           "oversubscribed). Every coseg-mpi run wrote the plain run's .seg files, byte for byte. Peak memory per",
-           "rank (VmHWM); 'in per pass' the bytes a rank received by the refinement's shares (labels, samples,",
-           "cluster models) per pass, against the meshes' vertex and face bytes.", "",
+           "oversubscribed). Every coseg-mpi run wrote the plain run's .seg files, byte for byte, but those marked",
+           "'(weak scaling)', which have no plain run beside them. Peak memory per rank (VmHWM); 'in per pass'",
+           "the bytes a rank received by the refinement's shares (labels, samples, cluster models) per pass,",
+           "against the meshes' vertex and face bytes.", "",
            f"- command: `{command}`", "",
            "| shapes | faces | tool | ranks x threads | wall s | descriptors s | patches s | initial s | refine s | "
            "largest rank MiB | MB in per pass | % of meshes |",
@@ -401,10 +402,11 @@ def mpi_table(path, command):
     for r in rows:
         st = r["stage_seconds"]
         per_pass = max(r.get("bytes_in_per_pass") or [0])
-        out.append(f"| {r['shapes']} | {r['faces_per_shape']} | {r['tool']} | {r['ranks']} x {r['threads']} | "
+        tool = r["tool"] + ("" if r.get("labels_checked", True) else " (weak scaling)")
+        out.append(f"| {r['shapes']} | {r['faces_per_shape']} | {tool} | {r['ranks']} x {r['threads']} | "
                    f"{r['wall_seconds']:.1f} | {st['descriptors']:.1f} | {st['patches']:.1f} | {st['initial']:.1f} | "
                    f"{st['refine']:.1f} | {max(r['peak_rss_mib']):.0f} | "
-                   f"{per_pass / 1e6:.2f} | {100 * per_pass / r['mesh_bytes']:.1f} |" if r["tool"] == "coseg-mpi" else
+                   f"{per_pass / 1e6:.2f} | {100 * per_pass / r['mesh_bytes']:.2f} |" if r["tool"] == "coseg-mpi" else
                    f"| {r['shapes']} | {r['faces_per_shape']} | {r['tool']} | 1 x {r['threads']} | {r['wall_seconds']:.1f} | "
                    f"{st['descriptors']:.1f} | {st['patches']:.1f} | {st['initial']:.1f} | {st['refine']:.1f} | "
                    f"{max(r['peak_rss_mib']):.0f} | - | - |")
