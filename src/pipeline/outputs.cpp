@@ -319,9 +319,9 @@ nlohmann::json writeRunFiles(const fs::path& dir, const std::vector<std::string>
   std::vector<Mesh> received(static_cast<size_t>(n));
   if (spread.ranks() > 1 && render) {
     const auto tileBytes = toRankZero(spread, owners, [&](size_t i, std::string& out) { putImage(out, tiles[i]); });
-    const auto meshBytes = toRankZero(spread, owners, [&](size_t i, std::string& out) {
-      if (options.report) putMesh(out, meshes[i]);
-    });
+    const auto meshBytes = options.report ? toRankZero(spread, owners, [&](size_t i, std::string& out) {
+      putMesh(out, meshes[i]);
+    }) : std::vector<std::string>();
     for (int i = 0; spread.rank() == 0 && i < n; ++i)
       if (owners[i] != 0) {
         bytes::Reader tile(tileBytes[i]);
